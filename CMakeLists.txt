@@ -1,0 +1,33 @@
+cmake_minimum_required(VERSION 3.25)
+project(diamesh LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+option(DIAMESH_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
+option(DIAMESH_BENCHMARKS "Build the benchmarks" ON)
+if(DIAMESH_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+add_compile_options(-Wall -Wextra -Wno-sign-compare)
+
+find_package(absl CONFIG REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)
+find_package(fmt CONFIG REQUIRED)
+find_package(GTest CONFIG REQUIRED)
+
+add_subdirectory(core)
+add_subdirectory(client)
+
+enable_testing()
+add_subdirectory(tests)
+if(DIAMESH_BENCHMARKS)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,15 @@
+# Pure computation: no gRPC, no RocksDB, files only through streams.
+add_library(diamesh_core
+  hypercube.cc
+  cube_mesh.cc
+  balance.cc
+  vertex_cache.cc
+  diamond.cc
+  cube_template.cc
+  triangulate.cc
+  validate.cc
+  cube_mesh_generators.cc
+)
+target_include_directories(diamesh_core PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(diamesh_core PUBLIC
+  absl::status absl::statusor absl::strings absl::flat_hash_map absl::flat_hash_set)

@@ -1,0 +1,34 @@
+// Test inputs: nested hypercubic meshes the project generates itself.
+#ifndef DIAMESH_CORE_CUBE_MESH_GENERATORS_H_
+#define DIAMESH_CORE_CUBE_MESH_GENERATORS_H_
+
+#include <cstdint>
+#include <optional>
+#include <string_view>
+
+#include "absl/status/statusor.h"
+#include "core/cube_mesh.h"
+
+namespace diamesh {
+
+enum class GeneratorKind {
+  kUniform,  // every cube at the level
+  kSphere,   // refine the cubes that meet the sphere |x - 0.5| = 0.375
+  kPoint,    // refine the cubes that contain one point: the worst case for
+             // balancing (a cascade of levels around the point)
+  kRandom,   // refine each cube with probability min(1, 3 / 2^d), seeded
+};
+
+std::optional<GeneratorKind> ParseGeneratorKind(std::string_view name);
+
+// [in] d, level: supported (MaxLevel). [in] seed: used by kRandom and to
+// place kPoint's point. The result is in Morton order; it is not balanced.
+absl::StatusOr<CubeMesh> GenerateCubeMesh(int d, GeneratorKind kind, int level,
+                                          uint64_t seed = 1);
+
+// A mixing hash (splitmix64), stable across platforms.
+uint64_t Mix64(uint64_t x);
+
+}  // namespace diamesh
+
+#endif  // DIAMESH_CORE_CUBE_MESH_GENERATORS_H_

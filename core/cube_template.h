@@ -1,0 +1,64 @@
+// The bisection triangulation of one hypercube as a table, in dimension d.
+//
+// Local points of a cube are c + 2^s rho, rho in {-1,0,1}^d, where c is the
+// cube's centre and 2^(s+1) its side; point index = sum_k (rho_k + 1) 3^k.
+// A face of the cube is the local point at its centre (rho has a zero on
+// each of the face's axes); the cube itself is the all-zero point.
+//
+// Tables are built once per d in the canonical orientation: a cube whose
+// position is even on every axis. A cube with odd position on axis k is the
+// mirror image on that axis (the spine rule in diamond.h depends only on
+// that parity), so callers flip rho_k for those axes.
+#ifndef DIAMESH_CORE_CUBE_TEMPLATE_H_
+#define DIAMESH_CORE_CUBE_TEMPLATE_H_
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "core/hypercube.h"
+
+namespace diamesh {
+
+// A set of local points: 3^6 = 729 bits at most.
+struct LocalSet {
+  std::array<uint64_t, 12> w{};
+  bool test(int i) const { return (w[i >> 6] >> (i & 63)) & 1u; }
+  void set(int i) { w[i >> 6] |= uint64_t{1} << (i & 63); }
+};
+
+struct CubeTemplate {
+  // A group of simplices that is present when face is not refined and
+  // parent is refined (parent < 0: always, for the cube's own Kuhn
+  // simplices). All simplices of a group belong to face's diamond (for
+  // face == kNever, to a 0-diamond of a half-size cube).
+  // A face index that is never refined: the groups of the half-size cubes
+  // made by refining an edge.
+  static constexpr int kNever = 729;
+  struct Group {
+    int face;
+    int parent;
+    int cls;          // class of face's diamond
+    uint32_t first;   // index of the group's first simplex
+    uint32_t count;
+  };
+
+  int dim = 0;
+  int num_points = 0;   // 3^d
+  int centre = 0;       // index of the cube centre
+  int words = 0;        // 64-bit words used by a LocalSet
+  std::vector<std::array<int8_t, kMaxDim>> rho;  // per local point
+  std::vector<int> edges;                        // edge midpoints
+  std::vector<LocalSet> faces_containing_edge;   // per entry of edges
+  Group kuhn;                                    // the d! Kuhn simplices
+  std::vector<Group> groups;                     // all other groups
+  std::vector<uint8_t> points;                   // (d+1) per simplex
+};
+
+// The table for dimension d in [kMinDim, kMaxDim]; built on first use,
+// thread-safe.
+const CubeTemplate& CubeTemplateFor(int d);
+
+}  // namespace diamesh
+
+#endif  // DIAMESH_CORE_CUBE_TEMPLATE_H_

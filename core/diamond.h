@@ -1,0 +1,193 @@
+// Diamonds of the regular simplex bisection (RSB) hierarchy over the vertex
+// grid of level K: the points with integer coordinates in [0, 2^K]^d.
+//
+// A diamond is identified by its central vertex c. Everything else follows
+// from c alone:
+//   scale s  = min over axes of the trailing zero bits of c_k (0 counts K);
+//   class i  = d - #{k : bit s of c_k is set};  0 <= i < d.
+// Call O the d-i "odd" axes (bit s set) and E the i others. The spine is the
+// diagonal of the (d-i)-cube of side 2^(s+1) around c in the O axes whose
+// endpoints c +- 2^s tau have, on every O axis, the same residue mod 2^(s+2);
+// tau_k = +1 iff bit s+1 of c_k is set.
+//
+// Simplices. A simplex of a class-i diamond is
+//   (y_0, ..., y_{d-i}, m_1, ..., m_i):
+// y is a monotone path along the spine cube from c + 2^s tau to c - 2^s tau,
+// one O axis per step ((d-i)! orders), and m_1, ..., m_i walk from c towards
+// a sector centre, one E axis per step, each by +-2^s: m_1 is the central
+// vertex of the parent whose refinement made the simplex, and m_i the centre
+// of the cube of side 2^(s+1) (the sector) holding it. That gives
+// (d-i)! i! 2^i simplices, and (d-i)! (i-1)! per (parent, sector) pair.
+// For class 0 the d! Kuhn simplices of the cube are split among its d
+// parents by the first step of the path.
+//
+// Relations (interior diamonds; boundary ones lose what leaves the domain):
+//   parents:  class 0: d, the corners of the cube next to c + 2^s tau;
+//             class i > 0: 2i, c +- 2^s e_k for k in E (class i-1);
+//   children: class i < d-1: 2(d-i), c +- 2^s e_k for k in O (class i+1);
+//             class d-1: 2^d, c + 2^(s-1) sigma (class 0, scale s-1).
+// The root (class 0, scale K-1) has no parents.
+#ifndef DIAMESH_CORE_DIAMOND_H_
+#define DIAMESH_CORE_DIAMOND_H_
+
+#include <algorithm>
+#include <array>
+#include <optional>
+#include <utility>
+#include <vector>
+
+#include "core/hypercube.h"
+
+namespace diamesh {
+
+// A simplex as d+1 points (entries past d unused).
+using SimplexPoints = std::array<Point, kMaxDim + 1>;
+
+class Diamond {
+ public:
+  // The diamond with central vertex c on the grid of level grid, or nullopt
+  // if c is outside [0, 2^grid]^d or is a corner of the domain (every
+  // coordinate in {0, 2^grid}), which no diamond has as its centre.
+  static std::optional<Diamond> FromCentre(int d, int grid, const Point& c);
+
+  int dim() const { return d_; }
+  int grid() const { return grid_; }
+  const Point& centre() const { return c_; }
+  int scale() const { return s_; }
+  int cls() const { return cls_; }
+  // The level of the cubes of side 2^(scale+1) that hold its simplices.
+  int cube_level() const { return grid_ - s_ - 1; }
+  // Bit k set iff axis k is odd (belongs to O).
+  unsigned odd_axes() const { return odd_; }
+
+  std::pair<Point, Point> Spine() const;
+  // Central vertices of the parents inside the domain, in the order that
+  // ForEachSimplex numbers them.
+  std::vector<Point> Parents() const;
+  std::vector<Point> Children() const;
+
+  // Number of simplices of an interior diamond of class i in dimension d.
+  static int64_t SimplexCount(int d, int i) {
+    return Factorial(d - i) * Factorial(i) * (int64_t{1} << i);
+  }
+
+  // Calls f(parent, sector, simplex) for every simplex inside the domain.
+  // parent indexes Parents(); sector is the sector cube's centre.
+  template <typename F>
+  void ForEachSimplex(F&& f) const;
+
+  std::vector<SimplexPoints> Simplices() const;
+
+ private:
+  int d_ = 0, grid_ = 0, s_ = 0, cls_ = 0;
+  unsigned odd_ = 0;
+  Point c_{};
+  int tau_[kMaxDim] = {};  // +1 or -1 on the odd axes
+
+  bool InDomain(int64_t v) const { return v >= 0 && v <= (int64_t{1} << grid_); }
+  // Emits the spine paths for fixed m_1..m_i, with parent index and sector.
+  template <typename F>
+  void EmitPaths(const SimplexPoints& prefix_m, int parent, const Point& sector,
+                 F&& f) const;
+};
+
+template <typename F>
+void Diamond::EmitPaths(const SimplexPoints& m, int parent, const Point& sector,
+                        F&& f) const {
+  const int d = d_;
+  const int i = cls_;
+  const int64_t h = int64_t{1} << s_;
+  int axes[kMaxDim];
+  int n = 0;
+  for (int k = 0; k < d; ++k) {
+    if ((odd_ >> k) & 1u) axes[n++] = k;
+  }
+  // All orders of the odd axes (lexicographic permutations of axes).
+  do {
+    SimplexPoints s{};
+    Point y = c_;
+    for (int k = 0; k < n; ++k) {
+      y[axes[k]] = static_cast<uint32_t>(c_[axes[k]] + h * tau_[axes[k]]);
+    }
+    s[0] = y;
+    for (int step = 0; step < n; ++step) {
+      const int k = axes[step];
+      y[k] = static_cast<uint32_t>(c_[k] - h * tau_[k]);
+      s[step + 1] = y;
+    }
+    for (int j = 0; j < i; ++j) s[n + 1 + j] = m[j];
+    f(parent, sector, s);
+  } while (std::next_permutation(axes, axes + n));
+}
+
+template <typename F>
+void Diamond::ForEachSimplex(F&& f) const {
+  const int d = d_;
+  const int i = cls_;
+  const int64_t h = int64_t{1} << s_;
+  if (i == 0) {
+    // Kuhn simplices, grouped by the axis of the first step from
+    // c + 2^s tau, which is the parent that made them.
+    const Point sector = c_;
+    int axes[kMaxDim];
+    for (int k = 0; k < d; ++k) axes[k] = k;
+    const bool root = s_ == grid_ - 1;
+    do {
+      SimplexPoints s{};
+      Point y = c_;
+      for (int k = 0; k < d; ++k) y[k] = static_cast<uint32_t>(c_[k] + h * tau_[k]);
+      s[0] = y;
+      for (int step = 0; step < d; ++step) {
+        const int k = axes[step];
+        y[k] = static_cast<uint32_t>(c_[k] - h * tau_[k]);
+        s[step + 1] = y;
+      }
+      f(root ? -1 : axes[0], sector, s);
+    } while (std::next_permutation(axes, axes + d));
+    return;
+  }
+  int even[kMaxDim];
+  int ne = 0;
+  for (int k = 0; k < d; ++k) {
+    if (!((odd_ >> k) & 1u)) even[ne++] = k;
+  }
+  // Parents are numbered as in Parents(): for each even axis in order, the
+  // lower one then the upper one, skipping those outside the domain.
+  int parent_index[kMaxDim][2];
+  int np = 0;
+  for (int e = 0; e < ne; ++e) {
+    for (int side = 0; side < 2; ++side) {
+      const int64_t v = int64_t{c_[even[e]]} + (side ? h : -h);
+      parent_index[e][side] = InDomain(v) ? np++ : -1;
+    }
+  }
+  // Each sector: a sign per even axis; each order of the even axes gives the
+  // walk m_1..m_i.
+  for (unsigned signs = 0; signs < (1u << ne); ++signs) {
+    Point sector = c_;
+    bool inside = true;
+    for (int e = 0; e < ne; ++e) {
+      const int64_t v = int64_t{c_[even[e]]} + (((signs >> e) & 1u) ? h : -h);
+      if (!InDomain(v)) inside = false;
+      sector[even[e]] = static_cast<uint32_t>(v);
+    }
+    if (!inside) continue;
+    int order[kMaxDim];
+    for (int e = 0; e < ne; ++e) order[e] = e;
+    do {
+      SimplexPoints m{};
+      Point p = c_;
+      for (int j = 0; j < i; ++j) {
+        const int e = order[j];
+        p[even[e]] = sector[even[e]];
+        m[j] = p;
+      }
+      const int first = order[0];
+      EmitPaths(m, parent_index[first][(signs >> first) & 1u], sector, f);
+    } while (std::next_permutation(order, order + ne));
+  }
+}
+
+}  // namespace diamesh
+
+#endif  // DIAMESH_CORE_DIAMOND_H_

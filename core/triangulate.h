@@ -1,0 +1,43 @@
+// Algorithm 2 (TRIANGULATEHYPERCUBICMESH) of Weiss & De Floriani: the
+// conforming bisection (RSB) triangulation Sigma_h of an edge-balanced
+// nested hypercubic mesh.
+//
+// Each cube starts as its 0-diamond (its d! Kuhn simplices). Every edge
+// whose midpoint is a vertex of the mesh (VertexCache) has its (d-1)-diamond
+// refined inside the cube, after its ancestors inside the closed cube
+// (Algorithm 3). Inside the cube the closure stops at the cube's own
+// 0-diamond: its parents sit at the cube's corners and count as refined.
+// The ancestors of an edge's diamond inside the cube are exactly the faces
+// that contain the edge, so a face of the cube is refined iff it contains
+// a refined edge, and the cube's simplices follow from a table per d
+// (cube_template.h).
+#ifndef DIAMESH_CORE_TRIANGULATE_H_
+#define DIAMESH_CORE_TRIANGULATE_H_
+
+#include "absl/status/statusor.h"
+#include "core/cube_mesh.h"
+#include "core/simplex_mesh.h"
+
+namespace diamesh {
+
+struct TriangulateOptions {
+  // Fill SimplexMesh::level and ::diamond_class.
+  bool cell_data = true;
+  // Check that the input is a valid edge-balanced mesh first (O(n log n)).
+  bool validate = true;
+  // Refine every cube's own 0-diamond, even when no edge is refined (the
+  // variant that matches the counts of the paper's Table 1; it contradicts
+  // the paper's Figure 7a). Off by default: Algorithm 2 as written.
+  bool refine_every_cube_centre = false;
+};
+
+// [in] mesh: edge-balanced (checked when options.validate).
+// Returns INVALID_ARGUMENT for an invalid or unbalanced mesh. The vertex
+// grid is MaxLevelOf(mesh) + 1. The corners of the cubes come first among
+// the vertices, in VertexCache order.
+absl::StatusOr<SimplexMesh> Triangulate(const CubeMesh& mesh,
+                                        const TriangulateOptions& options = {});
+
+}  // namespace diamesh
+
+#endif  // DIAMESH_CORE_TRIANGULATE_H_

@@ -1,0 +1,293 @@
+#include "core/validate.h"
+
+#include <algorithm>
+#include <map>
+#include <set>
+#include <numeric>
+#include <vector>
+
+#include "absl/container/flat_hash_set.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
+#include "core/cube_template.h"
+#include "core/vertex_cache.h"
+
+namespace diamesh {
+namespace {
+
+using Facet = std::array<uint32_t, kMaxDim>;
+
+std::string FacetToString(const SimplexMesh& mesh, const Facet& f) {
+  std::vector<std::string> parts;
+  for (int v = 0; v < mesh.dim; ++v) {
+    const Point p = mesh.vertex(f[v]);
+    std::vector<uint32_t> c(p.begin(), p.begin() + mesh.dim);
+    parts.push_back(absl::StrCat("(", absl::StrJoin(c, " "), ")"));
+  }
+  return absl::StrJoin(parts, " ");
+}
+
+bool OnDomainBoundary(const SimplexMesh& mesh, const Facet& f) {
+  const uint32_t top = uint32_t{1} << mesh.grid;
+  for (int k = 0; k < mesh.dim; ++k) {
+    for (uint32_t wall : {uint32_t{0}, top}) {
+      bool all = true;
+      for (int v = 0; v < mesh.dim && all; ++v) {
+        all = mesh.coords[size_t{f[v]} * mesh.dim + k] == wall;
+      }
+      if (all) return true;
+    }
+  }
+  return false;
+}
+
+}  // namespace
+
+unsigned __int128 ScaledVolume(const SimplexMesh& mesh, size_t t) {
+  const int d = mesh.dim;
+  const uint32_t* s = mesh.simplex(t);
+  // Fraction-free Gaussian elimination (Bareiss): every intermediate is a
+  // minor of the matrix, so it fits in 128 bits for supported grids.
+  __int128 a[kMaxDim][kMaxDim];
+  for (int r = 0; r < d; ++r) {
+    for (int c = 0; c < d; ++c) {
+      a[r][c] = static_cast<__int128>(mesh.coords[size_t{s[r + 1]} * d + c]) -
+                static_cast<__int128>(mesh.coords[size_t{s[0]} * d + c]);
+    }
+  }
+  __int128 prev = 1;
+  int sign = 1;
+  for (int k = 0; k < d; ++k) {
+    int piv = k;
+    while (piv < d && a[piv][k] == 0) ++piv;
+    if (piv == d) return 0;
+    if (piv != k) {
+      for (int c = 0; c < d; ++c) std::swap(a[k][c], a[piv][c]);
+      sign = -sign;
+    }
+    for (int r = k + 1; r < d; ++r) {
+      for (int c = k + 1; c < d; ++c) {
+        a[r][c] = (a[r][c] * a[k][k] - a[r][k] * a[k][c]) / prev;
+      }
+      a[r][k] = 0;
+    }
+    prev = a[k][k];
+  }
+  __int128 det = a[d - 1][d - 1] * sign;
+  return static_cast<unsigned __int128>(det < 0 ? -det : det);
+}
+
+absl::Status CheckConforming(const SimplexMesh& mesh) {
+  const int d = mesh.dim;
+  const size_t nv = mesh.num_vertices();
+  const size_t ns = mesh.num_simplices();
+  if (mesh.simplices.size() != ns * (d + 1)) {
+    return absl::FailedPreconditionError("simplex array is not a multiple of d+1");
+  }
+  for (size_t i = 0; i < mesh.simplices.size(); ++i) {
+    if (mesh.simplices[i] >= nv) {
+      return absl::FailedPreconditionError(absl::StrCat(
+          "simplex ", i / (d + 1), " has vertex index ", mesh.simplices[i],
+          " but there are ", nv, " vertices"));
+    }
+  }
+  std::vector<Facet> facets;
+  facets.reserve(ns * (d + 1));
+  for (size_t t = 0; t < ns; ++t) {
+    if (ScaledVolume(mesh, t) == 0) {
+      return absl::FailedPreconditionError(
+          absl::StrCat("simplex ", t, " is degenerate (zero volume)"));
+    }
+    const uint32_t* s = mesh.simplex(t);
+    for (int skip = 0; skip <= d; ++skip) {
+      Facet f{};
+      int n = 0;
+      for (int v = 0; v <= d; ++v) {
+        if (v != skip) f[n++] = s[v];
+      }
+      std::sort(f.begin(), f.begin() + d);
+      facets.push_back(f);
+    }
+  }
+  std::sort(facets.begin(), facets.end());
+  for (size_t i = 0; i < facets.size();) {
+    size_t j = i;
+    while (j < facets.size() && facets[j] == facets[i]) ++j;
+    const size_t count = j - i;
+    if (count > 2) {
+      return absl::FailedPreconditionError(absl::StrCat(
+          "facet ", FacetToString(mesh, facets[i]), " is shared by ", count,
+          " simplices"));
+    }
+    if (count == 1 && !OnDomainBoundary(mesh, facets[i])) {
+      return absl::FailedPreconditionError(absl::StrCat(
+          "interior facet ", FacetToString(mesh, facets[i]),
+          " belongs to one simplex only: the mesh has a crack or a hanging "
+          "vertex there"));
+    }
+    if (count == 2 && OnDomainBoundary(mesh, facets[i])) {
+      return absl::FailedPreconditionError(absl::StrCat(
+          "boundary facet ", FacetToString(mesh, facets[i]),
+          " is shared by two simplices"));
+    }
+    i = j;
+  }
+  return absl::OkStatus();
+}
+
+absl::Status CheckVolume(const SimplexMesh& mesh) {
+  unsigned __int128 sum = 0;
+  for (size_t t = 0; t < mesh.num_simplices(); ++t) sum += ScaledVolume(mesh, t);
+  const unsigned __int128 expect =
+      static_cast<unsigned __int128>(Factorial(mesh.dim)) << (mesh.dim * mesh.grid);
+  if (sum != expect) {
+    auto frac = [](unsigned __int128 v) { return static_cast<double>(v); };
+    return absl::FailedPreconditionError(absl::StrCat(
+        "the simplices' volumes sum to ", frac(sum) / frac(expect),
+        " of the domain, not exactly 1"));
+  }
+  return absl::OkStatus();
+}
+
+int CountShapeClasses(const SimplexMesh& mesh) {
+  const int d = mesh.dim;
+  std::set<std::vector<uint64_t>> classes;
+  std::vector<uint64_t> sq((d + 1) * (d + 1));
+  for (size_t t = 0; t < mesh.num_simplices(); ++t) {
+    const uint32_t* s = mesh.simplex(t);
+    uint64_t g = 0;
+    for (int a = 0; a <= d; ++a) {
+      for (int b = 0; b <= d; ++b) {
+        uint64_t l = 0;
+        for (int k = 0; k < d; ++k) {
+          const int64_t diff = int64_t{mesh.coords[size_t{s[a]} * d + k]} -
+                               int64_t{mesh.coords[size_t{s[b]} * d + k]};
+          l += static_cast<uint64_t>(diff * diff);
+        }
+        sq[a * (d + 1) + b] = l;
+        g = std::gcd(g, l);
+      }
+    }
+    std::vector<std::vector<uint64_t>> rows(d + 1);
+    for (int a = 0; a <= d; ++a) {
+      for (int b = 0; b <= d; ++b) rows[a].push_back(sq[a * (d + 1) + b] / g);
+      std::sort(rows[a].begin(), rows[a].end());
+    }
+    std::sort(rows.begin(), rows.end());
+    std::vector<uint64_t> sig;
+    for (const auto& r : rows) sig.insert(sig.end(), r.begin(), r.end());
+    classes.insert(std::move(sig));
+  }
+  return static_cast<int>(classes.size());
+}
+
+int64_t MaxValence(const SimplexMesh& mesh) {
+  std::vector<int64_t> count(mesh.num_vertices(), 0);
+  for (uint32_t v : mesh.simplices) ++count[v];
+  int64_t m = 0;
+  for (int64_t c : count) m = std::max(m, c);
+  return m;
+}
+
+int64_t CountDiamonds(const SimplexMesh& mesh) {
+  const int d = mesh.dim;
+  absl::flat_hash_set<uint64_t> centres;
+  for (size_t t = 0; t < mesh.num_simplices(); ++t) {
+    const uint32_t* s = mesh.simplex(t);
+    const int end = d - mesh.diamond_class[t];
+    Point mid{};
+    for (int k = 0; k < d; ++k) {
+      mid[k] = (mesh.coords[size_t{s[0]} * d + k] + mesh.coords[size_t{s[end]} * d + k]) / 2;
+    }
+    centres.insert(PackPoint(d, mid));
+  }
+  return static_cast<int64_t>(centres.size());
+}
+
+absl::Status CheckTheorem51(const SimplexMesh& mesh, size_t num_cubes) {
+  const int64_t lo = static_cast<int64_t>(num_cubes) * Factorial(mesh.dim);
+  const int64_t hi = lo << mesh.dim;
+  const int64_t n = static_cast<int64_t>(mesh.num_simplices());
+  if (n < lo || n > hi) {
+    return absl::FailedPreconditionError(absl::StrCat(
+        n, " simplices is outside Theorem 5.1's bounds [", lo, ", ", hi,
+        "] for ", num_cubes, " cubes"));
+  }
+  return absl::OkStatus();
+}
+
+int64_t ClosedFormSimplexCount(const CubeMesh& mesh,
+                               bool refine_every_cube_centre) {
+  const int d = mesh.dim;
+  const int grid = MaxLevelOf(mesh) + 1;
+  const VertexCache cache = VertexCache::Build(mesh, grid);
+  int64_t total = 0;
+  // Faces of a cube are rho in {-1,0,1}^d with a nonzero set of free axes;
+  // an edge is a face with exactly one free axis.
+  int n = 1;
+  for (int k = 0; k < d; ++k) n *= 3;
+  for (const Cube& cube : mesh.cubes) {
+    const int64_t h = int64_t{1} << (grid - cube.level - 1);
+    std::vector<std::array<int, kMaxDim>> refined_edges;
+    for (int idx = 0; idx < n; ++idx) {
+      std::array<int, kMaxDim> rho{};
+      int free = 0, rest = idx;
+      Point p{};
+      for (int k = 0; k < d; ++k) {
+        rho[k] = rest % 3 - 1;
+        rest /= 3;
+        free += rho[k] == 0;
+        p[k] = static_cast<uint32_t>((2 * int64_t{cube.pos[k]} + 1) * h + rho[k] * h);
+      }
+      if (free == 1 && cache.Contains(PackPoint(d, p))) refined_edges.push_back(rho);
+    }
+    total += Factorial(d);
+    if (refined_edges.empty()) {
+      if (refine_every_cube_centre) total += Factorial(d);
+      continue;
+    }
+    for (int idx = 0; idx < n; ++idx) {
+      std::array<int, kMaxDim> rho{};
+      int k_dim = 0, rest = idx;
+      for (int k = 0; k < d; ++k) {
+        rho[k] = rest % 3 - 1;
+        rest /= 3;
+        k_dim += rho[k] == 0;
+      }
+      if (k_dim == 0) continue;
+      bool contains = false;
+      for (const auto& e : refined_edges) {
+        bool ok = true;
+        for (int k = 0; k < d && ok; ++k) {
+          // The edge lies in the face iff they agree where the face is fixed
+          // and the edge's free axis is free in the face.
+          if (rho[k] != 0 && rho[k] != e[k]) ok = false;
+          if (e[k] == 0 && rho[k] != 0) ok = false;
+        }
+        if (ok) { contains = true; break; }
+      }
+      if (contains) total += Factorial(d - k_dim) * Factorial(k_dim);
+    }
+  }
+  return total;
+}
+
+absl::Status CheckTriangulation(const SimplexMesh& mesh, size_t num_cubes) {
+  if (absl::Status st = CheckConforming(mesh); !st.ok()) return st;
+  if (absl::Status st = CheckVolume(mesh); !st.ok()) return st;
+  const int classes = CountShapeClasses(mesh);
+  if (classes > mesh.dim) {
+    return absl::FailedPreconditionError(absl::StrCat(
+        "the simplices fall into ", classes, " similarity classes, more than d = ",
+        mesh.dim));
+  }
+  const int64_t bound = Factorial(mesh.dim) << mesh.dim;
+  if (int64_t v = MaxValence(mesh); v > bound) {
+    return absl::FailedPreconditionError(absl::StrCat(
+        "a vertex has ", v, " incident simplices, above the bound 2^d d! = ", bound));
+  }
+  if (num_cubes > 0) return CheckTheorem51(mesh, num_cubes);
+  return absl::OkStatus();
+}
+
+}  // namespace diamesh

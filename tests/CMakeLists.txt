@@ -1,0 +1,10 @@
+include(GoogleTest)
+function(diamesh_test name)
+  add_executable(${name} ${name}.cc ${ARGN})
+  target_link_libraries(${name} PRIVATE diamesh_core GTest::gtest_main)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+diamesh_test(hypercube_test)
+diamesh_test(diamond_test)
+diamesh_test(triangulate_test)

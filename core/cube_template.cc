@@ -64,6 +64,15 @@ std::unique_ptr<CubeTemplate> BuildTemplate(int d) {
     t->faces_containing_edge.push_back(set);
   }
 
+  for (int k = 1; k <= d; ++k) {
+    LocalSet mask;
+    for (int f = 0; f < n; ++f) {
+      if (std::popcount(zeros_of(f)) == k) mask.set(f);
+    }
+    t->weight_masks.push_back(mask);
+    t->weights.push_back(Factorial(d - k) * Factorial(k));
+  }
+
   auto add_group = [&](int face, int parent, int cls,
                        const std::vector<SimplexPoints>& simplices) {
     CubeTemplate::Group g{face, parent, cls,

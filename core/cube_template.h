@@ -53,6 +53,11 @@ struct CubeTemplate {
   Group kuhn;                                    // the d! Kuhn simplices
   std::vector<Group> groups;                     // all other groups
   std::vector<uint8_t> points;                   // (d+1) per simplex
+  // Refining the face centred at a point of weight_masks[c] adds weights[c]
+  // simplices ((d-k)! k! for a k-face), so a cube with refined set R has
+  // d! + sum_c weights[c] |R & weight_masks[c]| simplices.
+  std::vector<LocalSet> weight_masks;
+  std::vector<int64_t> weights;
 };
 
 // The table for dimension d in [kMinDim, kMaxDim]; built on first use,

@@ -1,12 +1,48 @@
 #include "core/triangulate.h"
 
+#include <bit>
+
 #include "absl/container/flat_hash_map.h"
 #include "absl/strings/str_cat.h"
 #include "core/balance.h"
 #include "core/cube_template.h"
+#include "core/huge_page_vector.h"
 #include "core/vertex_cache.h"
 
 namespace diamesh {
+namespace {
+
+// Keys of a cube's local points: c + 2^s rho, mirrored on the axes where the
+// cube's position is odd. Packed keys add field-wise without carries (every
+// coordinate stays in [0, 2^grid]), so a local point's key is the centre's
+// key plus a signed sum of per-axis steps.
+struct CubeFrame {
+  uint64_t centre_key;
+  int64_t step[kMaxDim];  // +-(2^s << field offset), sign = mirror
+  uint8_t level;
+  uint64_t Key(const std::array<int8_t, kMaxDim>& rho, int d) const {
+    uint64_t key = centre_key;
+    for (int k = 0; k < d; ++k) key += static_cast<uint64_t>(rho[k] * step[k]);
+    return key;
+  }
+};
+
+CubeFrame FrameOf(int d, int grid, const Cube& cube) {
+  CubeFrame f;
+  const int s = grid - cube.level - 1;
+  const int bits = PointKeyBits(d);
+  Point centre{};
+  for (int k = 0; k < d; ++k) {
+    centre[k] = (2 * cube.pos[k] + 1) << s;
+    const int64_t step = int64_t{1} << (s + bits * k);
+    f.step[k] = (cube.pos[k] & 1u) ? -step : step;
+  }
+  f.centre_key = PackPoint(d, centre);
+  f.level = static_cast<uint8_t>(cube.level);
+  return f;
+}
+
+}  // namespace
 
 absl::StatusOr<SimplexMesh> Triangulate(const CubeMesh& mesh,
                                         const TriangulateOptions& options) {
@@ -21,49 +57,104 @@ absl::StatusOr<SimplexMesh> Triangulate(const CubeMesh& mesh,
   const int grid = MaxLevelOf(mesh) + 1;
   const CubeTemplate& tpl = CubeTemplateFor(d);
   const VertexCache cache = VertexCache::Build(mesh, grid);
+  const size_t n = mesh.cubes.size();
+  const int num_edges = static_cast<int>(tpl.edges.size());
+  const unsigned num_corners = 1u << d;
 
   SimplexMesh out;
   out.dim = d;
   out.grid = grid;
-  const size_t n = mesh.cubes.size();
-  out.simplices.reserve(n * Factorial(d) * (d + 1) * 2);
-  if (options.cell_data) {
-    out.level.reserve(n * Factorial(d) * 2);
-    out.diamond_class.reserve(n * Factorial(d) * 2);
-  }
-  // Vertices that are not cube corners: face centres (shared) and cube
-  // centres (unique to their cube).
+  // Vertices that are not cube corners: face centres (shared, hashed) and
+  // cube centres (unique to their cube, never hashed).
   std::vector<uint64_t> steiner_keys;
   absl::flat_hash_map<uint64_t, uint32_t> steiner;
+  steiner_keys.reserve(n);
+  steiner.reserve(n / 2);
   const uint32_t base = static_cast<uint32_t>(cache.size());
 
+  const int width = d + 1;
+  const int words = tpl.words;
+
+  // Hash lookups miss the cache: keys are computed and prefetched kAhead
+  // cubes before they are needed.
+  constexpr size_t kAhead = 8;
+  std::vector<int> corner_index(num_corners);
+  for (unsigned j = 0; j < num_corners; ++j) {
+    int idx = 0, mul = 1;
+    for (int k = 0; k < d; ++k) {
+      idx += (((j >> k) & 1u) ? 2 : 0) * mul;
+      mul *= 3;
+    }
+    corner_index[j] = idx;
+  }
+
+  // Pass 1: the refined faces of every cube, and its simplex count, so the
+  // output is allocated once and exactly.
+  std::vector<uint64_t> refined_words;
+  ReserveOnHugePages(refined_words, n * words);
+  refined_words.resize(n * words);
+  std::vector<size_t> first_simplex(n + 1, 0);
+  auto prefetch_edges = [&](size_t i) {
+    const CubeFrame f = FrameOf(d, grid, mesh.cubes[i]);
+    for (int e = 0; e < num_edges; ++e) cache.Prefetch(f.Key(tpl.rho[tpl.edges[e]], d));
+  };
+  for (size_t i = 0; i < std::min(n, kAhead); ++i) prefetch_edges(i);
+  for (size_t i = 0; i < n; ++i) {
+    if (i + kAhead < n) prefetch_edges(i + kAhead);
+    const CubeFrame f = FrameOf(d, grid, mesh.cubes[i]);
+    uint64_t* refined = &refined_words[i * words];
+    bool any = false;
+    for (int e = 0; e < num_edges; ++e) {
+      if (cache.Contains(f.Key(tpl.rho[tpl.edges[e]], d))) {
+        const LocalSet& add = tpl.faces_containing_edge[e];
+        for (int w = 0; w < words; ++w) refined[w] |= add.w[w];
+        any = true;
+      }
+    }
+    if (!any && options.refine_every_cube_centre) {
+      refined[tpl.centre >> 6] |= uint64_t{1} << (tpl.centre & 63);
+      any = true;
+    }
+    int64_t count = Factorial(d);
+    if (any) {
+      for (int w = 0; w < words; ++w) {
+        for (int c = 0; c < static_cast<int>(tpl.weight_masks.size()); ++c) {
+          count += std::popcount(refined[w] & tpl.weight_masks[c].w[w]) * tpl.weights[c];
+        }
+      }
+    }
+    first_simplex[i + 1] = first_simplex[i] + static_cast<size_t>(count);
+  }
+  const size_t total = first_simplex[n];
+  ReserveOnHugePages(out.simplices, total * width);
+  out.simplices.resize(total * width);
+  if (options.cell_data) {
+    ReserveOnHugePages(out.level, total);
+    ReserveOnHugePages(out.diamond_class, total);
+    out.level.resize(total);
+    out.diamond_class.resize(total);
+  }
+
+  // Pass 2: emit, resolving local points to global vertex indices.
   const int np = tpl.num_points;
-  std::vector<int64_t> local(np);
+  std::vector<uint32_t> local(np);
   std::vector<uint32_t> stamp(np, 0);
   uint32_t generation = 0;
-
-  for (const Cube& cube : mesh.cubes) {
-    ++generation;
-    const int s = grid - cube.level - 1;
-    const int64_t h = int64_t{1} << s;
-    int64_t centre[kMaxDim];
-    unsigned flip = 0;
-    for (int k = 0; k < d; ++k) {
-      centre[k] = (2 * int64_t{cube.pos[k]} + 1) * h;
-      flip |= (cube.pos[k] & 1u) << k;
+  auto prefetch_corners = [&](size_t i) {
+    const CubeFrame f = FrameOf(d, grid, mesh.cubes[i]);
+    for (unsigned j = 0; j < num_corners; ++j) {
+      cache.Prefetch(f.Key(tpl.rho[corner_index[j]], d));
     }
-    auto key_of = [&](int idx) {
-      Point p{};
-      for (int k = 0; k < d; ++k) {
-        const int r = ((flip >> k) & 1u) ? -tpl.rho[idx][k] : tpl.rho[idx][k];
-        p[k] = static_cast<uint32_t>(centre[k] + h * r);
-      }
-      return PackPoint(d, p);
-    };
+  };
+  for (size_t i = 0; i < std::min(n, kAhead); ++i) prefetch_corners(i);
+  for (size_t i = 0; i < n; ++i) {
+    if (i + kAhead < n) prefetch_corners(i + kAhead);
+    const CubeFrame frame = FrameOf(d, grid, mesh.cubes[i]);
+    ++generation;
     auto vertex_of = [&](int idx) -> uint32_t {
-      if (stamp[idx] == generation) return static_cast<uint32_t>(local[idx]);
+      if (stamp[idx] == generation) return local[idx];
       stamp[idx] = generation;
-      const uint64_t key = key_of(idx);
+      const uint64_t key = frame.Key(tpl.rho[idx], d);
       uint32_t id;
       if (idx == tpl.centre) {
         id = base + static_cast<uint32_t>(steiner_keys.size());
@@ -79,45 +170,33 @@ absl::StatusOr<SimplexMesh> Triangulate(const CubeMesh& mesh,
       local[idx] = id;
       return id;
     };
+    size_t cursor = first_simplex[i];
     auto emit = [&](const CubeTemplate::Group& g) {
-      const uint8_t* pts = &tpl.points[size_t{g.first} * (d + 1)];
-      for (uint32_t t = 0; t < g.count; ++t) {
-        for (int v = 0; v <= d; ++v) out.simplices.push_back(vertex_of(pts[v]));
-        pts += d + 1;
-      }
+      const uint8_t* pts = &tpl.points[size_t{g.first} * width];
+      uint32_t* dst = &out.simplices[cursor * width];
+      for (uint32_t t = 0; t < g.count * width; ++t) dst[t] = vertex_of(pts[t]);
       if (options.cell_data) {
-        out.level.insert(out.level.end(), g.count, static_cast<uint8_t>(cube.level));
-        out.diamond_class.insert(out.diamond_class.end(), g.count,
-                                 static_cast<uint8_t>(g.cls));
+        std::fill_n(&out.level[cursor], g.count, frame.level);
+        std::fill_n(&out.diamond_class[cursor], g.count, static_cast<uint8_t>(g.cls));
       }
+      cursor += g.count;
     };
-
-    LocalSet refined;
-    bool any = false;
-    for (size_t e = 0; e < tpl.edges.size(); ++e) {
-      if (cache.Contains(key_of(tpl.edges[e]))) {
-        const LocalSet& add = tpl.faces_containing_edge[e];
-        for (int w = 0; w < tpl.words; ++w) refined.w[w] |= add.w[w];
-        any = true;
-      }
-    }
-    if (!any && options.refine_every_cube_centre) {
-      refined.set(tpl.centre);
-      any = true;
-    }
-    if (!any) {
+    const uint64_t* rw = &refined_words[i * words];
+    auto refined = [&](int idx) { return (rw[idx >> 6] >> (idx & 63)) & 1u; };
+    if (first_simplex[i + 1] - first_simplex[i] == static_cast<size_t>(Factorial(d)) &&
+        !refined(tpl.centre)) {
       emit(tpl.kuhn);
-      continue;
-    }
-    for (const CubeTemplate::Group& g : tpl.groups) {
-      if (!refined.test(g.face) && refined.test(g.parent)) emit(g);
+    } else {
+      for (const CubeTemplate::Group& g : tpl.groups) {
+        if ((g.face == CubeTemplate::kNever || !refined(g.face)) && refined(g.parent)) emit(g);
+      }
     }
   }
 
   out.coords.resize((size_t{base} + steiner_keys.size()) * d);
   auto unpack = [&](size_t v, uint64_t key) {
-    const Point p = UnpackPoint(d, key);
-    for (int k = 0; k < d; ++k) out.coords[v * d + k] = p[k];
+    const Point pt = UnpackPoint(d, key);
+    for (int k = 0; k < d; ++k) out.coords[v * d + k] = pt[k];
   };
   for (size_t v = 0; v < base; ++v) unpack(v, cache.keys()[v]);
   for (size_t v = 0; v < steiner_keys.size(); ++v) unpack(base + v, steiner_keys[v]);

@@ -28,6 +28,8 @@ class VertexCache {
     return it == index_.end() ? -1 : static_cast<int64_t>(it->second);
   }
   bool Contains(uint64_t key) const { return index_.contains(key); }
+  // Starts loading the slot of key into the cache, for a lookup soon.
+  void Prefetch(uint64_t key) const { index_.prefetch(key); }
 
   // The corners in index order.
   const std::vector<uint64_t>& keys() const { return keys_; }

@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# Installs the Debian 12 packages diamesh needs that are missing.
+#   install-deps.sh          build and test dependencies
+#   install-deps.sh --bench  also the libraries the benchmarks compare with
+set -euo pipefail
+packages=(g++ cmake ninja-build pkg-config libabsl-dev libcli11-dev libfmt-dev
+          libgtest-dev libgmock-dev libbenchmark-dev zlib1g-dev)
+if [[ "${1:-}" == "--bench" ]]; then
+  packages+=(libp4est-dev libopenmpi-dev libcgal-dev valgrind)
+fi
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if ((${#missing[@]})); then
+  echo "installing: ${missing[*]}"
+  SUDO=""; [[ $(id -u) -ne 0 ]] && SUDO=sudo
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi

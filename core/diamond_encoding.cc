@@ -1,0 +1,374 @@
+#include "core/diamond_encoding.h"
+
+#include <algorithm>
+#include <array>
+#include <bit>
+#include <memory>
+#include <mutex>
+
+#include "absl/container/flat_hash_map.h"
+#include "absl/strings/str_cat.h"
+#include "core/huge_page_vector.h"
+
+namespace diamesh {
+
+int MaskBits(int d) { return std::max(d, (d - 1) << (d - 1)); }
+
+uint64_t CentreKey(int d, const Point& centre) {
+  return MortonEncode(d, PointKeyBits(d), centre);
+}
+
+Point CentreOfKey(int d, uint64_t key) {
+  return MortonDecode(d, PointKeyBits(d), key);
+}
+
+int64_t SimplicesPerMaskBit(int d, int cls) {
+  return cls == 0 ? Factorial(d - 1) : Factorial(d - cls) * Factorial(cls - 1);
+}
+
+namespace {
+
+// The mask bit of a simplex of the diamond centred at c, from its vertices
+// in the order of diamond.h.
+int MaskBitOfSimplex(int d, int cls, const Point& c, const SimplexPoints& s) {
+  if (cls == 0) {
+    for (int k = 0; k < d; ++k) {
+      if (s[1][k] != s[0][k]) return k;
+    }
+    return -1;
+  }
+  const Point& m1 = s[d - cls + 1];
+  const Point& sector = s[d];
+  int rank = 0, parent_rank = -1, side = 0;
+  unsigned signs = 0;
+  int sign_bit = 0;
+  // First find the parent's axis, then pack the other even axes' signs.
+  std::array<int, kMaxDim> even{};
+  int ne = 0;
+  for (int k = 0; k < d; ++k) {
+    if (s[0][k] == s[d - cls][k]) even[ne++] = k;  // not a spine axis
+  }
+  if (ne != cls) return -1;
+  for (rank = 0; rank < ne; ++rank) {
+    const int k = even[rank];
+    if (m1[k] != c[k]) {
+      if (parent_rank >= 0) return -1;
+      parent_rank = rank;
+      side = m1[k] > c[k];
+    }
+  }
+  if (parent_rank < 0) return -1;
+  for (int r = 0; r < ne; ++r) {
+    if (r == parent_rank) continue;
+    const int k = even[r];
+    if (sector[k] == c[k]) return -1;
+    if (sector[k] > c[k]) signs |= 1u << sign_bit;
+    ++sign_bit;
+  }
+  return ((2 * parent_rank + side) << (cls - 1)) | static_cast<int>(signs);
+}
+
+// Per dimension: the simplices of each mask bit for each set of odd axes,
+// as offsets rho in {-1,0,1}^d from the centre in units of 2^s, for a
+// diamond whose spine ends c + 2^s tau have tau = -1 on every odd axis.
+// Other diamonds mirror the odd axes where tau = +1.
+struct DecodeTable {
+  struct Group {
+    uint32_t first;  // first vertex in rho
+    uint32_t count;  // simplices
+  };
+  std::vector<std::vector<Group>> groups;        // [odd axes][bit]
+  std::vector<std::array<int8_t, kMaxDim>> rho;  // (d+1) per simplex
+  // Morton key byte p with value v, as a packed point contribution.
+  std::array<std::array<uint64_t, 256>, 8> morton_to_packed{};
+};
+
+std::unique_ptr<DecodeTable> BuildDecodeTable(int d) {
+  auto t = std::make_unique<DecodeTable>();
+  const int bits = PointKeyBits(d);
+  for (int p = 0; p < 8; ++p) {
+    for (int v = 0; v < 256; ++v) {
+      uint64_t packed = 0;
+      for (int b = 0; b < 8; ++b) {
+        if (!((v >> b) & 1)) continue;
+        const int g = 8 * p + b;
+        const int axis = g % d, bit = g / d;
+        if (g < d * bits) packed |= uint64_t{1} << (bit + bits * axis);
+      }
+      t->morton_to_packed[p][v] = packed;
+    }
+  }
+  t->groups.resize(size_t{1} << d);
+  for (unsigned odd = 1; odd < (1u << d); ++odd) {
+    // Canonical centre on the grid of level 3: odd axes 1, even axes 2, so
+    // s = 0, tau = -1, and every parent and sector is inside.
+    Point c{};
+    for (int k = 0; k < d; ++k) c[k] = ((odd >> k) & 1u) ? 1 : 2;
+    const Diamond dm = *Diamond::FromCentre(d, 3, c);
+    std::vector<std::vector<SimplexPoints>> by_bit(MaskBits(d));
+    dm.ForEachSimplex([&](int, const Point&, const SimplexPoints& s) {
+      by_bit[MaskBitOfSimplex(d, dm.cls(), c, s)].push_back(s);
+    });
+    auto& groups = t->groups[odd];
+    for (const auto& simplices : by_bit) {
+      DecodeTable::Group g{static_cast<uint32_t>(t->rho.size()),
+                           static_cast<uint32_t>(simplices.size())};
+      for (const SimplexPoints& s : simplices) {
+        for (int v = 0; v <= d; ++v) {
+          std::array<int8_t, kMaxDim> r{};
+          for (int k = 0; k < d; ++k) {
+            r[k] = static_cast<int8_t>(static_cast<int>(s[v][k]) - static_cast<int>(c[k]));
+          }
+          t->rho.push_back(r);
+        }
+      }
+      groups.push_back(g);
+    }
+  }
+  return t;
+}
+
+const DecodeTable& DecodeTableFor(int d) {
+  static std::once_flag once[kMaxDim + 1];
+  static std::unique_ptr<DecodeTable> table[kMaxDim + 1];
+  std::call_once(once[d], [d] { table[d] = BuildDecodeTable(d); });
+  return *table[d];
+}
+
+bool MaskTest(const uint8_t* mask, int bit) { return (mask[bit >> 3] >> (bit & 7)) & 1u; }
+
+// The geometry of a record's diamond, from its key alone.
+struct RecordFrame {
+  uint64_t centre;         // packed point
+  unsigned odd;            // odd axes
+  int cls;
+  int64_t off[kMaxDim][3];  // packed offset of rho_k = -1, 0, +1
+};
+
+RecordFrame FrameOfKey(int d, const DecodeTable& t, uint64_t key) {
+  RecordFrame f;
+  uint64_t packed = 0;
+  for (int p = 0; p < 8; ++p) packed += t.morton_to_packed[p][(key >> (8 * p)) & 0xff];
+  f.centre = packed;
+  const int bits = PointKeyBits(d);
+  const uint64_t field = (uint64_t{1} << bits) - 1;
+  uint32_t coord[kMaxDim];
+  uint32_t all = 0;
+  for (int k = 0; k < d; ++k) {
+    coord[k] = static_cast<uint32_t>((packed >> (bits * k)) & field);
+    all |= coord[k];
+  }
+  const int s = std::countr_zero(all | (uint32_t{1} << 31));
+  f.odd = 0;
+  for (int k = 0; k < d; ++k) {
+    const int64_t step = int64_t{1} << (s + bits * k);
+    const bool odd = (coord[k] >> s) & 1u;
+    const bool mirror = odd && ((coord[k] >> (s + 1)) & 1u);  // tau = +1
+    f.odd |= static_cast<unsigned>(odd) << k;
+    f.off[k][0] = mirror ? step : -step;
+    f.off[k][1] = 0;
+    f.off[k][2] = mirror ? -step : step;
+  }
+  f.cls = d - std::popcount(f.odd);
+  return f;
+}
+
+}  // namespace
+
+absl::StatusOr<DiamondRecords> EncodeSimplices(const SimplexMesh& mesh) {
+  const int d = mesh.dim;
+  if (mesh.diamond_class.size() != mesh.num_simplices()) {
+    return absl::InvalidArgumentError("the mesh has no diamond classes");
+  }
+  const int mask_bytes = MaskBytes(d);
+  struct Entry {
+    std::array<uint8_t, 20> mask{};
+    uint32_t count = 0;
+  };
+  absl::flat_hash_map<uint64_t, uint32_t> index;
+  std::vector<Entry> entries;
+  std::vector<uint64_t> keys;
+  for (size_t t = 0; t < mesh.num_simplices(); ++t) {
+    const int cls = mesh.diamond_class[t];
+    SimplexPoints s{};
+    for (int v = 0; v <= d; ++v) s[v] = mesh.vertex(mesh.simplex(t)[v]);
+    Point c{};
+    bool even_sum = true;
+    for (int k = 0; k < d; ++k) {
+      const uint32_t sum = s[0][k] + s[d - cls][k];
+      even_sum = even_sum && sum % 2 == 0;
+      c[k] = sum / 2;
+    }
+    const auto dm = Diamond::FromCentre(d, mesh.grid, c);
+    const int bit = even_sum && dm && dm->cls() == cls ? MaskBitOfSimplex(d, cls, c, s) : -1;
+    if (bit < 0) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "simplex ", t, " is not an RSB simplex of a class-", cls, " diamond"));
+    }
+    const uint64_t key = CentreKey(d, c);
+    auto [it, inserted] = index.try_emplace(key, static_cast<uint32_t>(entries.size()));
+    if (inserted) {
+      entries.emplace_back();
+      keys.push_back(key);
+    }
+    Entry& e = entries[it->second];
+    e.mask[bit >> 3] |= static_cast<uint8_t>(1u << (bit & 7));
+    ++e.count;
+  }
+  std::vector<uint32_t> order(keys.size());
+  for (uint32_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) { return keys[a] < keys[b]; });
+  DiamondRecords out;
+  out.dim = d;
+  out.grid = mesh.grid;
+  out.keys.reserve(keys.size());
+  out.masks.reserve(keys.size() * mask_bytes);
+  for (uint32_t i : order) {
+    const Entry& e = entries[i];
+    const int cls = Diamond::FromCentre(d, mesh.grid, CentreOfKey(d, keys[i]))->cls();
+    // Each simplex names one part, and a part has per_bit distinct
+    // simplices, so (without duplicates) the parts are whole iff the count
+    // is per_bit times the number of parts.
+    int parts = 0;
+    for (int b = 0; b < mask_bytes; ++b) parts += std::popcount(e.mask[b]);
+    const int64_t per_bit = SimplicesPerMaskBit(d, cls);
+    if (e.count != parts * per_bit) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "the diamond at key ", keys[i], " holds ", e.count, " simplices in ",
+          parts, " parts of ", per_bit, ": the mesh is not a union of "
+          "diamond parts"));
+    }
+    out.keys.push_back(keys[i]);
+    out.masks.insert(out.masks.end(), e.mask.begin(), e.mask.begin() + mask_bytes);
+  }
+  return out;
+}
+
+absl::Status ValidateRecords(const DiamondRecords& records) {
+  const int d = records.dim;
+  if (!IsSupportedDim(d)) {
+    return absl::InvalidArgumentError(absl::StrCat("dim ", d, " is not supported"));
+  }
+  if (records.grid < 1 || records.grid > MaxGridLevel(d)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("grid level ", records.grid, " is outside [1, ", MaxGridLevel(d), "]"));
+  }
+  const int mask_bytes = MaskBytes(d);
+  if (records.masks.size() != records.keys.size() * mask_bytes) {
+    return absl::InvalidArgumentError("mask array size does not match the record count");
+  }
+  for (size_t r = 0; r < records.size(); ++r) {
+    if (r > 0 && records.keys[r] <= records.keys[r - 1]) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("record ", r, ": keys are not strictly increasing"));
+    }
+    const auto dm = Diamond::FromCentre(d, records.grid, CentreOfKey(d, records.keys[r]));
+    if (!dm || CentreKey(d, dm->centre()) != records.keys[r]) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "record ", r, ": key ", records.keys[r], " is not a diamond centre of the grid"));
+    }
+    // The bits a diamond of this class can have inside the domain.
+    std::vector<bool> allowed(MaskBits(d), false);
+    dm->ForEachSimplex([&](int, const Point&, const SimplexPoints& s) {
+      allowed[MaskBitOfSimplex(d, dm->cls(), dm->centre(), s)] = true;
+    });
+    bool any = false;
+    for (int b = 0; b < mask_bytes * 8; ++b) {
+      if (!MaskTest(records.mask(r), b)) continue;
+      if (b >= MaskBits(d) || !allowed[b]) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            "record ", r, ": mask bit ", b, " names no part of a class-", dm->cls(),
+            " diamond inside the domain"));
+      }
+      any = true;
+    }
+    if (!any) {
+      return absl::InvalidArgumentError(absl::StrCat("record ", r, ": empty mask"));
+    }
+  }
+  return absl::OkStatus();
+}
+
+int64_t CountSimplices(const DiamondRecords& records, size_t begin, size_t end) {
+  const int d = records.dim;
+  const int mask_bytes = MaskBytes(d);
+  const DecodeTable& t = DecodeTableFor(d);
+  int64_t total = 0;
+  for (size_t r = begin; r < end; ++r) {
+    const RecordFrame f = FrameOfKey(d, t, records.keys[r]);
+    int ones = 0;
+    for (int b = 0; b < mask_bytes; ++b) ones += std::popcount(records.masks[r * mask_bytes + b]);
+    total += ones * SimplicesPerMaskBit(d, f.cls);
+  }
+  return total;
+}
+
+void DecodeRecords(const DiamondRecords& records, size_t begin, size_t end,
+                   std::vector<uint64_t>& expanded, std::vector<uint8_t>* classes) {
+  const int d = records.dim;
+  const int width = d + 1;
+  const int mask_bytes = MaskBytes(d);
+  const DecodeTable& t = DecodeTableFor(d);
+  const size_t total = static_cast<size_t>(CountSimplices(records, begin, end));
+  size_t at = expanded.size();
+  ReserveOnHugePages(expanded, at + total * width);
+  expanded.resize(at + total * width);
+  if (classes) classes->reserve(classes->size() + total);
+  uint64_t* out = expanded.data() + at;
+  for (size_t r = begin; r < end; ++r) {
+    const RecordFrame f = FrameOfKey(d, t, records.keys[r]);
+    const auto& groups = t.groups[f.odd];
+    const uint8_t* mask = &records.masks[r * mask_bytes];
+    for (int byte = 0; byte < mask_bytes; ++byte) {
+      for (unsigned m = mask[byte]; m != 0; m &= m - 1) {
+        const DecodeTable::Group& g = groups[byte * 8 + std::countr_zero(m)];
+        const std::array<int8_t, kMaxDim>* rho = &t.rho[g.first];
+        for (uint32_t n = 0; n < g.count * width; ++n, ++rho) {
+          uint64_t key = f.centre;
+          for (int k = 0; k < d; ++k) key += static_cast<uint64_t>(f.off[k][(*rho)[k] + 1]);
+          *out++ = key;
+        }
+        if (classes) classes->insert(classes->end(), g.count, static_cast<uint8_t>(f.cls));
+      }
+    }
+  }
+}
+
+std::pair<size_t, size_t> KeyRange(const DiamondRecords& records, uint64_t lo, uint64_t hi) {
+  const auto b = std::lower_bound(records.keys.begin(), records.keys.end(), lo);
+  const auto e = std::lower_bound(b, records.keys.end(), hi);
+  return {static_cast<size_t>(b - records.keys.begin()),
+          static_cast<size_t>(e - records.keys.begin())};
+}
+
+SimplexMesh IndexExpanded(int d, int grid, const std::vector<uint64_t>& expanded,
+                          const std::vector<uint8_t>* classes) {
+  SimplexMesh mesh;
+  mesh.dim = d;
+  mesh.grid = grid;
+  absl::flat_hash_map<uint64_t, uint32_t> index;
+  index.reserve(expanded.size() / (d + 1));
+  std::vector<uint64_t> vertices;
+  mesh.simplices.resize(expanded.size());
+  for (size_t i = 0; i < expanded.size(); ++i) {
+    auto [it, inserted] = index.try_emplace(expanded[i], static_cast<uint32_t>(vertices.size()));
+    if (inserted) vertices.push_back(expanded[i]);
+    mesh.simplices[i] = it->second;
+  }
+  mesh.coords.resize(vertices.size() * d);
+  for (size_t v = 0; v < vertices.size(); ++v) {
+    const Point p = UnpackPoint(d, vertices[v]);
+    for (int k = 0; k < d; ++k) mesh.coords[v * d + k] = p[k];
+  }
+  if (classes) mesh.diamond_class = *classes;
+  return mesh;
+}
+
+SimplexMesh DecodeToMesh(const DiamondRecords& records) {
+  std::vector<uint64_t> expanded;
+  std::vector<uint8_t> classes;
+  DecodeRecords(records, 0, records.size(), expanded, &classes);
+  return IndexExpanded(records.dim, records.grid, expanded, &classes);
+}
+
+}  // namespace diamesh

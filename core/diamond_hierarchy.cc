@@ -1,0 +1,273 @@
+#include "core/diamond_hierarchy.h"
+
+#include <algorithm>
+
+#include "absl/container/flat_hash_map.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
+
+namespace diamesh {
+namespace {
+
+std::string PointToString(int d, const Point& p) {
+  return absl::StrCat("(", absl::StrJoin(p.begin(), p.begin() + d, " "), ")");
+}
+
+void SetBit(uint8_t* mask, int bit) { mask[bit >> 3] |= static_cast<uint8_t>(1u << (bit & 7)); }
+
+// Sets the mask bits of every part of child made by parent (all sectors
+// inside the domain). Returns false if parent is not a parent of child.
+bool SetPartsOfParent(const Diamond& child, const Point& parent, uint8_t* mask) {
+  const int d = child.dim();
+  const std::vector<Point> parents = child.Parents();
+  if (std::find(parents.begin(), parents.end(), parent) == parents.end()) return false;
+  const Point& c = child.centre();
+  if (child.cls() == 0) {
+    for (int k = 0; k < d; ++k) {
+      if (parents[k] == parent) SetBit(mask, k);
+    }
+    return true;
+  }
+  const int i = child.cls();
+  const int64_t h = int64_t{1} << child.scale();
+  const int64_t top = int64_t{1} << child.grid();
+  int even[kMaxDim];
+  int ne = 0;
+  for (int k = 0; k < d; ++k) {
+    if (!((child.odd_axes() >> k) & 1u)) even[ne++] = k;
+  }
+  int r = 0;
+  while (parent[even[r]] == c[even[r]]) ++r;
+  const int side = parent[even[r]] > c[even[r]];
+  for (unsigned signs = 0; signs < (1u << (i - 1)); ++signs) {
+    bool inside = true;
+    int bit = 0;
+    for (int e = 0; e < ne; ++e) {
+      if (e == r) continue;
+      const int64_t v = int64_t{c[even[e]]} + (((signs >> bit) & 1u) ? h : -h);
+      inside = inside && v >= 0 && v <= top;
+      ++bit;
+    }
+    if (inside) SetBit(mask, ((2 * r + side) << (i - 1)) | static_cast<int>(signs));
+  }
+  return true;
+}
+
+}  // namespace
+
+absl::StatusOr<DiamondHierarchy> DiamondHierarchy::Create(int d, int grid) {
+  if (!IsSupportedDim(d)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "dim ", d, " is outside the supported range [", kMinDim, ", ", kMaxDim, "]"));
+  }
+  if (grid < 1 || grid > MaxGridLevel(d)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "level ", grid, " is outside [1, ", MaxGridLevel(d), "] for dim ", d));
+  }
+  DiamondHierarchy h;
+  h.d_ = d;
+  h.grid_ = grid;
+  return h;
+}
+
+Point DiamondHierarchy::Root() const {
+  Point c{};
+  for (int k = 0; k < d_; ++k) c[k] = uint32_t{1} << (grid_ - 1);
+  return c;
+}
+
+absl::StatusOr<std::vector<Point>> DiamondHierarchy::Refine(const Point& c) {
+  const auto dm = Diamond::FromCentre(d_, grid_, c);
+  if (!dm) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "point ", PointToString(d_, c), " is not the centre of a diamond of the grid"));
+  }
+  if (dm->cls() == d_ - 1 && dm->scale() == 0) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "diamond ", PointToString(d_, c), " is at the finest scale and cannot be refined"));
+  }
+  std::vector<Point> done;
+  // Depth-first: refine each unrefined parent (recursively) before c.
+  std::vector<std::pair<Point, bool>> stack{{c, false}};
+  while (!stack.empty()) {
+    auto [p, expanded] = stack.back();
+    stack.pop_back();
+    const uint64_t key = PackPoint(d_, p);
+    if (refined_.contains(key)) continue;
+    if (expanded) {
+      refined_.insert(key);
+      done.push_back(p);
+      continue;
+    }
+    stack.push_back({p, true});
+    for (const Point& q : Diamond::FromCentre(d_, grid_, p)->Parents()) {
+      if (!refined_.contains(PackPoint(d_, q))) stack.push_back({q, false});
+    }
+  }
+  return done;
+}
+
+absl::Status DiamondHierarchy::Coarsen(const Point& c) {
+  const auto dm = Diamond::FromCentre(d_, grid_, c);
+  if (!dm || !refined_.contains(PackPoint(d_, c))) {
+    return absl::FailedPreconditionError(
+        absl::StrCat("diamond ", PointToString(d_, c), " is not refined"));
+  }
+  for (const Point& child : dm->Children()) {
+    if (refined_.contains(PackPoint(d_, child))) {
+      return absl::FailedPreconditionError(absl::StrCat(
+          "diamond ", PointToString(d_, c), " has a refined child ",
+          PointToString(d_, child), "; coarsen it first"));
+    }
+  }
+  refined_.erase(PackPoint(d_, c));
+  return absl::OkStatus();
+}
+
+std::vector<Point> DiamondHierarchy::RefinedCentres() const {
+  std::vector<Point> out;
+  out.reserve(refined_.size());
+  for (uint64_t key : refined_) out.push_back(UnpackPoint(d_, key));
+  return out;
+}
+
+DiamondRecords DiamondHierarchy::Encode() const {
+  const int mask_bytes = MaskBytes(d_);
+  absl::flat_hash_map<uint64_t, std::array<uint8_t, 20>> masks;
+  const Point root = Root();
+  if (!IsRefined(root)) {
+    auto& m = masks[CentreKey(d_, root)];
+    for (int k = 0; k < d_; ++k) SetBit(m.data(), k);
+  }
+  for (uint64_t key : refined_) {
+    const Point p = UnpackPoint(d_, key);
+    for (const Point& child : Diamond::FromCentre(d_, grid_, p)->Children()) {
+      if (refined_.contains(PackPoint(d_, child))) continue;
+      SetPartsOfParent(*Diamond::FromCentre(d_, grid_, child), p,
+                       masks[CentreKey(d_, child)].data());
+    }
+  }
+  DiamondRecords out;
+  out.dim = d_;
+  out.grid = grid_;
+  out.keys.reserve(masks.size());
+  for (const auto& [k, m] : masks) out.keys.push_back(k);
+  std::sort(out.keys.begin(), out.keys.end());
+  out.masks.reserve(out.keys.size() * mask_bytes);
+  for (uint64_t k : out.keys) {
+    const auto& m = masks[k];
+    out.masks.insert(out.masks.end(), m.begin(), m.begin() + mask_bytes);
+  }
+  return out;
+}
+
+absl::StatusOr<DiamondHierarchy> DiamondHierarchy::FromRecords(const DiamondRecords& records) {
+  if (absl::Status st = ValidateRecords(records); !st.ok()) return st;
+  absl::StatusOr<DiamondHierarchy> h = Create(records.dim, records.grid);
+  if (!h.ok()) return h.status();
+  const int d = records.dim;
+  // The parent of each present part is refined.
+  for (size_t r = 0; r < records.size(); ++r) {
+    const Diamond dm = *Diamond::FromCentre(d, records.grid, CentreOfKey(d, records.keys[r]));
+    const std::vector<Point> parents = dm.Parents();
+    const uint8_t* mask = records.mask(r);
+    auto has = [&](int bit) { return (mask[bit >> 3] >> (bit & 7)) & 1u; };
+    if (dm.cls() == 0) {
+      if (parents.empty()) continue;  // the root: its parts have no parent
+      for (int k = 0; k < d; ++k) {
+        if (has(k)) {
+          if (absl::StatusOr<std::vector<Point>> st = h->Refine(parents[k]); !st.ok()) {
+            return st.status();
+          }
+        }
+      }
+      continue;
+    }
+    const int i = dm.cls();
+    int even[kMaxDim];
+    int ne = 0;
+    for (int k = 0; k < d; ++k) {
+      if (!((dm.odd_axes() >> k) & 1u)) even[ne++] = k;
+    }
+    const int64_t s = int64_t{1} << dm.scale();
+    for (int bit = 0; bit < (i << i); ++bit) {
+      if (!has(bit)) continue;
+      const int pair = bit >> (i - 1);
+      Point p = dm.centre();
+      p[even[pair / 2]] = static_cast<uint32_t>(p[even[pair / 2]] + ((pair & 1) ? s : -s));
+      if (absl::StatusOr<std::vector<Point>> st = h->Refine(p); !st.ok()) return st.status();
+    }
+  }
+  const DiamondRecords again = h->Encode();
+  if (again.keys != records.keys || again.masks != records.masks) {
+    return absl::InvalidArgumentError(
+        "the records are not a diamond mesh: they are not the mesh of the "
+        "hierarchy their refined parents define (a bisection triangulation "
+        "of cubes refines diamonds inside single cubes)");
+  }
+  return h;
+}
+
+Point DiamondHierarchy::LocateLeaf(const std::array<double, kMaxDim>& x) const {
+  const int d = d_;
+  const double scale = static_cast<double>(uint64_t{1} << grid_);
+  double px[kMaxDim];
+  for (int k = 0; k < d; ++k) px[k] = std::clamp(x[k], 0.0, 1.0) * scale;
+  // Barycentric test with a small tolerance: x is inside or on s.
+  auto contains = [&](const SimplexPoints& s) {
+    double a[kMaxDim][kMaxDim + 1];
+    for (int r = 0; r < d; ++r) {
+      for (int c = 0; c < d; ++c) a[r][c] = static_cast<double>(s[c + 1][r]) - s[0][r];
+      a[r][d] = px[r] - s[0][r];
+    }
+    for (int k = 0; k < d; ++k) {
+      int piv = k;
+      for (int r = k + 1; r < d; ++r) {
+        if (std::abs(a[r][k]) > std::abs(a[piv][k])) piv = r;
+      }
+      for (int c = 0; c <= d; ++c) std::swap(a[k][c], a[piv][c]);
+      for (int r = 0; r < d; ++r) {
+        if (r == k) continue;
+        const double f = a[r][k] / a[k][k];
+        for (int c = k; c <= d; ++c) a[r][c] -= f * a[k][c];
+      }
+    }
+    double sum = 0;
+    const double eps = 1e-9;
+    for (int k = 0; k < d; ++k) {
+      const double lambda = a[k][d] / a[k][k];
+      if (lambda < -eps) return false;
+      sum += lambda;
+    }
+    return sum <= 1 + eps;
+  };
+  const Diamond root = *Diamond::FromCentre(d, grid_, Root());
+  SimplexPoints s{};
+  bool found = false;
+  root.ForEachSimplex([&](int, const Point&, const SimplexPoints& t) {
+    if (!found && contains(t)) {
+      s = t;
+      found = true;
+    }
+  });
+  if (!found) return Root();
+  int cls = 0;
+  for (;;) {
+    const int k = d - cls;  // spine is (s[0], s[k])
+    Point c{};
+    for (int j = 0; j < d; ++j) c[j] = (s[0][j] + s[k][j]) / 2;
+    if (!IsRefined(c)) return c;
+    // Bisect at c: (s_0..s_{k-1}, c, m...) and (s_1..s_k, c, m...).
+    SimplexPoints a{}, b{};
+    for (int v = 0; v < k; ++v) {
+      a[v] = s[v];
+      b[v] = s[v + 1];
+    }
+    a[k] = b[k] = c;
+    for (int v = k + 1; v <= d; ++v) a[v] = b[v] = s[v];
+    s = contains(a) ? a : b;
+    cls = (cls + 1) % d;
+  }
+}
+
+}  // namespace diamesh

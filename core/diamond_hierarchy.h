@@ -1,0 +1,67 @@
+// A hierarchy of diamonds over the grid of (2^N + 1)^d vertices, and the
+// diamond meshes Sigma_d it extracts (Section 4.2 of Weiss & De Floriani).
+//
+// The state is the set of refined diamonds, kept closed under the
+// dependency relation: every refined diamond has all its parents refined.
+// The mesh is then conforming: its simplices are, for every refined diamond
+// p and every child c of p that is not refined, the simplices of c made by
+// p (and the root's d! Kuhn simplices while the root is not refined).
+#ifndef DIAMESH_CORE_DIAMOND_HIERARCHY_H_
+#define DIAMESH_CORE_DIAMOND_HIERARCHY_H_
+
+#include <array>
+#include <vector>
+
+#include "absl/container/flat_hash_set.h"
+#include "absl/status/statusor.h"
+#include "core/diamond.h"
+#include "core/diamond_encoding.h"
+
+namespace diamesh {
+
+class DiamondHierarchy {
+ public:
+  // [in] d in [kMinDim, kMaxDim], grid = N in [1, MaxGridLevel(d)].
+  static absl::StatusOr<DiamondHierarchy> Create(int d, int grid);
+  // The hierarchy whose mesh the records encode: the refined set is the
+  // upward closure of the parents of the present parts. INVALID_ARGUMENT if
+  // the records are not exactly that mesh (e.g. a Sigma_h triangulation).
+  static absl::StatusOr<DiamondHierarchy> FromRecords(const DiamondRecords& records);
+
+  int dim() const { return d_; }
+  int grid() const { return grid_; }
+  Point Root() const;
+  size_t num_refined() const { return refined_.size(); }
+  bool IsRefined(const Point& c) const { return refined_.contains(PackPoint(d_, c)); }
+
+  // Bisection depth: the root is 0 and each refinement adds one.
+  static int Depth(const Diamond& dm) {
+    return (dm.grid() - 1 - dm.scale()) * dm.dim() + dm.cls();
+  }
+
+  // Refines the diamond centred at c after its unrefined ancestors.
+  // [out] the diamonds refined by this call, ancestors first (empty if c was
+  // already refined). INVALID_ARGUMENT if c is no diamond centre, or is at
+  // the finest scale (class d-1, scale 0: no children).
+  absl::StatusOr<std::vector<Point>> Refine(const Point& c);
+  // Undoes the refinement of c. FAILED_PRECONDITION if c is not refined or
+  // one of its children is.
+  absl::Status Coarsen(const Point& c);
+
+  // The unrefined diamond whose simplices hold the point x in [0,1]^d (ties
+  // on shared faces go to the first simplex found).
+  Point LocateLeaf(const std::array<double, kMaxDim>& x) const;
+
+  // The current mesh Sigma_d as records (sorted, valid).
+  DiamondRecords Encode() const;
+  // The refined diamonds' centres, in no particular order.
+  std::vector<Point> RefinedCentres() const;
+
+ private:
+  int d_ = 0, grid_ = 0;
+  absl::flat_hash_set<uint64_t> refined_;  // packed centres
+};
+
+}  // namespace diamesh
+
+#endif  // DIAMESH_CORE_DIAMOND_HIERARCHY_H_

@@ -1,0 +1,110 @@
+#include "core/diamond_encoding.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <random>
+
+#include "core/balance.h"
+#include "core/cube_mesh_generators.h"
+#include "core/triangulate.h"
+#include "core/validate.h"
+
+namespace diamesh {
+namespace {
+
+// A simplex as the sorted tuple of its vertices' packed keys.
+using SimplexKey = std::array<uint64_t, kMaxDim + 1>;
+
+std::vector<SimplexKey> SimplexSet(const SimplexMesh& m) {
+  std::vector<SimplexKey> out;
+  for (size_t t = 0; t < m.num_simplices(); ++t) {
+    SimplexKey k{};
+    for (int v = 0; v <= m.dim; ++v) k[v] = PackPoint(m.dim, m.vertex(m.simplex(t)[v]));
+    std::sort(k.begin(), k.begin() + m.dim + 1);
+    out.push_back(k);
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+std::vector<SimplexKey> SimplexSet(int d, const std::vector<uint64_t>& expanded) {
+  std::vector<SimplexKey> out;
+  for (size_t i = 0; i < expanded.size(); i += d + 1) {
+    SimplexKey k{};
+    std::copy(expanded.begin() + i, expanded.begin() + i + d + 1, k.begin());
+    std::sort(k.begin(), k.begin() + d + 1);
+    out.push_back(k);
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+SimplexMesh TriangulateRandom(int d, int level, uint64_t seed) {
+  CubeMesh cubes = Balance(*GenerateCubeMesh(d, GeneratorKind::kRandom, level, seed),
+                           Connectivity::kEdge);
+  return *Triangulate(cubes);
+}
+
+class EncodingDims : public ::testing::TestWithParam<int> {};
+
+TEST_P(EncodingDims, TriangulationRoundTripIsExact) {
+  const int d = GetParam();
+  for (uint64_t seed = 1; seed <= 3; ++seed) {
+    const SimplexMesh mesh = TriangulateRandom(d, d <= 3 ? 5 : (d == 4 ? 3 : 2), seed);
+    absl::StatusOr<DiamondRecords> records = EncodeSimplices(mesh);
+    ASSERT_TRUE(records.ok()) << records.status();
+    ASSERT_TRUE(ValidateRecords(*records).ok()) << ValidateRecords(*records);
+    EXPECT_EQ(static_cast<int64_t>(records->size()), CountDiamonds(mesh));
+    std::vector<uint64_t> expanded;
+    DecodeRecords(*records, 0, records->size(), expanded);
+    EXPECT_EQ(SimplexSet(d, expanded), SimplexSet(mesh));
+    const SimplexMesh decoded = DecodeToMesh(*records);
+    EXPECT_TRUE(CheckConforming(decoded).ok());
+    EXPECT_TRUE(CheckVolume(decoded).ok());
+    EXPECT_EQ(decoded.num_vertices(), mesh.num_vertices());
+  }
+}
+
+TEST_P(EncodingDims, KeyRangeDecodesExactlyThoseDiamonds) {
+  const int d = GetParam();
+  const SimplexMesh mesh = TriangulateRandom(d, d <= 3 ? 5 : (d == 4 ? 3 : 2), 7);
+  const DiamondRecords records = *EncodeSimplices(mesh);
+  std::mt19937_64 rng(42);
+  for (int trial = 0; trial < 20; ++trial) {
+    uint64_t a = records.keys[rng() % records.size()];
+    uint64_t b = records.keys[rng() % records.size()];
+    if (a > b) std::swap(a, b);
+    const auto [lo, hi] = KeyRange(records, a, b);
+    std::vector<uint64_t> part;
+    DecodeRecords(records, lo, hi, part);
+    // Reference: decode each record of the range alone and concatenate.
+    std::vector<uint64_t> reference;
+    for (size_t r = 0; r < records.size(); ++r) {
+      if (records.keys[r] >= a && records.keys[r] < b) DecodeRecords(records, r, r + 1, reference);
+    }
+    EXPECT_EQ(SimplexSet(d, part), SimplexSet(d, reference));
+    EXPECT_EQ(static_cast<int64_t>(part.size() / (d + 1)), CountSimplices(records, lo, hi));
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(D, EncodingDims, ::testing::Values(2, 3, 4, 5));
+
+TEST(Encoding, MaskSizes) {
+  EXPECT_EQ(MaskBits(2), 2);
+  EXPECT_EQ(MaskBits(3), 8);
+  EXPECT_EQ(MaskBits(4), 24);
+  EXPECT_EQ(MaskBits(5), 64);
+  EXPECT_EQ(MaskBits(6), 160);
+}
+
+TEST(Encoding, RejectsPartialDiamondParts) {
+  SimplexMesh mesh = TriangulateRandom(3, 4, 1);
+  // Drop one simplex: its part is no longer whole.
+  mesh.simplices.resize(mesh.simplices.size() - 4);
+  mesh.diamond_class.pop_back();
+  EXPECT_FALSE(EncodeSimplices(mesh).ok());
+}
+
+}  // namespace
+}  // namespace diamesh

@@ -303,35 +303,77 @@ int64_t CountSimplices(const DiamondRecords& records, size_t begin, size_t end) 
   return total;
 }
 
-void DecodeRecords(const DiamondRecords& records, size_t begin, size_t end,
-                   std::vector<uint64_t>& expanded, std::vector<uint8_t>* classes) {
-  const int d = records.dim;
-  const int width = d + 1;
-  const int mask_bytes = MaskBytes(d);
-  const DecodeTable& t = DecodeTableFor(d);
-  const size_t total = static_cast<size_t>(CountSimplices(records, begin, end));
-  size_t at = expanded.size();
-  ReserveOnHugePages(expanded, at + total * width);
-  expanded.resize(at + total * width);
-  if (classes) classes->reserve(classes->size() + total);
-  uint64_t* out = expanded.data() + at;
-  for (size_t r = begin; r < end; ++r) {
-    const RecordFrame f = FrameOfKey(d, t, records.keys[r]);
+int MaxSimplicesPerRecord(int d) {
+  int64_t m = 0;
+  for (int i = 0; i < d; ++i) m = std::max(m, Diamond::SimplexCount(d, i));
+  return static_cast<int>(m);
+}
+
+namespace {
+
+// The decoding loop with the dimension fixed at compile time, so the key
+// sums unroll.
+template <int D>
+size_t DecodeChunkD(const DiamondRecords& records, size_t& next, size_t end,
+                    uint64_t* out, size_t capacity, uint8_t* classes) {
+  constexpr int kWidth = D + 1;
+  const int mask_bytes = MaskBytes(D);
+  const DecodeTable& t = DecodeTableFor(D);
+  int64_t per_bit[D];
+  for (int i = 0; i < D; ++i) per_bit[i] = SimplicesPerMaskBit(D, i);
+  size_t written = 0;
+  size_t r = next;
+  for (; r < end; ++r) {
+    const RecordFrame f = FrameOfKey(D, t, records.keys[r]);
     const auto& groups = t.groups[f.odd];
     const uint8_t* mask = &records.masks[r * mask_bytes];
+    int ones = 0;
+    for (int byte = 0; byte < mask_bytes; ++byte) ones += std::popcount(mask[byte]);
+    if (written + ones * per_bit[f.cls] > capacity) break;
     for (int byte = 0; byte < mask_bytes; ++byte) {
       for (unsigned m = mask[byte]; m != 0; m &= m - 1) {
         const DecodeTable::Group& g = groups[byte * 8 + std::countr_zero(m)];
         const std::array<int8_t, kMaxDim>* rho = &t.rho[g.first];
-        for (uint32_t n = 0; n < g.count * width; ++n, ++rho) {
+        uint64_t* dst = out + written * kWidth;
+        for (uint32_t n = 0; n < g.count * kWidth; ++n, ++rho) {
           uint64_t key = f.centre;
-          for (int k = 0; k < d; ++k) key += static_cast<uint64_t>(f.off[k][(*rho)[k] + 1]);
-          *out++ = key;
+          for (int k = 0; k < D; ++k) key += static_cast<uint64_t>(f.off[k][(*rho)[k] + 1]);
+          dst[n] = key;
         }
-        if (classes) classes->insert(classes->end(), g.count, static_cast<uint8_t>(f.cls));
+        if (classes) std::fill_n(classes + written, g.count, static_cast<uint8_t>(f.cls));
+        written += g.count;
       }
     }
   }
+  next = r;
+  return written;
+}
+
+}  // namespace
+
+size_t DecodeChunk(const DiamondRecords& records, size_t& next, size_t end, uint64_t* out,
+                   size_t capacity, uint8_t* classes) {
+  switch (records.dim) {
+    case 2: return DecodeChunkD<2>(records, next, end, out, capacity, classes);
+    case 3: return DecodeChunkD<3>(records, next, end, out, capacity, classes);
+    case 4: return DecodeChunkD<4>(records, next, end, out, capacity, classes);
+    case 5: return DecodeChunkD<5>(records, next, end, out, capacity, classes);
+    case 6: return DecodeChunkD<6>(records, next, end, out, capacity, classes);
+  }
+  return 0;
+}
+
+void DecodeRecords(const DiamondRecords& records, size_t begin, size_t end,
+                   std::vector<uint64_t>& expanded, std::vector<uint8_t>* classes) {
+  const int width = records.dim + 1;
+  const size_t total = static_cast<size_t>(CountSimplices(records, begin, end));
+  const size_t at = expanded.size() / width;
+  ReserveOnHugePages(expanded, (at + total) * width);
+  expanded.resize((at + total) * width);
+  if (classes) classes->resize(at + total);
+  size_t next = begin;
+  DecodeChunk(records, next, end, expanded.data() + at * width, total,
+              classes ? classes->data() + at : nullptr);
 }
 
 std::pair<size_t, size_t> KeyRange(const DiamondRecords& records, uint64_t lo, uint64_t hi) {

@@ -81,6 +81,17 @@ void DecodeRecords(const DiamondRecords& records, size_t begin, size_t end,
                    std::vector<uint64_t>& expanded,
                    std::vector<uint8_t>* classes = nullptr);
 
+// The most simplices one record decodes to.
+int MaxSimplicesPerRecord(int d);
+
+// Streaming decode: decodes whole records from next (advanced past them)
+// while their simplices fit in capacity, writing d+1 packed points per
+// simplex to out (and the class to classes, if not null). Returns the
+// simplices written; at least one record is decoded when capacity >=
+// MaxSimplicesPerRecord(d). [in] records valid, next <= end <= size().
+size_t DecodeChunk(const DiamondRecords& records, size_t& next, size_t end, uint64_t* out,
+                   size_t capacity, uint8_t* classes = nullptr);
+
 // The records whose keys fall in [lo, hi): an index range.
 std::pair<size_t, size_t> KeyRange(const DiamondRecords& records, uint64_t lo,
                                    uint64_t hi);

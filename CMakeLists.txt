@@ -22,6 +22,7 @@ find_package(absl CONFIG REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(fmt CONFIG REQUIRED)
 find_package(GTest CONFIG REQUIRED)
+find_package(ZLIB REQUIRED)
 
 add_subdirectory(core)
 add_subdirectory(client)

@@ -1,1 +1,62 @@
+# Benchmarks. p4est (with MPI) and CGAL are optional comparisons, linked only
+# into the benchmark executables: when one is missing the rest still builds
+# and the benchmark prints that the comparison is skipped.
 
+# --- p4est (p8est_balance), for balance_bench --------------------------------
+# The project enables only CXX; the C++ bindings of MPI are not needed.
+set(MPI_CXX_SKIP_MPICXX ON)
+find_package(MPI COMPONENTS CXX QUIET)
+find_path(DIAMESH_P4EST_INCLUDE_DIR p8est.h)
+find_library(DIAMESH_P4EST_LIBRARY p4est)
+find_library(DIAMESH_SC_LIBRARY sc)
+if(MPI_CXX_FOUND AND DIAMESH_P4EST_INCLUDE_DIR AND DIAMESH_P4EST_LIBRARY
+   AND DIAMESH_SC_LIBRARY)
+  set(DIAMESH_HAVE_P4EST ON)
+  message(STATUS "bench: p4est found (${DIAMESH_P4EST_LIBRARY}): balance_bench compares with p8est_balance")
+else()
+  set(DIAMESH_HAVE_P4EST OFF)
+  message(WARNING "bench: p4est or MPI not found: the p4est comparison in balance_bench is SKIPPED")
+endif()
+
+# --- CGAL (Delaunay_triangulation_3), for triangulate_bench -------------------
+find_package(CGAL CONFIG QUIET)
+if(CGAL_FOUND AND TARGET CGAL::CGAL)
+  set(DIAMESH_HAVE_CGAL ON)
+  message(STATUS "bench: CGAL ${CGAL_VERSION} found: triangulate_bench compares with Delaunay_triangulation_3")
+else()
+  set(DIAMESH_HAVE_CGAL OFF)
+  message(WARNING "bench: CGAL not found: the CGAL comparison in triangulate_bench is SKIPPED")
+endif()
+
+add_executable(balance_bench balance_bench.cc)
+target_link_libraries(balance_bench PRIVATE diamesh_core absl::flat_hash_set)
+if(DIAMESH_HAVE_P4EST)
+  target_compile_definitions(balance_bench PRIVATE DIAMESH_HAVE_P4EST OMPI_SKIP_MPICXX)
+  target_include_directories(balance_bench SYSTEM PRIVATE ${DIAMESH_P4EST_INCLUDE_DIR})
+  target_link_libraries(balance_bench PRIVATE
+    ${DIAMESH_P4EST_LIBRARY} ${DIAMESH_SC_LIBRARY} MPI::MPI_CXX)
+endif()
+
+add_executable(triangulate_bench triangulate_bench.cc)
+target_link_libraries(triangulate_bench PRIVATE diamesh_core)
+if(DIAMESH_HAVE_CGAL)
+  target_compile_definitions(triangulate_bench PRIVATE DIAMESH_HAVE_CGAL)
+  target_link_libraries(triangulate_bench PRIVATE CGAL::CGAL)
+endif()
+
+# Smoke runs: small sizes, a few seconds each.
+add_test(NAME bench_smoke_balance_bench COMMAND balance_bench --quick)
+add_test(NAME bench_smoke_triangulate_bench COMMAND triangulate_bench --quick)
+set_tests_properties(bench_smoke_balance_bench bench_smoke_triangulate_bench
+  PROPERTIES TIMEOUT 120 LABELS bench)
+
+# --- encoding_bench: sizes (raw, zstd, lz4) and decoding speed ---------------
+find_path(DIAMESH_ZSTD_INCLUDE_DIR zstd.h)
+find_library(DIAMESH_ZSTD_LIBRARY zstd)
+find_path(DIAMESH_LZ4_INCLUDE_DIR lz4.h)
+find_library(DIAMESH_LZ4_LIBRARY lz4)
+add_executable(encoding_bench encoding_bench.cc)
+target_include_directories(encoding_bench SYSTEM PRIVATE ${DIAMESH_ZSTD_INCLUDE_DIR} ${DIAMESH_LZ4_INCLUDE_DIR})
+target_link_libraries(encoding_bench PRIVATE diamesh_core ${DIAMESH_ZSTD_LIBRARY} ${DIAMESH_LZ4_LIBRARY})
+add_test(NAME bench_smoke_encoding_bench COMMAND encoding_bench --quick)
+set_tests_properties(bench_smoke_encoding_bench PROPERTIES TIMEOUT 120 LABELS bench)

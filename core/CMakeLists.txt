@@ -9,7 +9,22 @@ add_library(diamesh_core
   triangulate.cc
   validate.cc
   cube_mesh_generators.cc
+  diamond_encoding.cc
+  diamond_hierarchy.cc
+  diamond_file.cc
+  cube_parts.cc
+  cube_tree.cc
+  line_reader.cc
+  cubes_format.cc
+  simplices_format.cc
+  vtu_writer.cc
+  scalar_field.cc
+  volume_reader.cc
+  synthetic_fields.cc
+  grid_sampling.cc
+  interpolation_error.cc
 )
 target_include_directories(diamesh_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(diamesh_core PUBLIC
-  absl::status absl::statusor absl::strings absl::flat_hash_map absl::flat_hash_set)
+  absl::status absl::statusor absl::strings absl::flat_hash_map absl::flat_hash_set
+  ZLIB::ZLIB)

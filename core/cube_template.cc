@@ -79,7 +79,7 @@ std::unique_ptr<CubeTemplate> BuildTemplate(int d) {
                           static_cast<uint32_t>(t->points.size() / (d + 1)),
                           static_cast<uint32_t>(simplices.size())};
     for (const SimplexPoints& s : simplices) {
-      for (int v = 0; v <= d; ++v) t->points.push_back(static_cast<uint8_t>(index_of(s[v])));
+      for (int v = 0; v <= d; ++v) t->points.push_back(static_cast<uint16_t>(index_of(s[v])));
     }
     return g;
   };

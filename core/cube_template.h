@@ -52,7 +52,7 @@ struct CubeTemplate {
   std::vector<LocalSet> faces_containing_edge;   // per entry of edges
   Group kuhn;                                    // the d! Kuhn simplices
   std::vector<Group> groups;                     // all other groups
-  std::vector<uint8_t> points;                   // (d+1) per simplex
+  std::vector<uint16_t> points;  // (d+1) local point indices per simplex (3^6 > 255)
   // Refining the face centred at a point of weight_masks[c] adds weights[c]
   // simplices ((d-k)! k! for a k-face), so a cube with refined set R has
   // d! + sum_c weights[c] |R & weight_masks[c]| simplices.
@@ -63,6 +63,37 @@ struct CubeTemplate {
 // The table for dimension d in [kMinDim, kMaxDim]; built on first use,
 // thread-safe.
 const CubeTemplate& CubeTemplateFor(int d);
+
+// Packed keys (PackPoint) of a cube's local points: c + 2^s rho, mirrored on
+// the axes where the cube's position is odd. Packed keys add field-wise
+// without carries (every coordinate stays in [0, 2^grid]), so a local
+// point's key is the centre's key plus a signed sum of per-axis steps.
+struct CubeFrame {
+  uint64_t centre_key;
+  int64_t step[kMaxDim];  // +-(2^s << field offset), sign = mirror
+  uint8_t level;
+  uint64_t Key(const std::array<int8_t, kMaxDim>& rho, int d) const {
+    uint64_t key = centre_key;
+    for (int k = 0; k < d; ++k) key += static_cast<uint64_t>(rho[k] * step[k]);
+    return key;
+  }
+};
+
+// [in] grid > cube.level.
+inline CubeFrame CubeFrameOf(int d, int grid, const Cube& cube) {
+  CubeFrame f;
+  const int s = grid - cube.level - 1;
+  const int bits = PointKeyBits(d);
+  Point centre{};
+  for (int k = 0; k < d; ++k) {
+    centre[k] = (2 * cube.pos[k] + 1) << s;
+    const int64_t step = int64_t{1} << (s + bits * k);
+    f.step[k] = (cube.pos[k] & 1u) ? -step : step;
+  }
+  f.centre_key = PackPoint(d, centre);
+  f.level = static_cast<uint8_t>(cube.level);
+  return f;
+}
 
 }  // namespace diamesh
 

@@ -175,6 +175,10 @@ RecordFrame FrameOfKey(int d, const DecodeTable& t, uint64_t key) {
 
 }  // namespace
 
+int MaskBitOf(int d, int cls, const Point& centre, const SimplexPoints& s) {
+  return MaskBitOfSimplex(d, cls, centre, s);
+}
+
 absl::StatusOr<DiamondRecords> EncodeSimplices(const SimplexMesh& mesh) {
   const int d = mesh.dim;
   if (mesh.diamond_class.size() != mesh.num_simplices()) {

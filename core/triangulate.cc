@@ -10,39 +10,6 @@
 #include "core/vertex_cache.h"
 
 namespace diamesh {
-namespace {
-
-// Keys of a cube's local points: c + 2^s rho, mirrored on the axes where the
-// cube's position is odd. Packed keys add field-wise without carries (every
-// coordinate stays in [0, 2^grid]), so a local point's key is the centre's
-// key plus a signed sum of per-axis steps.
-struct CubeFrame {
-  uint64_t centre_key;
-  int64_t step[kMaxDim];  // +-(2^s << field offset), sign = mirror
-  uint8_t level;
-  uint64_t Key(const std::array<int8_t, kMaxDim>& rho, int d) const {
-    uint64_t key = centre_key;
-    for (int k = 0; k < d; ++k) key += static_cast<uint64_t>(rho[k] * step[k]);
-    return key;
-  }
-};
-
-CubeFrame FrameOf(int d, int grid, const Cube& cube) {
-  CubeFrame f;
-  const int s = grid - cube.level - 1;
-  const int bits = PointKeyBits(d);
-  Point centre{};
-  for (int k = 0; k < d; ++k) {
-    centre[k] = (2 * cube.pos[k] + 1) << s;
-    const int64_t step = int64_t{1} << (s + bits * k);
-    f.step[k] = (cube.pos[k] & 1u) ? -step : step;
-  }
-  f.centre_key = PackPoint(d, centre);
-  f.level = static_cast<uint8_t>(cube.level);
-  return f;
-}
-
-}  // namespace
 
 absl::StatusOr<SimplexMesh> Triangulate(const CubeMesh& mesh,
                                         const TriangulateOptions& options) {
@@ -54,7 +21,11 @@ absl::StatusOr<SimplexMesh> Triangulate(const CubeMesh& mesh,
     }
   }
   const int d = mesh.dim;
-  const int grid = MaxLevelOf(mesh) + 1;
+  const int grid = options.grid == 0 ? MaxLevelOf(mesh) + 1 : options.grid;
+  if (grid <= MaxLevelOf(mesh) || grid > MaxGridLevel(d)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "grid level ", grid, " is outside [", MaxLevelOf(mesh) + 1, ", ", MaxGridLevel(d), "]"));
+  }
   const CubeTemplate& tpl = CubeTemplateFor(d);
   const VertexCache cache = VertexCache::Build(mesh, grid);
   const size_t n = mesh.cubes.size();
@@ -95,13 +66,13 @@ absl::StatusOr<SimplexMesh> Triangulate(const CubeMesh& mesh,
   refined_words.resize(n * words);
   std::vector<size_t> first_simplex(n + 1, 0);
   auto prefetch_edges = [&](size_t i) {
-    const CubeFrame f = FrameOf(d, grid, mesh.cubes[i]);
+    const CubeFrame f = CubeFrameOf(d, grid, mesh.cubes[i]);
     for (int e = 0; e < num_edges; ++e) cache.Prefetch(f.Key(tpl.rho[tpl.edges[e]], d));
   };
   for (size_t i = 0; i < std::min(n, kAhead); ++i) prefetch_edges(i);
   for (size_t i = 0; i < n; ++i) {
     if (i + kAhead < n) prefetch_edges(i + kAhead);
-    const CubeFrame f = FrameOf(d, grid, mesh.cubes[i]);
+    const CubeFrame f = CubeFrameOf(d, grid, mesh.cubes[i]);
     uint64_t* refined = &refined_words[i * words];
     bool any = false;
     for (int e = 0; e < num_edges; ++e) {
@@ -141,7 +112,7 @@ absl::StatusOr<SimplexMesh> Triangulate(const CubeMesh& mesh,
   std::vector<uint32_t> stamp(np, 0);
   uint32_t generation = 0;
   auto prefetch_corners = [&](size_t i) {
-    const CubeFrame f = FrameOf(d, grid, mesh.cubes[i]);
+    const CubeFrame f = CubeFrameOf(d, grid, mesh.cubes[i]);
     for (unsigned j = 0; j < num_corners; ++j) {
       cache.Prefetch(f.Key(tpl.rho[corner_index[j]], d));
     }
@@ -149,7 +120,7 @@ absl::StatusOr<SimplexMesh> Triangulate(const CubeMesh& mesh,
   for (size_t i = 0; i < std::min(n, kAhead); ++i) prefetch_corners(i);
   for (size_t i = 0; i < n; ++i) {
     if (i + kAhead < n) prefetch_corners(i + kAhead);
-    const CubeFrame frame = FrameOf(d, grid, mesh.cubes[i]);
+    const CubeFrame frame = CubeFrameOf(d, grid, mesh.cubes[i]);
     ++generation;
     auto vertex_of = [&](int idx) -> uint32_t {
       if (stamp[idx] == generation) return local[idx];
@@ -172,7 +143,7 @@ absl::StatusOr<SimplexMesh> Triangulate(const CubeMesh& mesh,
     };
     size_t cursor = first_simplex[i];
     auto emit = [&](const CubeTemplate::Group& g) {
-      const uint8_t* pts = &tpl.points[size_t{g.first} * width];
+      const uint16_t* pts = &tpl.points[size_t{g.first} * width];
       uint32_t* dst = &out.simplices[cursor * width];
       for (uint32_t t = 0; t < g.count * width; ++t) dst[t] = vertex_of(pts[t]);
       if (options.cell_data) {

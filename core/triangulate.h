@@ -29,11 +29,15 @@ struct TriangulateOptions {
   // variant that matches the counts of the paper's Table 1; it contradicts
   // the paper's Figure 7a). Off by default: Algorithm 2 as written.
   bool refine_every_cube_centre = false;
+  // The vertex grid level; 0 means MaxLevelOf(mesh) + 1, the smallest that
+  // works. A larger one (<= MaxGridLevel(d)) keeps keys stable across
+  // meshes of one fixed maximum level.
+  int grid = 0;
 };
 
 // [in] mesh: edge-balanced (checked when options.validate).
-// Returns INVALID_ARGUMENT for an invalid or unbalanced mesh. The vertex
-// grid is MaxLevelOf(mesh) + 1. The corners of the cubes come first among
+// Returns INVALID_ARGUMENT for an invalid or unbalanced mesh, or a grid
+// option that is too small or too large. The corners of the cubes come first among
 // the vertices, in VertexCache order.
 absl::StatusOr<SimplexMesh> Triangulate(const CubeMesh& mesh,
                                         const TriangulateOptions& options = {});

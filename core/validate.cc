@@ -168,6 +168,8 @@ int CountShapeClasses(const SimplexMesh& mesh) {
         g = std::gcd(g, l);
       }
     }
+    // All vertices coincide (all lengths 0): the all-zero signature.
+    if (g == 0) g = 1;
     std::vector<std::vector<uint64_t>> rows(d + 1);
     for (int a = 0; a <= d; ++a) {
       for (int b = 0; b <= d; ++b) rows[a].push_back(sq[a * (d + 1) + b] / g);

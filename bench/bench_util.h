@@ -1,0 +1,250 @@
+// Helpers shared by the benchmark programs: timing, memory figures, mesh
+// inputs, and running a measurement in a fresh child process.
+#ifndef DIAMESH_BENCH_BENCH_UTIL_H_
+#define DIAMESH_BENCH_BENCH_UTIL_H_
+
+#include <sys/mman.h>
+#include <sys/resource.h>
+#include <sys/time.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <limits>
+#include <string>
+#include <string_view>
+#include <type_traits>
+#include <utility>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "core/balance.h"
+#include "core/cube_mesh.h"
+#include "core/cube_mesh_generators.h"
+
+namespace diamesh::bench {
+
+using Clock = std::chrono::steady_clock;
+
+inline double SecondsSince(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// Runs f() `reps` times and returns the smallest wall time in seconds.
+// f may do untimed set-up by returning the seconds it wants counted; a
+// callable returning void is timed whole.
+template <typename F>
+double MinSeconds(int reps, F&& f) {
+  double best = std::numeric_limits<double>::infinity();
+  for (int r = 0; r < reps; ++r) {
+    if constexpr (std::is_void_v<decltype(f())>) {
+      const auto t0 = Clock::now();
+      f();
+      best = std::min(best, SecondsSince(t0));
+    } else {
+      best = std::min(best, static_cast<double>(f()));
+    }
+  }
+  return best;
+}
+
+// Keeps the optimiser from dropping a computation whose result is unused.
+template <typename T>
+inline void DoNotOptimize(const T& value) {
+  asm volatile("" : : "r,m"(value) : "memory");
+}
+
+template <typename T>
+T ValueOrDie(absl::StatusOr<T> v, std::string_view what) {
+  if (!v.ok()) {
+    std::fprintf(stderr, "%.*s: %s\n", static_cast<int>(what.size()),
+                 what.data(), v.status().ToString().c_str());
+    std::exit(2);
+  }
+  return *std::move(v);
+}
+
+// The edge-balanced sphere mesh of the given dimension and level.
+inline CubeMesh BalancedSphere(int d, int level) {
+  return Balance(ValueOrDie(GenerateCubeMesh(d, GeneratorKind::kSphere, level),
+                            "GenerateCubeMesh"),
+                 Connectivity::kEdge);
+}
+
+// A field of /proc/self/status in bytes ("VmRSS", "VmHWM"), or -1.
+inline long long ProcStatusBytes(const char* field) {
+  std::ifstream in("/proc/self/status");
+  std::string line;
+  const size_t n = std::strlen(field);
+  while (std::getline(in, line)) {
+    if (line.compare(0, n, field) == 0 && line.size() > n && line[n] == ':') {
+      return std::atoll(line.c_str() + n + 1) * 1024;
+    }
+  }
+  return -1;
+}
+
+// Resets VmHWM (the peak RSS) to the current RSS. Returns false when the
+// kernel does not allow it.
+inline bool ResetPeakRss() {
+  std::ofstream out("/proc/self/clear_refs");
+  out << "5";
+  out.flush();
+  return static_cast<bool>(out);
+}
+
+// Runs f() in a forked child (a fresh heap: the parent's freed memory does
+// not hide the child's peak) and returns the doubles it produces. Exits on a
+// child failure.
+template <typename F>
+std::vector<double> RunInChild(F&& f) {
+  int fds[2];
+  if (pipe(fds) != 0) {
+    std::perror("pipe");
+    std::exit(2);
+  }
+  std::fflush(stdout);
+  const pid_t pid = fork();
+  if (pid < 0) {
+    std::perror("fork");
+    std::exit(2);
+  }
+  if (pid == 0) {
+    close(fds[0]);
+    const std::vector<double> v = f();
+    const size_t n = v.size();
+    bool ok = write(fds[1], &n, sizeof n) == sizeof n;
+    ok = ok && write(fds[1], v.data(), n * sizeof(double)) ==
+                   static_cast<ssize_t>(n * sizeof(double));
+    close(fds[1]);
+    std::fflush(stdout);
+    _exit(ok ? 0 : 1);
+  }
+  close(fds[1]);
+  size_t n = 0;
+  std::vector<double> v;
+  if (read(fds[0], &n, sizeof n) == sizeof n) {
+    v.resize(n);
+    size_t got = 0;
+    while (got < n * sizeof(double)) {
+      const ssize_t r =
+          read(fds[0], reinterpret_cast<char*>(v.data()) + got, n * sizeof(double) - got);
+      if (r <= 0) break;
+      got += static_cast<size_t>(r);
+    }
+    if (got != n * sizeof(double)) v.clear();
+  }
+  close(fds[0]);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0 || v.empty()) {
+    std::fprintf(stderr, "measurement child failed (status %d)\n", status);
+    std::exit(2);
+  }
+  return v;
+}
+
+inline bool HasFlag(int argc, char** argv, std::string_view flag) {
+  for (int i = 1; i < argc; ++i) {
+    if (flag == argv[i]) return true;
+  }
+  return false;
+}
+
+inline const char* PassFail(bool ok) { return ok ? "PASS" : "FAIL"; }
+
+// Wall, user and system time and minor page faults of one call.
+struct RunStats {
+  double wall = std::numeric_limits<double>::infinity();
+  double user = 0, sys = 0;
+  long minor_faults = 0;
+};
+
+inline double TvSeconds(const timeval& tv) { return tv.tv_sec + tv.tv_usec * 1e-6; }
+
+template <typename F>
+RunStats Measure(F&& f) {
+  rusage r0, r1;
+  getrusage(RUSAGE_SELF, &r0);
+  const auto t0 = Clock::now();
+  f();
+  RunStats s;
+  s.wall = SecondsSince(t0);
+  getrusage(RUSAGE_SELF, &r1);
+  s.user = TvSeconds(r1.ru_utime) - TvSeconds(r0.ru_utime);
+  s.sys = TvSeconds(r1.ru_stime) - TvSeconds(r0.ru_stime);
+  s.minor_faults = r1.ru_minflt - r0.ru_minflt;
+  return s;
+}
+
+// The fastest of at least min_reps runs of f, running more while the total
+// is under min_total seconds (for small sizes). untimed() runs before each
+// run, outside the timing (e.g. to free the previous result).
+template <typename F, typename G>
+RunStats Fastest(F&& f, G&& untimed, int min_reps = 3, double min_total = 0.5) {
+  RunStats best;
+  double total = 0;
+  for (int reps = 0; reps < min_reps || (total < min_total && reps < 1000); ++reps) {
+    untimed();
+    const RunStats s = Measure(f);
+    total += s.wall;
+    if (s.wall < best.wall) best = s;
+  }
+  return best;
+}
+
+// The cost of first touching fresh anonymous 4 KiB pages (no huge-page
+// advice), min of 3 runs over 64 MiB: page faults dominate large outputs on
+// some virtual machines.
+inline double FirstTouchMicrosPerPage() {
+  constexpr size_t kBytes = size_t{64} << 20, kPage = 4096;
+  double best = std::numeric_limits<double>::infinity();
+  for (int r = 0; r < 3; ++r) {
+    void* m = mmap(nullptr, kBytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    if (m == MAP_FAILED) return -1;
+    volatile char* p = static_cast<char*>(m);
+    const auto t0 = Clock::now();
+    for (size_t i = 0; i < kBytes; i += kPage) p[i] = 1;
+    best = std::min(best, SecondsSince(t0));
+    munmap(m, kBytes);
+  }
+  return best / (kBytes / kPage) * 1e6;
+}
+
+// One row of a scaling table.
+struct ScalingRow {
+  int level;
+  size_t cubes;
+  RunStats run;  // the fastest run
+};
+
+// Prints the time per cube of each row, and the spread max/min; returns
+// whether it is within `limit`.
+inline bool PrintScaling(const char* what, const std::vector<ScalingRow>& rows,
+                         double limit) {
+  std::printf("%s scaling (3D sphere, balanced for edges; fastest of >= 3 runs):\n", what);
+  std::printf("  %5s %10s %10s %9s %8s %8s %12s\n", "level", "cubes", "seconds",
+              "ns/cube", "user s", "sys s", "faults/cube");
+  double lo = std::numeric_limits<double>::infinity(), hi = 0;
+  for (const ScalingRow& r : rows) {
+    const double ns = r.run.wall / static_cast<double>(r.cubes) * 1e9;
+    lo = std::min(lo, ns);
+    hi = std::max(hi, ns);
+    std::printf("  %5d %10zu %10.6f %9.1f %8.3f %8.3f %12.4f\n", r.level, r.cubes,
+                r.run.wall, ns, r.run.user, r.run.sys,
+                static_cast<double>(r.run.minor_faults) / r.cubes);
+  }
+  const bool ok = hi / lo <= limit;
+  std::printf("  %s time per cube max/min = %.2f (target <= %.2f): %s\n", what,
+              hi / lo, limit, PassFail(ok));
+  return ok;
+}
+
+}  // namespace diamesh::bench
+
+#endif  // DIAMESH_BENCH_BENCH_UTIL_H_

@@ -1,0 +1,232 @@
+// Benchmark of diamesh::Triangulate (Sigma_h with deduplicated vertices),
+// one core.
+//
+//  1. Throughput, in output simplices per second, on edge-balanced sphere
+//     meshes: 3D level 9 (2.0 M cubes) and 4D level 6 (1.1 M cubes), with
+//     validate=false and cell_data=false (targets: 20 M/s in 3D, 10 M/s in
+//     4D), and with cell_data=true. Noise baseline in the same run: a plain
+//     copy of the output arrays into fresh vectors (allocation, page faults
+//     and memcpy), printed as the ratio Triangulate / copy.
+//     Memory, in a forked child (fresh heap) per configuration: the peak RSS
+//     during Triangulate minus the RSS just before it (VmHWM reset through
+//     /proc/self/clear_refs), per output simplex, next to the bytes of the
+//     output arrays (size and capacity) per simplex.
+//  2. Against CGAL's Delaunay_triangulation_3 (Epick, range insert, which
+//     sorts spatially) of the same vertex set: 3D sphere level 8.
+//  3. Scaling: time per cube on 3D sphere meshes from about 10^4 to 10^7
+//     cubes; PASS when max/min <= 1.3.
+//
+// All timings are the min of several runs (at least 3).
+// Usage: triangulate_bench [--quick]   (--quick: small sizes, a few seconds)
+#include <malloc.h>
+
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <vector>
+
+#include "bench/bench_util.h"
+#include "core/cube_mesh.h"
+#include "core/simplex_mesh.h"
+#include "core/triangulate.h"
+
+#ifdef DIAMESH_HAVE_CGAL
+#include <CGAL/Delaunay_triangulation_3.h>
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#endif
+
+namespace diamesh::bench {
+namespace {
+
+TriangulateOptions Options(bool cell_data) {
+  TriangulateOptions o;
+  o.validate = false;
+  o.cell_data = cell_data;
+  return o;
+}
+
+SimplexMesh Run(const CubeMesh& mesh, bool cell_data) {
+  return ValueOrDie(Triangulate(mesh, Options(cell_data)), "Triangulate");
+}
+
+template <typename T>
+size_t Bytes(const std::vector<T>& v) { return v.size() * sizeof(T); }
+template <typename T>
+size_t CapacityBytes(const std::vector<T>& v) { return v.capacity() * sizeof(T); }
+
+size_t OutputBytes(const SimplexMesh& m) {
+  return Bytes(m.coords) + Bytes(m.simplices) + Bytes(m.level) + Bytes(m.diamond_class);
+}
+size_t OutputCapacityBytes(const SimplexMesh& m) {
+  return CapacityBytes(m.coords) + CapacityBytes(m.simplices) +
+         CapacityBytes(m.level) + CapacityBytes(m.diamond_class);
+}
+
+// The noise baseline: a plain memory-bound pass over the output arrays,
+// copied into buffers that are already touched (no page faults timed).
+double CopySeconds(const SimplexMesh& m) {
+  static std::vector<uint32_t> s, c;
+  s.assign(m.simplices.size(), 1);
+  c.assign(m.coords.size(), 1);
+  const auto t0 = Clock::now();
+  std::memcpy(s.data(), m.simplices.data(), Bytes(m.simplices));
+  std::memcpy(c.data(), m.coords.data(), Bytes(m.coords));
+  DoNotOptimize(s.data());
+  DoNotOptimize(c.data());
+  const double sec = SecondsSince(t0);
+  DoNotOptimize(s.back() + c.back());
+  return sec;
+}
+
+// The same copy into freshly allocated vectors: adds the first-touch page
+// faults, which the output arrays of Triangulate also pay.
+double FreshCopySeconds(const SimplexMesh& m) {
+  const auto t0 = Clock::now();
+  std::vector<uint32_t> s(m.simplices.size()), c(m.coords.size());
+  std::memcpy(s.data(), m.simplices.data(), Bytes(m.simplices));
+  std::memcpy(c.data(), m.coords.data(), Bytes(m.coords));
+  DoNotOptimize(s.data());
+  DoNotOptimize(c.data());
+  const double sec = SecondsSince(t0);
+  DoNotOptimize(s.back() + c.back());
+  return sec;
+}
+
+// Peak extra memory of one Triangulate call, in a fresh child process.
+struct MemoryFigures {
+  double peak_delta_bytes;
+  double output_bytes;
+  double output_capacity_bytes;
+  double simplices;
+  bool reset_ok;
+};
+
+MemoryFigures MeasureMemory(int d, int level, bool cell_data) {
+  const std::vector<double> v = RunInChild([&] {
+    const CubeMesh mesh = BalancedSphere(d, level);
+    malloc_trim(0);  // give the generator's freed memory back first
+    const long long before = ProcStatusBytes("VmRSS");
+    const bool reset = ResetPeakRss();
+    const SimplexMesh out = Run(mesh, cell_data);
+    const long long peak = ProcStatusBytes("VmHWM");
+    return std::vector<double>{static_cast<double>(peak - before),
+                               static_cast<double>(OutputBytes(out)),
+                               static_cast<double>(OutputCapacityBytes(out)),
+                               static_cast<double>(out.num_simplices()),
+                               reset ? 1.0 : 0.0};
+  });
+  return {v[0], v[1], v[2], v[3], v[4] != 0};
+}
+
+// Section 1 for one dimension. Returns whether the target was met.
+bool Throughput(int d, int level, double target_per_s, int reps) {
+  const CubeMesh mesh = BalancedSphere(d, level);
+  RunStats plain, with_cd;
+  double copy = std::numeric_limits<double>::infinity(), fresh_copy = copy;
+  size_t simplices = 0, vertices = 0;
+  for (int r = 0; r < reps; ++r) {
+    {
+      SimplexMesh out;
+      const RunStats s = Measure([&] { out = Run(mesh, false); });
+      if (s.wall < plain.wall) plain = s;
+      simplices = out.num_simplices();
+      vertices = out.num_vertices();
+      copy = std::min(copy, CopySeconds(out));
+      fresh_copy = std::min(fresh_copy, FreshCopySeconds(out));
+    }
+    SimplexMesh out;
+    const RunStats s = Measure([&] { out = Run(mesh, true); });
+    if (s.wall < with_cd.wall) with_cd = s;
+  }
+  const double rate = simplices / plain.wall;
+  const bool ok = rate >= target_per_s;
+  std::printf("%dD sphere level %d, balanced: %zu cubes -> %zu simplices, %zu vertices\n",
+              d, level, mesh.cubes.size(), simplices, vertices);
+  std::printf("  cell_data=false: %.6f s (user %.3f, sys %.3f)  %.2f M simplices/s  "
+              "target >= %.0f M/s: %s\n", plain.wall, plain.user, plain.sys, rate * 1e-6,
+              target_per_s * 1e-6, PassFail(ok));
+  std::printf("  cell_data=true:  %.6f s (user %.3f, sys %.3f)  %.2f M simplices/s\n",
+              with_cd.wall, with_cd.user, with_cd.sys, simplices / with_cd.wall * 1e-6);
+  std::printf("  baseline memcpy of the output arrays (%.0f MiB) into touched buffers: "
+              "%.6f s; Triangulate/copy = %.1f\n",
+              (simplices * (d + 1.0) + vertices * d) * 4 / (1 << 20), copy, plain.wall / copy);
+  std::printf("  same copy into fresh vectors (with page faults): %.6f s; "
+              "Triangulate/fresh copy = %.1f\n", fresh_copy, plain.wall / fresh_copy);
+  for (bool cd : {false, true}) {
+    const MemoryFigures m = MeasureMemory(d, level, cd);
+    std::printf("  memory, cell_data=%s (fresh process): peak RSS delta %.1f B/simplex "
+                "(%.0f MiB); output arrays %.1f B/simplex (capacity %.1f)%s\n",
+                cd ? "true " : "false", m.peak_delta_bytes / m.simplices,
+                m.peak_delta_bytes / (1 << 20), m.output_bytes / m.simplices,
+                m.output_capacity_bytes / m.simplices,
+                m.reset_ok ? "" : " [VmHWM reset failed: peak is since start]");
+  }
+  return ok;
+}
+
+// Section 2.
+void CompareWithCgal(int level, int reps) {
+  const CubeMesh mesh = BalancedSphere(3, level);
+  std::printf("3D sphere level %d, balanced: %zu cubes\n", level, mesh.cubes.size());
+#ifdef DIAMESH_HAVE_CGAL
+  using K = CGAL::Exact_predicates_inexact_constructions_kernel;
+  using Delaunay = CGAL::Delaunay_triangulation_3<K>;
+  SimplexMesh ours = Run(mesh, false);
+  std::vector<K::Point_3> points;
+  points.reserve(ours.num_vertices());
+  for (size_t v = 0; v < ours.num_vertices(); ++v) {
+    points.emplace_back(ours.coords[3 * v], ours.coords[3 * v + 1], ours.coords[3 * v + 2]);
+  }
+  double diamesh_s = std::numeric_limits<double>::infinity(), cgal_s = diamesh_s;
+  size_t cells = 0;
+  for (int r = 0; r < reps; ++r) {
+    ours = {};
+    auto t0 = Clock::now();
+    ours = Run(mesh, false);
+    diamesh_s = std::min(diamesh_s, SecondsSince(t0));
+    t0 = Clock::now();
+    Delaunay dt(points.begin(), points.end());
+    cgal_s = std::min(cgal_s, SecondsSince(t0));
+    cells = dt.number_of_finite_cells();
+  }
+  std::printf("  vertices: %zu; diamesh %zu simplices, CGAL Delaunay %zu finite cells\n",
+              points.size(), ours.num_simplices(), cells);
+  std::printf("  diamesh Triangulate: %.6f s  (%.2f M simplices/s)\n", diamesh_s,
+              ours.num_simplices() / diamesh_s * 1e-6);
+  std::printf("  CGAL Delaunay_triangulation_3 (Epick, range insert): %.6f s  "
+              "(%.2f M cells/s)\n", cgal_s, cells / cgal_s * 1e-6);
+  std::printf("  ratio CGAL seconds / diamesh seconds: %.1f\n", cgal_s / diamesh_s);
+#else
+  (void)reps;
+  std::printf("CGAL comparison SKIPPED: CGAL was not found when this was built\n");
+#endif
+}
+
+int Main(int argc, char** argv) {
+  const bool quick = HasFlag(argc, argv, "--quick");
+  std::printf("== Triangulate throughput (one core, validate=false)%s ==\n",
+              quick ? " (--quick)" : "");
+  Throughput(3, quick ? 5 : 9, 20e6, 3);
+  Throughput(4, quick ? 3 : 6, 10e6, 3);
+
+  std::printf("\n== Triangulate vs CGAL Delaunay_triangulation_3 ==\n");
+  CompareWithCgal(quick ? 4 : 8, 3);
+
+  std::printf("\n== Triangulate scaling (validate=false, cell_data=false) ==\n");
+  std::printf("first touch of fresh 4 KiB pages on this machine: %.2f us/page\n",
+              FirstTouchMicrosPerPage());
+  std::vector<ScalingRow> rows;
+  for (int level = quick ? 3 : 5; level <= (quick ? 6 : 10); ++level) {
+    const CubeMesh mesh = BalancedSphere(3, level);
+    SimplexMesh out;
+    const RunStats best = Fastest([&] { out = Run(mesh, false); }, [&] { out = {}; });
+    rows.push_back({level, mesh.cubes.size(), best});
+  }
+  PrintScaling("Triangulate", rows, 1.3);
+  return 0;
+}
+
+}  // namespace
+}  // namespace diamesh::bench
+
+int main(int argc, char** argv) { return diamesh::bench::Main(argc, argv); }

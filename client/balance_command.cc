@@ -1,0 +1,52 @@
+// diamesh balance --in IN.cubes --out OUT.cubes [--connect edge|face|vertex]
+#include <memory>
+#include <string>
+
+#include "client/commands.h"
+#include "client/file_io.h"
+#include "core/balance.h"
+#include "core/cubes_format.h"
+#include "fmt/core.h"
+
+namespace diamesh::cli {
+namespace {
+
+struct BalanceOptions {
+  std::string in;
+  std::string out;
+  std::string connect = "edge";
+};
+
+int RunBalance(const BalanceOptions& o) {
+  const std::optional<Connectivity> connect = ParseConnectivity(o.connect);
+  if (!connect) {
+    return ReportError(absl::InvalidArgumentError(
+        "--connect must be one of edge, face, vertex"));
+  }
+  absl::StatusOr<CubeMesh> in = ReadCubesFile(o.in);
+  if (!in.ok()) return ReportError(in.status());
+  const CubeMesh balanced = Balance(*in, *connect);
+  absl::StatusOr<std::unique_ptr<OutputFile>> out = OutputFile::Create(o.out);
+  if (!out.ok()) return ReportError(out.status());
+  WriteCubes(balanced, (*out)->stream());
+  if (absl::Status st = (*out)->Commit(); !st.ok()) return ReportError(st);
+  fmt::print("cubes in:  {}\ncubes out: {} ({}-balanced)\n", in->cubes.size(),
+             balanced.cubes.size(), o.connect);
+  return kExitOk;
+}
+
+}  // namespace
+
+Command AddBalanceCommand(CLI::App& app) {
+  auto o = std::make_shared<BalanceOptions>();
+  CLI::App* sub = app.add_subcommand(
+      "balance", "2:1-balance a .cubes mesh (the coarsest balanced refinement)");
+  sub->add_option("--in", o->in, "input .cubes file")->required();
+  sub->add_option("--out", o->out, "output .cubes file")->required();
+  sub->add_option("--connect", o->connect, "neighbour kind: edge, face or vertex")
+      ->check(CLI::IsMember({"edge", "face", "vertex"}))
+      ->capture_default_str();
+  return {sub, [o] { return RunBalance(*o); }};
+}
+
+}  // namespace diamesh::cli

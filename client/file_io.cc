@@ -1,0 +1,95 @@
+#include "client/file_io.h"
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+
+#include "absl/strings/str_cat.h"
+#include "core/cubes_format.h"
+#include "core/simplices_format.h"
+
+namespace diamesh::cli {
+namespace {
+
+// Opens path for reading or says why not.
+absl::Status OpenInput(const std::string& path, std::ifstream& in) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("cannot read '", path, "': it is a directory"));
+  }
+  errno = 0;
+  in.open(path, std::ios::binary);
+  if (!in) {
+    const int err = errno;
+    return absl::NotFoundError(absl::StrCat("cannot open '", path, "': ",
+                                            err ? std::strerror(err) : "unknown error"));
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+absl::StatusOr<CubeMesh> ReadCubesFile(const std::string& path,
+                                       std::vector<int64_t>* line_numbers) {
+  std::ifstream in;
+  if (absl::Status st = OpenInput(path, in); !st.ok()) return st;
+  return ReadCubes(in, path, line_numbers);
+}
+
+absl::StatusOr<SimplexMesh> ReadSimplicesFile(const std::string& path) {
+  std::ifstream in;
+  if (absl::Status st = OpenInput(path, in); !st.ok()) return st;
+  return ReadSimplices(in, path);
+}
+
+OutputFile::OutputFile(const std::string& path) : path_(path), tmp_(path + ".tmp") {}
+
+absl::StatusOr<std::unique_ptr<OutputFile>> OutputFile::Create(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("cannot write '", path, "': it is a directory"));
+  }
+  std::unique_ptr<OutputFile> f(new OutputFile(path));
+  errno = 0;
+  f->out_.open(f->tmp_, std::ios::binary | std::ios::trunc);
+  if (!f->out_) {
+    const int err = errno;
+    return absl::InvalidArgumentError(
+        absl::StrCat("cannot write '", path, "': ",
+                     err ? std::strerror(err) : "cannot create the file"));
+  }
+  return f;
+}
+
+absl::Status OutputFile::Commit() {
+  errno = 0;
+  out_.flush();
+  out_.close();
+  if (out_.fail()) {
+    const int err = errno;
+    std::remove(tmp_.c_str());
+    return absl::DataLossError(absl::StrCat("cannot write '", path_, "': ",
+                                            err ? std::strerror(err) : "write failed"));
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp_, path_, ec);
+  if (ec) {
+    std::remove(tmp_.c_str());
+    return absl::DataLossError(
+        absl::StrCat("cannot write '", path_, "': ", ec.message()));
+  }
+  committed_ = true;
+  return absl::OkStatus();
+}
+
+OutputFile::~OutputFile() {
+  if (!committed_) {
+    out_.close();
+    std::remove(tmp_.c_str());
+  }
+}
+
+}  // namespace diamesh::cli

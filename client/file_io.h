@@ -1,0 +1,51 @@
+// File access for the CLI (core only sees streams). Messages name the file.
+#ifndef DIAMESH_CLIENT_FILE_IO_H_
+#define DIAMESH_CLIENT_FILE_IO_H_
+
+#include <cstdint>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "core/cube_mesh.h"
+#include "core/simplex_mesh.h"
+
+namespace diamesh::cli {
+
+// [in] path: a .cubes file. [out] line_numbers: as ReadCubes.
+// Errors: "cannot open 'PATH': reason", or ReadCubes's "PATH:LINE: ...".
+absl::StatusOr<CubeMesh> ReadCubesFile(const std::string& path,
+                                       std::vector<int64_t>* line_numbers = nullptr);
+
+// [in] path: a .simplices file. Errors as ReadCubesFile.
+absl::StatusOr<SimplexMesh> ReadSimplicesFile(const std::string& path);
+
+// An output file written as PATH.tmp and renamed over PATH by Commit(), so
+// that a failed run leaves no half-written PATH. The temporary is removed
+// when the object goes away uncommitted.
+class OutputFile {
+ public:
+  // [in] path: the final path. Errors: "cannot write 'PATH': reason".
+  static absl::StatusOr<std::unique_ptr<OutputFile>> Create(const std::string& path);
+  ~OutputFile();
+
+  const std::string& path() const { return path_; }
+  std::ostream& stream() { return out_; }
+  // Flushes and closes the temporary, checks that every write succeeded and
+  // renames it to path(). Errors: "cannot write 'PATH': reason".
+  absl::Status Commit();
+
+ private:
+  explicit OutputFile(const std::string& path);
+  std::string path_;
+  std::string tmp_;
+  std::ofstream out_;
+  bool committed_ = false;
+};
+
+}  // namespace diamesh::cli
+
+#endif  // DIAMESH_CLIENT_FILE_IO_H_

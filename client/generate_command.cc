@@ -1,0 +1,67 @@
+// diamesh generate --dim D --kind uniform|sphere|point|random --level L
+//                  [--seed S] --out OUT.cubes
+#include <memory>
+#include <string>
+
+#include "absl/strings/str_cat.h"
+#include "client/commands.h"
+#include "client/file_io.h"
+#include "core/cube_mesh_generators.h"
+#include "core/cubes_format.h"
+#include "fmt/core.h"
+
+namespace diamesh::cli {
+namespace {
+
+struct GenerateOptions {
+  int dim = 0;
+  std::string kind;
+  int level = 0;
+  uint64_t seed = 1;
+  std::string out;
+};
+
+int RunGenerate(const GenerateOptions& o) {
+  if (!IsSupportedDim(o.dim)) {
+    return ReportError(absl::InvalidArgumentError(
+        absl::StrCat("--dim ", o.dim, " is outside the supported range [", kMinDim,
+                     ", ", kMaxDim, "]")));
+  }
+  const std::optional<GeneratorKind> kind = ParseGeneratorKind(o.kind);
+  if (!kind) {
+    return ReportError(absl::InvalidArgumentError(
+        absl::StrCat("--kind '", o.kind, "' is not one of uniform, sphere, point, random")));
+  }
+  if (o.level < 0 || o.level > MaxLevel(o.dim)) {
+    return ReportError(absl::InvalidArgumentError(
+        absl::StrCat("--level ", o.level, " is outside [0, ", MaxLevel(o.dim),
+                     "], the supported range for dim ", o.dim)));
+  }
+  absl::StatusOr<CubeMesh> mesh = GenerateCubeMesh(o.dim, *kind, o.level, o.seed);
+  if (!mesh.ok()) return ReportError(mesh.status());
+  absl::StatusOr<std::unique_ptr<OutputFile>> out = OutputFile::Create(o.out);
+  if (!out.ok()) return ReportError(out.status());
+  WriteCubes(*mesh, (*out)->stream());
+  if (absl::Status st = (*out)->Commit(); !st.ok()) return ReportError(st);
+  fmt::print("generated {} cubes (dim {}, kind {}, level {}, seed {}) into {}\n",
+             mesh->cubes.size(), o.dim, o.kind, o.level, o.seed, o.out);
+  return kExitOk;
+}
+
+}  // namespace
+
+Command AddGenerateCommand(CLI::App& app) {
+  auto o = std::make_shared<GenerateOptions>();
+  CLI::App* sub = app.add_subcommand(
+      "generate", "Generate a nested hypercubic mesh (not balanced) as .cubes");
+  sub->add_option("--dim", o->dim, "dimension D, 2..6")->required();
+  sub->add_option("--kind", o->kind, "uniform, sphere, point or random")
+      ->required()
+      ->check(CLI::IsMember({"uniform", "sphere", "point", "random"}));
+  sub->add_option("--level", o->level, "finest level, 0..MaxLevel(D)")->required();
+  sub->add_option("--seed", o->seed, "seed for random and point")->capture_default_str();
+  sub->add_option("--out", o->out, "output .cubes file")->required();
+  return {sub, [o] { return RunGenerate(*o); }};
+}
+
+}  // namespace diamesh::cli

@@ -1,0 +1,37 @@
+// VTK XML UnstructuredGrid (.vtu) output for viewing meshes in ParaView.
+//
+// Files are version 1.0, header_type UInt64, with every array in one
+// appended raw binary block (<AppendedData encoding="raw">, host byte
+// order, declared in byte_order). Points are Float64 triples (z = 0 in 2D):
+// the grid point c is written as c / 2^K. Connectivity and offsets are Int32
+// when they fit, Int64 otherwise; types are UInt8.
+#ifndef DIAMESH_CORE_VTU_WRITER_H_
+#define DIAMESH_CORE_VTU_WRITER_H_
+
+#include <ostream>
+
+#include "absl/status/status.h"
+#include "core/cube_mesh.h"
+#include "core/simplex_mesh.h"
+
+namespace diamesh {
+
+// [in] mesh: dim 2 (cells VTK_TRIANGLE = 5) or 3 (VTK_TETRA = 10); vertex
+// indices in range. Cell data arrays "level" and "diamond_class" (UInt8) are
+// written when mesh.level / mesh.diamond_class are non-empty.
+// [out] os: receives the file.
+// Returns INVALID_ARGUMENT for another dim or inconsistent arrays (nothing
+// written), DATA_LOSS when the stream fails.
+absl::Status WriteVtu(const SimplexMesh& mesh, std::ostream& os);
+
+// [in] mesh: dim 2 (cells VTK_PIXEL = 8) or 3 (VTK_VOXEL = 11), cubes in
+// range. Shared corners are written once, on the grid of level
+// MaxLevelOf(mesh). Cell data "level" (UInt8).
+// [out] os: receives the file.
+// Returns INVALID_ARGUMENT for another dim (nothing written), DATA_LOSS when
+// the stream fails.
+absl::Status WriteCubesVtu(const CubeMesh& mesh, std::ostream& os);
+
+}  // namespace diamesh
+
+#endif  // DIAMESH_CORE_VTU_WRITER_H_

@@ -131,6 +131,20 @@ std::vector<Point> DiamondHierarchy::RefinedCentres() const {
   return out;
 }
 
+std::vector<uint8_t> DiamondHierarchy::MaskOf(const Point& c) const {
+  std::vector<uint8_t> mask(MaskBytes(d_), 0);
+  const auto dm = Diamond::FromCentre(d_, grid_, c);
+  if (!dm || IsRefined(c)) return mask;
+  if (c == Root()) {
+    for (int k = 0; k < d_; ++k) SetBit(mask.data(), k);
+    return mask;
+  }
+  for (const Point& p : dm->Parents()) {
+    if (IsRefined(p)) SetPartsOfParent(*dm, p, mask.data());
+  }
+  return mask;
+}
+
 DiamondRecords DiamondHierarchy::Encode() const {
   const int mask_bytes = MaskBytes(d_);
   absl::flat_hash_map<uint64_t, std::array<uint8_t, 20>> masks;

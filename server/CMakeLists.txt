@@ -1,0 +1,1 @@
+# diameshd: see below

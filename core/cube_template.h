@@ -79,20 +79,26 @@ struct CubeFrame {
   }
 };
 
-// [in] grid > cube.level.
-inline CubeFrame CubeFrameOf(int d, int grid, const Cube& cube) {
+// [in] grid > cube.level. [in] bits: bits per packed coordinate, >= grid + 1
+// (PointKeyBits(d) gives PackPoint's layout).
+inline CubeFrame CubeFrameOf(int d, int grid, const Cube& cube, int bits) {
   CubeFrame f;
   const int s = grid - cube.level - 1;
-  const int bits = PointKeyBits(d);
   Point centre{};
   for (int k = 0; k < d; ++k) {
     centre[k] = (2 * cube.pos[k] + 1) << s;
     const int64_t step = int64_t{1} << (s + bits * k);
     f.step[k] = (cube.pos[k] & 1u) ? -step : step;
   }
-  f.centre_key = PackPoint(d, centre);
+  uint64_t key = 0;
+  for (int k = d - 1; k >= 0; --k) key = (key << bits) | centre[k];
+  f.centre_key = key;
   f.level = static_cast<uint8_t>(cube.level);
   return f;
+}
+
+inline CubeFrame CubeFrameOf(int d, int grid, const Cube& cube) {
+  return CubeFrameOf(d, grid, cube, PointKeyBits(d));
 }
 
 }  // namespace diamesh

@@ -11,6 +11,9 @@
 #include <sys/mman.h>
 
 #include <cstdint>
+#include <cstdlib>
+#include <new>
+#include <type_traits>
 #include <vector>
 
 namespace diamesh {
@@ -27,6 +30,47 @@ void ReserveOnHugePages(std::vector<T>& v, size_t n) {
   const uintptr_t hi = end & ~(kHuge - 1);
   if (hi > lo) madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_HUGEPAGE);
 }
+
+// A scratch array of trivially copyable T that is neither zero-filled nor
+// copied: memory is touched first by the code that writes it, on huge
+// pages where the kernel allows.
+template <typename T>
+class HugeBuffer {
+  static_assert(std::is_trivially_copyable_v<T>);
+
+ public:
+  HugeBuffer() = default;
+  explicit HugeBuffer(size_t n) : size_(n) {
+    if (n == 0) return;
+    constexpr size_t kHuge = size_t{2} << 20;
+    const size_t bytes = (n * sizeof(T) + kHuge - 1) / kHuge * kHuge;
+    data_ = static_cast<T*>(std::aligned_alloc(kHuge, bytes));
+    if (data_ == nullptr) throw std::bad_alloc();
+    madvise(data_, bytes, MADV_HUGEPAGE);
+  }
+  HugeBuffer(HugeBuffer&& o) noexcept : data_(o.data_), size_(o.size_) {
+    o.data_ = nullptr;
+    o.size_ = 0;
+  }
+  HugeBuffer& operator=(HugeBuffer&& o) noexcept {
+    std::swap(data_, o.data_);
+    std::swap(size_, o.size_);
+    return *this;
+  }
+  HugeBuffer(const HugeBuffer&) = delete;
+  HugeBuffer& operator=(const HugeBuffer&) = delete;
+  ~HugeBuffer() { std::free(data_); }
+
+  T* data() { return data_; }
+  const T* data() const { return data_; }
+  size_t size() const { return size_; }
+  T& operator[](size_t i) { return data_[i]; }
+  const T& operator[](size_t i) const { return data_[i]; }
+
+ private:
+  T* data_ = nullptr;
+  size_t size_ = 0;
+};
 
 }  // namespace diamesh
 

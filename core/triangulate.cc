@@ -1,15 +1,146 @@
 #include "core/triangulate.h"
 
+#include <algorithm>
 #include <bit>
 
-#include "absl/container/flat_hash_map.h"
+#include "absl/container/flat_hash_set.h"
 #include "absl/strings/str_cat.h"
 #include "core/balance.h"
 #include "core/cube_template.h"
 #include "core/huge_page_vector.h"
-#include "core/vertex_cache.h"
+#include "core/radix_sort.h"
 
 namespace diamesh {
+namespace {
+
+// Whether an edge's midpoint is a vertex of the mesh (Algorithm 2, line 7)
+// is answered from the split tree nodes instead of a hash of all corners:
+// the midpoint of an edge e of a level-l leaf is a corner of some leaf iff
+// one of the level-l cells around e is split (the leaves with that corner
+// are finer than l, inside those cells; a split cell's two children along
+// e have it as a corner). The split nodes are about n/(2^d - 1), so their
+// hash sets stay in cache where a set of all corners would not.
+class SplitNodes {
+ public:
+  SplitNodes(const CubeMesh& mesh, int max_level) : d_(mesh.dim), sets_(std::max(max_level, 1)) {
+    std::vector<size_t> leaves(max_level + 1, 0);
+    for (const Cube& c : mesh.cubes) ++leaves[c.level];
+    for (int l = 0; l < max_level; ++l) sets_[l].reserve(leaves[l + 1] / 2 + 16);
+    for (int l = 0; l < max_level; ++l) masks_.emplace_back(d_, l);
+    for (const Cube& c : mesh.cubes) {
+      uint64_t code = MortonEncode(d_, c.level, c.pos);
+      for (int l = c.level; l > 0; --l) {
+        code >>= d_;
+        if (!sets_[l - 1].insert(code).second) break;  // ancestors present
+      }
+    }
+  }
+  bool Empty(int level) const { return level >= static_cast<int>(sets_.size()) || sets_[level].empty(); }
+  bool Contains(int level, uint64_t code) const { return sets_[level].contains(code); }
+  const uint64_t* AxisMasks(int level) const { return masks_[level].axis; }
+
+ private:
+  struct Masks {
+    uint64_t axis[kMaxDim] = {};
+    Masks(int d, int level) {
+      for (int k = 0; k < d; ++k) {
+        for (int b = 0; b < level; ++b) axis[k] |= uint64_t{1} << (b * d + k);
+      }
+    }
+  };
+  int d_;
+  std::vector<absl::flat_hash_set<uint64_t>> sets_;
+  std::vector<Masks> masks_;
+};
+
+// Per dimension: for each canonical edge, the canonical neighbour offsets
+// (as local point indices) of the level-l cells around it, other than the
+// cube itself; and the offsets that matter at all.
+struct EdgeNeighbourhood {
+  std::vector<LocalSet> around;  // per entry of CubeTemplate::edges
+  std::vector<int> offsets;      // union of around
+};
+
+EdgeNeighbourhood EdgeNeighbourhoodFor(const CubeTemplate& tpl) {
+  const int d = tpl.dim;
+  EdgeNeighbourhood nb;
+  LocalSet all;
+  for (int e : tpl.edges) {
+    LocalSet set;
+    for (int w = 0; w < tpl.num_points; ++w) {
+      if (w == tpl.centre) continue;
+      bool ok = true;
+      for (int k = 0; k < d && ok; ++k) {
+        const int rw = tpl.rho[w][k], re = tpl.rho[e][k];
+        ok = re == 0 ? rw == 0 : (rw == 0 || rw == re);
+      }
+      if (ok) {
+        set.set(w);
+        all.set(w);
+      }
+    }
+    nb.around.push_back(set);
+  }
+  for (int w = 0; w < tpl.num_points; ++w) {
+    if (all.test(w)) nb.offsets.push_back(w);
+  }
+  return nb;
+}
+
+// The refined faces of a cube (a LocalSet, canonical orientation).
+void RefinedFaces(const CubeTemplate& tpl, const EdgeNeighbourhood& nb, const SplitNodes& split,
+                  const Cube& cube, uint64_t code, bool refine_centre, uint64_t* refined) {
+  const int d = tpl.dim;
+  const int words = tpl.words;
+  bool any = false;
+  if (!split.Empty(cube.level)) {
+    // Neighbour codes by dilated arithmetic on the cube's Morton code.
+    const uint64_t* axis = split.AxisMasks(cube.level);
+    uint64_t minus[kMaxDim], plus[kMaxDim];
+    bool has_minus[kMaxDim], has_plus[kMaxDim];
+    for (int k = 0; k < d; ++k) {
+      const uint64_t m = axis[k], cb = code & m;
+      has_minus[k] = cb != 0;
+      has_plus[k] = cb != m;
+      minus[k] = (cb - (uint64_t{1} << k)) & m;
+      plus[k] = ((cb | ~m) + (uint64_t{1} << k)) & m;
+    }
+    const unsigned flip = [&] {
+      unsigned f = 0;
+      for (int k = 0; k < d; ++k) f |= (cube.pos[k] & 1u) << k;
+      return f;
+    }();
+    LocalSet split_nb;
+    for (int w : nb.offsets) {
+      uint64_t q = code;
+      bool inside = true;
+      for (int k = 0; k < d && inside; ++k) {
+        int r = tpl.rho[w][k];
+        if (r == 0) continue;
+        if ((flip >> k) & 1u) r = -r;
+        if (r < 0) {
+          inside = has_minus[k];
+          q = (q & ~axis[k]) | minus[k];
+        } else {
+          inside = has_plus[k];
+          q = (q & ~axis[k]) | plus[k];
+        }
+      }
+      if (inside && split.Contains(cube.level, q)) split_nb.set(w);
+    }
+    for (size_t e = 0; e < tpl.edges.size(); ++e) {
+      bool hit = false;
+      for (int w = 0; w < words; ++w) hit = hit || (split_nb.w[w] & nb.around[e].w[w]);
+      if (hit) {
+        for (int w = 0; w < words; ++w) refined[w] |= tpl.faces_containing_edge[e].w[w];
+        any = true;
+      }
+    }
+  }
+  if (!any && refine_centre) refined[tpl.centre >> 6] |= uint64_t{1} << (tpl.centre & 63);
+}
+
+}  // namespace
 
 absl::StatusOr<SimplexMesh> Triangulate(const CubeMesh& mesh,
                                         const TriangulateOptions& options) {
@@ -21,81 +152,94 @@ absl::StatusOr<SimplexMesh> Triangulate(const CubeMesh& mesh,
     }
   }
   const int d = mesh.dim;
-  const int grid = options.grid == 0 ? MaxLevelOf(mesh) + 1 : options.grid;
-  if (grid <= MaxLevelOf(mesh) || grid > MaxGridLevel(d)) {
+  const int max_level = MaxLevelOf(mesh);
+  const int grid = options.grid == 0 ? max_level + 1 : options.grid;
+  if (grid <= max_level || grid > MaxGridLevel(d)) {
     return absl::InvalidArgumentError(absl::StrCat(
-        "grid level ", grid, " is outside [", MaxLevelOf(mesh) + 1, ", ", MaxGridLevel(d), "]"));
+        "grid level ", grid, " is outside [", max_level + 1, ", ", MaxGridLevel(d), "]"));
   }
   const CubeTemplate& tpl = CubeTemplateFor(d);
-  const VertexCache cache = VertexCache::Build(mesh, grid);
+  const EdgeNeighbourhood nb = EdgeNeighbourhoodFor(tpl);
+  const SplitNodes split(mesh, max_level);
   const size_t n = mesh.cubes.size();
-  const int num_edges = static_cast<int>(tpl.edges.size());
-  const unsigned num_corners = 1u << d;
-
-  SimplexMesh out;
-  out.dim = d;
-  out.grid = grid;
-  // Vertices that are not cube corners: face centres (shared, hashed) and
-  // cube centres (unique to their cube, never hashed).
-  std::vector<uint64_t> steiner_keys;
-  absl::flat_hash_map<uint64_t, uint32_t> steiner;
-  steiner_keys.reserve(n);
-  steiner.reserve(n / 2);
-  const uint32_t base = static_cast<uint32_t>(cache.size());
-
-  const int width = d + 1;
   const int words = tpl.words;
+  const int width = d + 1;
+  // Vertex keys pack grid+1 bits per axis, so they sort in few passes.
+  const int bits = grid + 1;
 
-  // Hash lookups miss the cache: keys are computed and prefetched kAhead
-  // cubes before they are needed.
-  constexpr size_t kAhead = 8;
-  std::vector<int> corner_index(num_corners);
-  for (unsigned j = 0; j < num_corners; ++j) {
+  LocalSet corners;
+  for (unsigned j = 0; j < (1u << d); ++j) {
     int idx = 0, mul = 1;
     for (int k = 0; k < d; ++k) {
       idx += (((j >> k) & 1u) ? 2 : 0) * mul;
       mul *= 3;
     }
-    corner_index[j] = idx;
+    corners.set(idx);
   }
 
-  // Pass 1: the refined faces of every cube, and its simplex count, so the
-  // output is allocated once and exactly.
-  std::vector<uint64_t> refined_words;
-  ReserveOnHugePages(refined_words, n * words);
-  refined_words.resize(n * words);
+  // Pass 1: each cube's refined faces, simplex count, and the local points
+  // it uses other than its centre (the corners and refined face centres).
+  HugeBuffer<uint64_t> refined_words(n * words);
+  std::fill_n(refined_words.data(), n * words, 0);
   std::vector<size_t> first_simplex(n + 1, 0);
-  auto prefetch_edges = [&](size_t i) {
-    const CubeFrame f = CubeFrameOf(d, grid, mesh.cubes[i]);
-    for (int e = 0; e < num_edges; ++e) cache.Prefetch(f.Key(tpl.rho[tpl.edges[e]], d));
-  };
-  for (size_t i = 0; i < std::min(n, kAhead); ++i) prefetch_edges(i);
+  std::vector<size_t> first_point(n + 1, 0);
+  size_t refined_cubes = 0;
   for (size_t i = 0; i < n; ++i) {
-    if (i + kAhead < n) prefetch_edges(i + kAhead);
-    const CubeFrame f = CubeFrameOf(d, grid, mesh.cubes[i]);
+    const Cube& cube = mesh.cubes[i];
     uint64_t* refined = &refined_words[i * words];
-    bool any = false;
-    for (int e = 0; e < num_edges; ++e) {
-      if (cache.Contains(f.Key(tpl.rho[tpl.edges[e]], d))) {
-        const LocalSet& add = tpl.faces_containing_edge[e];
-        for (int w = 0; w < words; ++w) refined[w] |= add.w[w];
-        any = true;
-      }
-    }
-    if (!any && options.refine_every_cube_centre) {
-      refined[tpl.centre >> 6] |= uint64_t{1} << (tpl.centre & 63);
-      any = true;
-    }
+    RefinedFaces(tpl, nb, split, cube, MortonEncode(d, cube.level, cube.pos),
+                 options.refine_every_cube_centre, refined);
     int64_t count = Factorial(d);
-    if (any) {
-      for (int w = 0; w < words; ++w) {
-        for (int c = 0; c < static_cast<int>(tpl.weight_masks.size()); ++c) {
+    int points = 0;
+    const bool centre = (refined[tpl.centre >> 6] >> (tpl.centre & 63)) & 1u;
+    for (int w = 0; w < words; ++w) {
+      points += std::popcount(refined[w] | corners.w[w]);
+      if (centre) {
+        for (size_t c = 0; c < tpl.weight_masks.size(); ++c) {
           count += std::popcount(refined[w] & tpl.weight_masks[c].w[w]) * tpl.weights[c];
         }
       }
     }
+    refined_cubes += centre;
     first_simplex[i + 1] = first_simplex[i] + static_cast<size_t>(count);
+    first_point[i + 1] = first_point[i] + points - centre;
   }
+
+  // Vertex numbering by sorting the keys of every used local point: shared
+  // points get one index, in key order. Cube centres follow, one per
+  // refined cube.
+  HugeBuffer<KeyValue> items(first_point[n]);
+  for (size_t i = 0; i < n; ++i) {
+    const CubeFrame frame = CubeFrameOf(d, grid, mesh.cubes[i], bits);
+    const uint64_t* refined = &refined_words[i * words];
+    size_t slot = first_point[i];
+    for (int w = 0; w < words; ++w) {
+      uint64_t set = refined[w] | corners.w[w];
+      if (w == (tpl.centre >> 6)) set &= ~(uint64_t{1} << (tpl.centre & 63));
+      for (; set != 0; set &= set - 1) {
+        const int idx = w * 64 + std::countr_zero(set);
+        items[slot] = {frame.Key(tpl.rho[idx], d), static_cast<uint32_t>(slot)};
+        ++slot;
+      }
+    }
+  }
+  {
+    HugeBuffer<KeyValue> scratch(items.size());
+    RadixSortByKey(items.data(), scratch.data(), items.size(), d * bits);
+  }
+  HugeBuffer<uint32_t> ids(items.size());
+  std::vector<uint64_t> vertex_keys;
+  vertex_keys.reserve(items.size() / 4 + 16);
+  for (size_t r = 0; r < items.size(); ++r) {
+    if (r == 0 || items[r].key != items[r - 1].key) vertex_keys.push_back(items[r].key);
+    ids[items[r].value] = static_cast<uint32_t>(vertex_keys.size() - 1);
+  }
+  items = HugeBuffer<KeyValue>();
+  const size_t shared_vertices = vertex_keys.size();
+
+  SimplexMesh out;
+  out.dim = d;
+  out.grid = grid;
   const size_t total = first_simplex[n];
   ReserveOnHugePages(out.simplices, total * width);
   out.simplices.resize(total * width);
@@ -105,72 +249,52 @@ absl::StatusOr<SimplexMesh> Triangulate(const CubeMesh& mesh,
     out.level.resize(total);
     out.diamond_class.resize(total);
   }
-
-  // Pass 2: emit, resolving local points to global vertex indices.
-  const int np = tpl.num_points;
-  std::vector<uint32_t> local(np);
-  std::vector<uint32_t> stamp(np, 0);
-  uint32_t generation = 0;
-  auto prefetch_corners = [&](size_t i) {
-    const CubeFrame f = CubeFrameOf(d, grid, mesh.cubes[i]);
-    for (unsigned j = 0; j < num_corners; ++j) {
-      cache.Prefetch(f.Key(tpl.rho[corner_index[j]], d));
+  out.coords.resize((shared_vertices + refined_cubes) * d);
+  const uint64_t field = (uint64_t{1} << bits) - 1;
+  for (size_t v = 0; v < shared_vertices; ++v) {
+    for (int k = 0; k < d; ++k) {
+      out.coords[v * d + k] = static_cast<uint32_t>((vertex_keys[v] >> (bits * k)) & field);
     }
-  };
-  for (size_t i = 0; i < std::min(n, kAhead); ++i) prefetch_corners(i);
+  }
+
+  // Pass 2: emit each cube's groups through its local-point indices.
+  std::vector<uint32_t> local(tpl.num_points);
+  uint32_t next_centre = static_cast<uint32_t>(shared_vertices);
   for (size_t i = 0; i < n; ++i) {
-    if (i + kAhead < n) prefetch_corners(i + kAhead);
-    const CubeFrame frame = CubeFrameOf(d, grid, mesh.cubes[i]);
-    ++generation;
-    auto vertex_of = [&](int idx) -> uint32_t {
-      if (stamp[idx] == generation) return local[idx];
-      stamp[idx] = generation;
-      const uint64_t key = frame.Key(tpl.rho[idx], d);
-      uint32_t id;
-      if (idx == tpl.centre) {
-        id = base + static_cast<uint32_t>(steiner_keys.size());
-        steiner_keys.push_back(key);
-      } else if (int64_t c = cache.Find(key); c >= 0) {
-        id = static_cast<uint32_t>(c);
-      } else {
-        auto [it, inserted] = steiner.try_emplace(
-            key, base + static_cast<uint32_t>(steiner_keys.size()));
-        if (inserted) steiner_keys.push_back(key);
-        id = it->second;
-      }
-      local[idx] = id;
-      return id;
-    };
+    const Cube& cube = mesh.cubes[i];
+    const uint64_t* refined = &refined_words[i * words];
+    size_t slot = first_point[i];
+    for (int w = 0; w < words; ++w) {
+      uint64_t set = refined[w] | corners.w[w];
+      if (w == (tpl.centre >> 6)) set &= ~(uint64_t{1} << (tpl.centre & 63));
+      for (; set != 0; set &= set - 1) local[w * 64 + std::countr_zero(set)] = ids[slot++];
+    }
     size_t cursor = first_simplex[i];
     auto emit = [&](const CubeTemplate::Group& g) {
       const uint16_t* pts = &tpl.points[size_t{g.first} * width];
       uint32_t* dst = &out.simplices[cursor * width];
-      for (uint32_t t = 0; t < g.count * width; ++t) dst[t] = vertex_of(pts[t]);
+      for (uint32_t t = 0; t < g.count * width; ++t) dst[t] = local[pts[t]];
       if (options.cell_data) {
-        std::fill_n(&out.level[cursor], g.count, frame.level);
+        std::fill_n(&out.level[cursor], g.count, static_cast<uint8_t>(cube.level));
         std::fill_n(&out.diamond_class[cursor], g.count, static_cast<uint8_t>(g.cls));
       }
       cursor += g.count;
     };
-    const uint64_t* rw = &refined_words[i * words];
-    auto refined = [&](int idx) { return (rw[idx >> 6] >> (idx & 63)) & 1u; };
-    if (first_simplex[i + 1] - first_simplex[i] == static_cast<size_t>(Factorial(d)) &&
-        !refined(tpl.centre)) {
+    auto is_refined = [&](int idx) { return (refined[idx >> 6] >> (idx & 63)) & 1u; };
+    if (!is_refined(tpl.centre)) {
       emit(tpl.kuhn);
-    } else {
-      for (const CubeTemplate::Group& g : tpl.groups) {
-        if ((g.face == CubeTemplate::kNever || !refined(g.face)) && refined(g.parent)) emit(g);
-      }
+      continue;
+    }
+    const uint32_t centre_id = next_centre++;
+    local[tpl.centre] = centre_id;
+    const int s = grid - cube.level - 1;
+    for (int k = 0; k < d; ++k) {
+      out.coords[size_t{centre_id} * d + k] = (2 * cube.pos[k] + 1) << s;
+    }
+    for (const CubeTemplate::Group& g : tpl.groups) {
+      if ((g.face == CubeTemplate::kNever || !is_refined(g.face)) && is_refined(g.parent)) emit(g);
     }
   }
-
-  out.coords.resize((size_t{base} + steiner_keys.size()) * d);
-  auto unpack = [&](size_t v, uint64_t key) {
-    const Point pt = UnpackPoint(d, key);
-    for (int k = 0; k < d; ++k) out.coords[v * d + k] = pt[k];
-  };
-  for (size_t v = 0; v < base; ++v) unpack(v, cache.keys()[v]);
-  for (size_t v = 0; v < steiner_keys.size(); ++v) unpack(base + v, steiner_keys[v]);
   return out;
 }
 

@@ -3,9 +3,12 @@
 // nested hypercubic mesh.
 //
 // Each cube starts as its 0-diamond (its d! Kuhn simplices). Every edge
-// whose midpoint is a vertex of the mesh (VertexCache) has its (d-1)-diamond
-// refined inside the cube, after its ancestors inside the closed cube
-// (Algorithm 3). Inside the cube the closure stops at the cube's own
+// whose midpoint is a vertex of the mesh has its (d-1)-diamond refined
+// inside the cube, after its ancestors inside the closed cube (Algorithm 3).
+// The midpoint test of Algorithm 1's vertex cache is answered by the
+// equivalent test on split tree nodes (see triangulate.cc), whose hash sets
+// are 2^d - 1 times smaller; VertexCache is the literal Algorithm 1 and the
+// tests check the two agree. Inside the cube the closure stops at the cube's own
 // 0-diamond: its parents sit at the cube's corners and count as refined.
 // The ancestors of an edge's diamond inside the cube are exactly the faces
 // that contain the edge, so a face of the cube is refined iff it contains
@@ -37,8 +40,9 @@ struct TriangulateOptions {
 
 // [in] mesh: edge-balanced (checked when options.validate).
 // Returns INVALID_ARGUMENT for an invalid or unbalanced mesh, or a grid
-// option that is too small or too large. The corners of the cubes come first among
-// the vertices, in VertexCache order.
+// option that is too small or too large. Vertices: the cube corners and
+// face centres sorted by (last axis, ..., first axis), then the cube
+// centres in cube order.
 absl::StatusOr<SimplexMesh> Triangulate(const CubeMesh& mesh,
                                         const TriangulateOptions& options = {});
 

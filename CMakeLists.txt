@@ -17,6 +17,12 @@ if(DIAMESH_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 add_compile_options(-Wall -Wextra -Wno-sign-compare)
+# x86-64-v2 (2009 on: SSE4.2, POPCNT): std::popcount is an instruction, not
+# a libgcc call, in the triangulation's and decoder's inner loops.
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  set(DIAMESH_MARCH "x86-64-v2" CACHE STRING "-march for x86-64 builds")
+  add_compile_options(-march=${DIAMESH_MARCH})
+endif()
 
 find_package(absl CONFIG REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)

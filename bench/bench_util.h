@@ -228,20 +228,36 @@ struct ScalingRow {
 inline bool PrintScaling(const char* what, const std::vector<ScalingRow>& rows,
                          double limit) {
   std::printf("%s scaling (3D sphere, balanced for edges; fastest of >= 3 runs):\n", what);
-  std::printf("  %5s %10s %10s %9s %8s %8s %12s\n", "level", "cubes", "seconds",
-              "ns/cube", "user s", "sys s", "faults/cube");
+  std::printf("  %5s %10s %10s %9s %8s %8s %12s %12s\n", "level", "cubes", "seconds",
+              "ns/cube", "user s", "sys s", "cpu ns/cube", "faults/cube");
   double lo = std::numeric_limits<double>::infinity(), hi = 0;
+  double cpu_lo = lo, cpu_hi = 0;
+  int cpu_first = -1, cpu_last = -1;
   for (const ScalingRow& r : rows) {
     const double ns = r.run.wall / static_cast<double>(r.cubes) * 1e9;
+    const double cpu_ns = (r.run.user + r.run.sys) / static_cast<double>(r.cubes) * 1e9;
     lo = std::min(lo, ns);
     hi = std::max(hi, ns);
-    std::printf("  %5d %10zu %10.6f %9.1f %8.3f %8.3f %12.4f\n", r.level, r.cubes,
-                r.run.wall, ns, r.run.user, r.run.sys,
+    // getrusage counts in ticks of 1 ms or more: CPU time of short runs is
+    // too coarse to compare.
+    if (r.run.user + r.run.sys >= 0.02) {
+      cpu_lo = std::min(cpu_lo, cpu_ns);
+      cpu_hi = std::max(cpu_hi, cpu_ns);
+      if (cpu_first < 0) cpu_first = r.level;
+      cpu_last = r.level;
+    }
+    std::printf("  %5d %10zu %10.6f %9.1f %8.3f %8.3f %12.1f %12.4f\n", r.level, r.cubes,
+                r.run.wall, ns, r.run.user, r.run.sys, cpu_ns,
                 static_cast<double>(r.run.minor_faults) / r.cubes);
   }
   const bool ok = hi / lo <= limit;
-  std::printf("  %s time per cube max/min = %.2f (target <= %.2f): %s\n", what,
+  std::printf("  %s wall time per cube max/min = %.2f (target <= %.2f): %s\n", what,
               hi / lo, limit, PassFail(ok));
+  if (cpu_hi > 0) {
+    std::printf("  %s CPU (user+sys) time per cube max/min over levels %d-%d (runs >= "
+                "0.02 s CPU; less sensitive to other load) = %.2f: %s\n",
+                what, cpu_first, cpu_last, cpu_hi / cpu_lo, PassFail(cpu_hi / cpu_lo <= limit));
+  }
   return ok;
 }
 

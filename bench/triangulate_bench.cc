@@ -138,15 +138,34 @@ bool Throughput(int d, int level, double target_per_s, int reps) {
     const RunStats s = Measure([&] { out = Run(mesh, true); });
     if (s.wall < with_cd.wall) with_cd = s;
   }
+  // Warm: one Triangulator and one output mesh reused, as a server or a
+  // time-stepping simulation would; no fresh pages after the first run.
+  RunStats warm;
+  {
+    Triangulator t;
+    SimplexMesh out;
+    TriangulateOptions o = Options(false);
+    (void)t.Run(mesh, o, out);
+    for (int r = 0; r < reps; ++r) {
+      const RunStats s = Measure([&] { (void)t.Run(mesh, o, out); });
+      if (s.wall < warm.wall) warm = s;
+    }
+  }
   const double rate = simplices / plain.wall;
+  const double warm_rate = simplices / warm.wall;
   const bool ok = rate >= target_per_s;
   std::printf("%dD sphere level %d, balanced: %zu cubes -> %zu simplices, %zu vertices\n",
               d, level, mesh.cubes.size(), simplices, vertices);
   std::printf("  cell_data=false: %.6f s (user %.3f, sys %.3f)  %.2f M simplices/s  "
-              "target >= %.0f M/s: %s\n", plain.wall, plain.user, plain.sys, rate * 1e-6,
-              target_per_s * 1e-6, PassFail(ok));
-  std::printf("  cell_data=true:  %.6f s (user %.3f, sys %.3f)  %.2f M simplices/s\n",
-              with_cd.wall, with_cd.user, with_cd.sys, simplices / with_cd.wall * 1e-6);
+              "target >= %.0f M/s: %s  [per CPU second: %.2f M/s]\n", plain.wall, plain.user,
+              plain.sys, rate * 1e-6, target_per_s * 1e-6, PassFail(ok),
+              simplices / (plain.user + plain.sys) * 1e-6);
+  std::printf("  warm (Triangulator and output reused): %.6f s (user %.3f, sys %.3f)  "
+              "%.2f M simplices/s  target >= %.0f M/s: %s\n", warm.wall, warm.user, warm.sys,
+              warm_rate * 1e-6, target_per_s * 1e-6, PassFail(warm_rate >= target_per_s));
+  std::printf("  cell_data=true:  %.6f s (user %.3f, sys %.3f)  %.2f M simplices/s  "
+              "[per CPU second: %.2f M/s]\n", with_cd.wall, with_cd.user, with_cd.sys,
+              simplices / with_cd.wall * 1e-6, simplices / (with_cd.user + with_cd.sys) * 1e-6);
   std::printf("  baseline memcpy of the output arrays (%.0f MiB) into touched buffers: "
               "%.6f s; Triangulate/copy = %.1f\n",
               (simplices * (d + 1.0) + vertices * d) * 4 / (1 << 20), copy, plain.wall / copy);

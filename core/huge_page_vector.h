@@ -61,6 +61,11 @@ class HugeBuffer {
   HugeBuffer& operator=(const HugeBuffer&) = delete;
   ~HugeBuffer() { std::free(data_); }
 
+  // Makes room for n elements, discarding the contents if it must grow.
+  void Grow(size_t n) {
+    if (n > size_) *this = HugeBuffer(n);
+  }
+
   T* data() { return data_; }
   const T* data() const { return data_; }
   size_t size() const { return size_; }

@@ -144,6 +144,14 @@ void RefinedFaces(const CubeTemplate& tpl, const EdgeNeighbourhood& nb, const Sp
 
 absl::StatusOr<SimplexMesh> Triangulate(const CubeMesh& mesh,
                                         const TriangulateOptions& options) {
+  SimplexMesh out;
+  Triangulator t;
+  if (absl::Status st = t.Run(mesh, options, out); !st.ok()) return st;
+  return out;
+}
+
+absl::Status Triangulator::Run(const CubeMesh& mesh, const TriangulateOptions& options,
+                               SimplexMesh& out) {
   if (options.validate) {
     if (absl::Status st = ValidateCubeMesh(mesh); !st.ok()) return st;
     if (auto bad = FindUnbalancedPair(mesh, Connectivity::kEdge)) {
@@ -179,10 +187,14 @@ absl::StatusOr<SimplexMesh> Triangulate(const CubeMesh& mesh,
 
   // Pass 1: each cube's refined faces, simplex count, and the local points
   // it uses other than its centre (the corners and refined face centres).
-  HugeBuffer<uint64_t> refined_words(n * words);
-  std::fill_n(refined_words.data(), n * words, 0);
-  std::vector<size_t> first_simplex(n + 1, 0);
-  std::vector<size_t> first_point(n + 1, 0);
+  refined_words_.Grow(n * words);
+  uint64_t* const refined_words = refined_words_.data();
+  std::fill_n(refined_words, n * words, 0);
+  first_simplex_.Grow(n + 1);
+  first_point_.Grow(n + 1);
+  size_t* const first_simplex = first_simplex_.data();
+  size_t* const first_point = first_point_.data();
+  first_simplex[0] = first_point[0] = 0;
   size_t refined_cubes = 0;
   for (size_t i = 0; i < n; ++i) {
     const Cube& cube = mesh.cubes[i];
@@ -208,7 +220,9 @@ absl::StatusOr<SimplexMesh> Triangulate(const CubeMesh& mesh,
   // Vertex numbering by sorting the keys of every used local point: shared
   // points get one index, in key order. Cube centres follow, one per
   // refined cube.
-  HugeBuffer<KeyValue> items(first_point[n]);
+  const size_t num_items = first_point[n];
+  items_.Grow(num_items);
+  KeyValue* const items = items_.data();
   for (size_t i = 0; i < n; ++i) {
     const CubeFrame frame = CubeFrameOf(d, grid, mesh.cubes[i], bits);
     const uint64_t* refined = &refined_words[i * words];
@@ -223,23 +237,24 @@ absl::StatusOr<SimplexMesh> Triangulate(const CubeMesh& mesh,
       }
     }
   }
-  {
-    HugeBuffer<KeyValue> scratch(items.size());
-    RadixSortByKey(items.data(), scratch.data(), items.size(), d * bits);
-  }
-  HugeBuffer<uint32_t> ids(items.size());
-  std::vector<uint64_t> vertex_keys;
-  vertex_keys.reserve(items.size() / 4 + 16);
-  for (size_t r = 0; r < items.size(); ++r) {
+  scratch_.Grow(num_items);
+  RadixSortByKey(items, scratch_.data(), num_items, d * bits);
+  ids_.Grow(num_items);
+  uint32_t* const ids = ids_.data();
+  std::vector<uint64_t>& vertex_keys = vertex_keys_;
+  vertex_keys.clear();
+  for (size_t r = 0; r < num_items; ++r) {
     if (r == 0 || items[r].key != items[r - 1].key) vertex_keys.push_back(items[r].key);
     ids[items[r].value] = static_cast<uint32_t>(vertex_keys.size() - 1);
   }
-  items = HugeBuffer<KeyValue>();
   const size_t shared_vertices = vertex_keys.size();
 
-  SimplexMesh out;
   out.dim = d;
   out.grid = grid;
+  out.simplices.clear();
+  out.level.clear();
+  out.diamond_class.clear();
+  out.coords.clear();
   const size_t total = first_simplex[n];
   ReserveOnHugePages(out.simplices, total * width);
   out.simplices.resize(total * width);
@@ -295,7 +310,7 @@ absl::StatusOr<SimplexMesh> Triangulate(const CubeMesh& mesh,
       if ((g.face == CubeTemplate::kNever || !is_refined(g.face)) && is_refined(g.parent)) emit(g);
     }
   }
-  return out;
+  return absl::OkStatus();
 }
 
 }  // namespace diamesh

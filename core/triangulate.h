@@ -19,6 +19,8 @@
 
 #include "absl/status/statusor.h"
 #include "core/cube_mesh.h"
+#include "core/huge_page_vector.h"
+#include "core/radix_sort.h"
 #include "core/simplex_mesh.h"
 
 namespace diamesh {
@@ -45,6 +47,23 @@ struct TriangulateOptions {
 // centres in cube order.
 absl::StatusOr<SimplexMesh> Triangulate(const CubeMesh& mesh,
                                         const TriangulateOptions& options = {});
+
+// Triangulate with scratch buffers kept between calls: a warm run reuses
+// its own and out's memory instead of faulting in fresh pages (which costs
+// more than the triangulation itself on large meshes). Not thread-safe; use
+// one per thread.
+class Triangulator {
+ public:
+  // As Triangulate; [out] out: replaced, its capacity reused.
+  absl::Status Run(const CubeMesh& mesh, const TriangulateOptions& options, SimplexMesh& out);
+
+ private:
+  HugeBuffer<uint64_t> refined_words_;
+  HugeBuffer<size_t> first_simplex_, first_point_;
+  HugeBuffer<KeyValue> items_, scratch_;
+  HugeBuffer<uint32_t> ids_;
+  std::vector<uint64_t> vertex_keys_;
+};
 
 }  // namespace diamesh
 

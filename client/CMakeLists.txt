@@ -1,4 +1,11 @@
 # The diamesh command-line tool: file opening happens here, not in core.
+# zstd and lz4 only measure compressed sizes (encode); no CMake config ships
+# with the Debian packages, so find them by hand.
+find_path(ZSTD_INCLUDE_DIR zstd.h REQUIRED)
+find_library(ZSTD_LIBRARY NAMES zstd REQUIRED)
+find_path(LZ4_INCLUDE_DIR lz4.h REQUIRED)
+find_library(LZ4_LIBRARY NAMES lz4 REQUIRED)
+
 add_executable(diamesh
   main.cc
   file_io.cc
@@ -6,5 +13,19 @@ add_executable(diamesh
   balance_command.cc
   triangulate_command.cc
   check_command.cc
+  encode_command.cc
+  decode_command.cc
+  hierarchy_command.cc
+  table1_command.cc
 )
-target_link_libraries(diamesh PRIVATE diamesh_core CLI11::CLI11 fmt::fmt)
+target_include_directories(diamesh PRIVATE ${ZSTD_INCLUDE_DIR} ${LZ4_INCLUDE_DIR})
+target_link_libraries(diamesh PRIVATE diamesh_core CLI11::CLI11 fmt::fmt
+  ${ZSTD_LIBRARY} ${LZ4_LIBRARY})
+
+# The client library for diameshd (mesh_client.h) and the server subcommands.
+add_library(diamesh_client mesh_client.cc)
+target_link_libraries(diamesh_client PUBLIC diamesh_core diamesh_proto absl::flat_hash_map)
+target_sources(diamesh PRIVATE
+  progress.cc server_common.cc create_command.cc upload_command.cc refine_command.cc
+  extract_command.cc stats_command.cc list_command.cc delete_command.cc health_command.cc)
+target_link_libraries(diamesh PRIVATE diamesh_client)

@@ -1,13 +1,21 @@
-// diamesh check --mesh M.simplices [--cubes C.cubes]
+// diamesh check --mesh M.simplices|M.diamonds [--cubes C.cubes]
 //
 // One line per check, PASS or FAIL with its figures; exit 1 if any failed.
+// A .diamonds mesh is decoded first and also gets the checks "diamonds"
+// (one record per diamond of the decoded mesh) and, for a diamond mesh,
+// "hierarchy" (its records are the mesh of a hierarchy of diamonds).
 #include <memory>
+#include <optional>
 #include <string>
 
+#include "absl/container/flat_hash_set.h"
 #include "absl/strings/str_cat.h"
 #include "client/commands.h"
 #include "client/file_io.h"
 #include "core/balance.h"
+#include "core/diamond_encoding.h"
+#include "core/diamond_file.h"
+#include "core/diamond_hierarchy.h"
 #include "core/validate.h"
 #include "fmt/core.h"
 
@@ -58,9 +66,38 @@ int64_t FindPointSimplex(const SimplexMesh& m) {
   return -1;
 }
 
+// The distinct diamonds owning simplices, from the spine midpoints, as
+// CountDiamonds (validate.h) but summing the spine ends in 64 bits: with
+// grid 31 in dim 2 the sum of two coordinates can reach 2^32, which
+// CountDiamonds's uint32 sum wraps.
+int64_t CountDiamondCentres(const SimplexMesh& mesh) {
+  const int d = mesh.dim;
+  absl::flat_hash_set<uint64_t> centres;
+  for (size_t t = 0; t < mesh.num_simplices(); ++t) {
+    const uint32_t* s = mesh.simplex(t);
+    const int end = d - mesh.diamond_class[t];
+    Point mid{};
+    for (int k = 0; k < d; ++k) {
+      mid[k] = static_cast<uint32_t>((uint64_t{mesh.coords[size_t{s[0]} * d + k]} +
+                                      mesh.coords[size_t{s[end]} * d + k]) / 2);
+    }
+    centres.insert(PackPoint(d, mid));
+  }
+  return static_cast<int64_t>(centres.size());
+}
+
 int RunCheck(const CheckFlags& o) {
-  absl::StatusOr<SimplexMesh> mesh = ReadSimplicesFile(o.mesh);
-  if (!mesh.ok()) return ReportError(mesh.status());
+  std::optional<DiamondFile> diamonds;
+  absl::StatusOr<SimplexMesh> mesh;
+  if (IsDiamondsPath(o.mesh)) {
+    absl::StatusOr<DiamondFile> file = ReadDiamondsFile(o.mesh);
+    if (!file.ok()) return ReportError(file.status());
+    diamonds = std::move(*file);
+    mesh = DecodeToMesh(diamonds->records);
+  } else {
+    mesh = ReadSimplicesFile(o.mesh);
+    if (!mesh.ok()) return ReportError(mesh.status());
+  }
   std::optional<CubeMesh> cubes;
   if (!o.cubes.empty()) {
     absl::StatusOr<CubeMesh> c = ReadCubesFile(o.cubes);
@@ -74,9 +111,32 @@ int RunCheck(const CheckFlags& o) {
   }
   const int d = mesh->dim;
   const size_t ns = mesh->num_simplices();
-  fmt::print("{}: dim {}, grid {}, {} vertices, {} simplices\n", o.mesh, d, mesh->grid,
-             mesh->num_vertices(), ns);
+  if (diamonds) {
+    fmt::print("{}: {}, dim {}, grid {}, {} records, decoded to {} vertices, {} simplices\n",
+               o.mesh,
+               diamonds->family == MeshFamily::kDiamondMesh ? "diamond mesh"
+                                                            : "cube triangulation",
+               d, mesh->grid, diamonds->records.size(), mesh->num_vertices(), ns);
+  } else {
+    fmt::print("{}: dim {}, grid {}, {} vertices, {} simplices\n", o.mesh, d, mesh->grid,
+               mesh->num_vertices(), ns);
+  }
   Report report;
+  if (diamonds) {
+    const size_t records = diamonds->records.size();
+    const int64_t counted = CountDiamondCentres(*mesh);
+    report.Line(counted == static_cast<int64_t>(records), "diamonds",
+                absl::StrCat(counted, " diamonds own simplices, ",
+                             counted == static_cast<int64_t>(records) ? "=" : "!=", " ",
+                             records, " records"));
+    if (diamonds->family == MeshFamily::kDiamondMesh) {
+      absl::StatusOr<DiamondHierarchy> h = DiamondHierarchy::FromRecords(diamonds->records);
+      report.Line(h.ok(), "hierarchy",
+                  h.ok() ? absl::StrCat("the mesh of a hierarchy with ", h->num_refined(),
+                                        " refined diamonds")
+                         : std::string(h.status().message()));
+    }
+  }
   report.Status("conforming", CheckConforming(*mesh),
                 "every interior facet is shared by exactly two simplices");
   report.Status("volume", CheckVolume(*mesh), "the volumes sum to exactly 1");
@@ -113,7 +173,7 @@ Command AddCheckCommand(CLI::App& app) {
   auto o = std::make_shared<CheckFlags>();
   CLI::App* sub = app.add_subcommand(
       "check", "Check a triangulation: conformity, volume, shapes, valence, Theorem 5.1");
-  sub->add_option("--mesh", o->mesh, "the .simplices file")->required();
+  sub->add_option("--mesh", o->mesh, "the .simplices or .diamonds file")->required();
   sub->add_option("--cubes", o->cubes, "the .cubes mesh it triangulates");
   return {sub, [o] { return RunCheck(*o); }};
 }

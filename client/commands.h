@@ -3,10 +3,16 @@
 #ifndef DIAMESH_CLIENT_COMMANDS_H_
 #define DIAMESH_CLIENT_COMMANDS_H_
 
+#include <cstdint>
 #include <functional>
+#include <string>
+#include <string_view>
+#include <vector>
 
 #include "CLI/CLI.hpp"
 #include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "core/cube_mesh.h"
 
 namespace diamesh::cli {
 
@@ -24,6 +30,27 @@ Command AddGenerateCommand(CLI::App& app);
 Command AddBalanceCommand(CLI::App& app);
 Command AddTriangulateCommand(CLI::App& app);
 Command AddCheckCommand(CLI::App& app);
+Command AddEncodeCommand(CLI::App& app);
+Command AddDecodeCommand(CLI::App& app);
+Command AddHierarchyCommand(CLI::App& app);
+Command AddTable1Command(CLI::App& app);  // table1_command.cc
+
+// The edge-balanced mesh to triangulate: Balance(in) or, with no_balance,
+// in itself if it is edge-balanced. [in] lines: in's line numbers (as
+// ReadCubesFile), used with no_balance to name the offending cubes' lines;
+// [in] path names the input. Error: "PATH:LINE: the mesh is not
+// edge-balanced, as --no-balance requires: ...".
+absl::StatusOr<CubeMesh> EdgeBalancedCubes(CubeMesh in, const std::vector<int64_t>& lines,
+                                           const std::string& path, bool no_balance);
+
+// decode, also run by triangulate on a .diamonds input.
+struct DecodeFlags {
+  std::string in;   // .diamonds
+  std::string out;  // .simplices
+  std::string vtu;  // optional .vtu (dim 2 or 3)
+  bool json = false;
+};
+int RunDecode(const DecodeFlags& o);
 
 // Prints "diamesh: MESSAGE" on stderr (one line) and returns kExitBadInput.
 int ReportError(const absl::Status& status);

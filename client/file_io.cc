@@ -4,6 +4,8 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <iterator>
+#include <string_view>
 
 #include "absl/strings/str_cat.h"
 #include "core/cubes_format.h"
@@ -36,6 +38,29 @@ absl::StatusOr<CubeMesh> ReadCubesFile(const std::string& path,
   std::ifstream in;
   if (absl::Status st = OpenInput(path, in); !st.ok()) return st;
   return ReadCubes(in, path, line_numbers);
+}
+
+bool IsDiamondsPath(const std::string& path) {
+  constexpr std::string_view kMagic = "DIAMONDS";
+  if (path.ends_with(".diamonds")) return true;
+  std::ifstream in(path, std::ios::binary);
+  char head[8] = {};
+  if (!in.read(head, sizeof(head))) return false;
+  return std::string_view(head, sizeof(head)) == kMagic;
+}
+
+absl::StatusOr<DiamondFile> ReadDiamondsFile(const std::string& path) {
+  std::ifstream in;
+  if (absl::Status st = OpenInput(path, in); !st.ok()) return st;
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (in.bad()) return absl::DataLossError(absl::StrCat(path, ": read error"));
+  // A file cut inside the magic number is truncated, not some other file.
+  constexpr std::string_view kMagic = "DIAMONDS";
+  if (bytes.size() < kMagic.size() && kMagic.starts_with(bytes)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        path, ": truncated: ", bytes.size(), " bytes is shorter than the header"));
+  }
+  return ParseDiamonds(bytes, path);
 }
 
 absl::StatusOr<SimplexMesh> ReadSimplicesFile(const std::string& path) {

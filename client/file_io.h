@@ -11,6 +11,7 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "core/cube_mesh.h"
+#include "core/diamond_file.h"
 #include "core/simplex_mesh.h"
 
 namespace diamesh::cli {
@@ -22,6 +23,14 @@ absl::StatusOr<CubeMesh> ReadCubesFile(const std::string& path,
 
 // [in] path: a .simplices file. Errors as ReadCubesFile.
 absl::StatusOr<SimplexMesh> ReadSimplicesFile(const std::string& path);
+
+// True if path should be read as a .diamonds file: it starts with the magic
+// bytes "DIAMONDS", or (whatever it holds) its name ends in ".diamonds".
+bool IsDiamondsPath(const std::string& path);
+
+// [in] path: a .diamonds file. Errors: "cannot open 'PATH': reason", or
+// "PATH: reason" (ReadDiamonds's message: bad magic, truncated, checksum...).
+absl::StatusOr<DiamondFile> ReadDiamondsFile(const std::string& path);
 
 // An output file written as PATH.tmp and renamed over PATH by Commit(), so
 // that a failed run leaves no half-written PATH. The temporary is removed

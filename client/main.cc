@@ -1,6 +1,7 @@
 // diamesh: bisection triangulations of nested hypercubic meshes.
 //
-// Exit status: 0 success, 1 a check failed (check), 2 bad input or flags.
+// Exit status: 0 success, 1 a check failed (check), 2 bad input or flags,
+// 3 an RPC error (server subcommands, server_commands.h).
 #include <cstdio>
 #include <exception>
 #include <new>
@@ -9,6 +10,7 @@
 
 #include "CLI/CLI.hpp"
 #include "client/commands.h"
+#include "client/server_commands.h"
 #include "fmt/core.h"
 
 namespace diamesh::cli {
@@ -30,8 +32,13 @@ int Main(int argc, char** argv) {
                "diamesh"};
   app.require_subcommand(1);
   const std::vector<Command> commands = {
-      AddGenerateCommand(app), AddBalanceCommand(app),
-      AddTriangulateCommand(app), AddCheckCommand(app)};
+      AddGenerateCommand(app), AddBalanceCommand(app), AddTriangulateCommand(app),
+      AddCheckCommand(app),    AddEncodeCommand(app),  AddDecodeCommand(app),
+      AddHierarchyCommand(app), AddTable1Command(app),
+      // Server subcommands (server_commands.h).
+      AddCreateCommand(app), AddUploadCommand(app), AddRefineCommand(app),
+      AddExtractCommand(app), AddStatsCommand(app), AddListCommand(app),
+      AddDeleteCommand(app), AddHealthCommand(app)};
   // CLI11 would call an unknown subcommand a missing one: say what it is.
   if (argc > 1 && argv[1][0] != '-') {
     bool known = false;
@@ -39,7 +46,9 @@ int Main(int argc, char** argv) {
     if (!known) {
       fmt::print(stderr,
                  "diamesh: unknown subcommand '{}': expected generate, balance, "
-                 "triangulate or check (see 'diamesh --help')\n",
+                 "triangulate, check, encode, decode, hierarchy, table1, create, upload, "
+                 "refine, extract, stats, list, delete or health (see 'diamesh "
+                 "--help')\n",
                  argv[1]);
       return kExitBadInput;
     }

@@ -1,5 +1,8 @@
 // diamesh triangulate --in IN.cubes --out OUT.simplices [--vtu OUT.vtu]
 //                     [--no-balance] [--json]
+//
+// An input .diamonds file (magic "DIAMONDS" or that extension) is already
+// a triangulation: it is decoded as by decode, and --no-balance is ignored.
 #include <algorithm>
 #include <chrono>
 #include <memory>
@@ -18,14 +21,6 @@
 
 namespace diamesh::cli {
 namespace {
-
-struct TriangulateFlags {
-  std::string in;
-  std::string out;
-  std::string vtu;
-  bool no_balance = false;
-  bool json = false;
-};
 
 // FindUnbalancedPair's message names cubes as "cube level L position ...";
 // adds " (line N)" after each and returns the first such line (0 if none).
@@ -52,11 +47,28 @@ int64_t AddCubeLines(const CubeMesh& mesh, const std::vector<int64_t>& lines,
   return found.empty() ? 0 : found.back().line;
 }
 
+struct TriangulateFlags {
+  std::string in;
+  std::string out;
+  std::string vtu;
+  bool no_balance = false;
+  bool json = false;
+};
+
 int RunTriangulate(const TriangulateFlags& o) {
   using Clock = std::chrono::steady_clock;
   if (!o.vtu.empty() && o.vtu == o.out) {
     return ReportError(absl::InvalidArgumentError(
         absl::StrCat("--vtu and --out name the same file '", o.out, "'")));
+  }
+  if (IsDiamondsPath(o.in)) {
+    if (o.no_balance) {
+      fmt::print(stderr,
+                 "diamesh: note: '{}' is a .diamonds file, already triangulated: "
+                 "decoding it; --no-balance is ignored\n",
+                 o.in);
+    }
+    return RunDecode({o.in, o.out, o.vtu, o.json});
   }
   std::vector<int64_t> lines;
   absl::StatusOr<CubeMesh> in = ReadCubesFile(o.in, o.no_balance ? &lines : nullptr);
@@ -77,18 +89,10 @@ int RunTriangulate(const TriangulateFlags& o) {
     vtu = std::move(*v);
   }
   const Clock::time_point start = Clock::now();
-  CubeMesh cubes;
-  if (o.no_balance) {
-    if (std::optional<std::string> bad = FindUnbalancedPair(*in, Connectivity::kEdge)) {
-      const int64_t line = AddCubeLines(*in, lines, *bad);
-      return ReportError(absl::InvalidArgumentError(absl::StrCat(
-          o.in, line > 0 ? absl::StrCat(":", line) : "",
-          ": the mesh is not edge-balanced, as --no-balance requires: ", *bad)));
-    }
-    cubes = std::move(*in);
-  } else {
-    cubes = Balance(*in, Connectivity::kEdge);
-  }
+  absl::StatusOr<CubeMesh> balanced_mesh =
+      EdgeBalancedCubes(std::move(*in), lines, o.in, o.no_balance);
+  if (!balanced_mesh.ok()) return ReportError(balanced_mesh.status());
+  CubeMesh cubes = std::move(*balanced_mesh);
   const Clock::time_point balanced = Clock::now();
   // The input is valid (ReadCubes) and edge-balanced (checked or made so).
   TriangulateOptions topt;
@@ -138,12 +142,25 @@ int RunTriangulate(const TriangulateFlags& o) {
 
 }  // namespace
 
+absl::StatusOr<CubeMesh> EdgeBalancedCubes(CubeMesh in, const std::vector<int64_t>& lines,
+                                           const std::string& path, bool no_balance) {
+  if (!no_balance) return Balance(in, Connectivity::kEdge);
+  if (std::optional<std::string> bad = FindUnbalancedPair(in, Connectivity::kEdge)) {
+    const int64_t line = lines.size() == in.cubes.size() ? AddCubeLines(in, lines, *bad) : 0;
+    return absl::InvalidArgumentError(absl::StrCat(
+        path, line > 0 ? absl::StrCat(":", line) : "",
+        ": the mesh is not edge-balanced, as --no-balance requires: ", *bad));
+  }
+  return in;
+}
+
 Command AddTriangulateCommand(CLI::App& app) {
   auto o = std::make_shared<TriangulateFlags>();
   CLI::App* sub = app.add_subcommand(
       "triangulate",
       "Edge-balance a .cubes mesh and write its bisection triangulation (Algorithm 2)");
-  sub->add_option("--in", o->in, "input .cubes file")->required();
+  sub->add_option("--in", o->in, "input .cubes file (a .diamonds file is decoded)")
+      ->required();
   sub->add_option("--out", o->out, "output .simplices file")->required();
   sub->add_option("--vtu", o->vtu, "also write a VTK .vtu file (dim 2 or 3)");
   sub->add_flag("--no-balance", o->no_balance,

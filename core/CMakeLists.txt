@@ -14,6 +14,7 @@ add_library(diamesh_core
   diamond_file.cc
   cube_parts.cc
   cube_tree.cc
+  error_refinement.cc
   line_reader.cc
   cubes_format.cc
   simplices_format.cc
@@ -23,6 +24,8 @@ add_library(diamesh_core
   synthetic_fields.cc
   grid_sampling.cc
   interpolation_error.cc
+  plantinga_vegter.cc
+  isosurface.cc
 )
 target_include_directories(diamesh_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(diamesh_core PUBLIC

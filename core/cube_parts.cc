@@ -31,7 +31,7 @@ void AppendCubeParts(int d, int grid, const Cube& cube,
     SimplexPoints s{};
     for (int v = 0; v <= d; ++v) s[v] = UnpackPoint(d, frame.Key(tpl.rho[pts[v]], d));
     Point c{};
-    for (int k = 0; k < d; ++k) c[k] = (s[0][k] + s[d - g.cls][k]) / 2;
+    for (int k = 0; k < d; ++k) c[k] = static_cast<uint32_t>((uint64_t{s[0][k]} + s[d - g.cls][k]) / 2);
     // The Kuhn group holds all d parts of the cube's 0-diamond.
     if (&g == &tpl.kuhn) {
       for (int k = 0; k < d; ++k) parts.push_back({CentreKey(d, c), k});

@@ -199,9 +199,9 @@ absl::StatusOr<DiamondRecords> EncodeSimplices(const SimplexMesh& mesh) {
     Point c{};
     bool even_sum = true;
     for (int k = 0; k < d; ++k) {
-      const uint32_t sum = s[0][k] + s[d - cls][k];
+      const uint64_t sum = uint64_t{s[0][k]} + s[d - cls][k];  // 2^32 in 2D
       even_sum = even_sum && sum % 2 == 0;
-      c[k] = sum / 2;
+      c[k] = static_cast<uint32_t>(sum / 2);
     }
     const auto dm = Diamond::FromCentre(d, mesh.grid, c);
     const int bit = even_sum && dm && dm->cls() == cls ? MaskBitOfSimplex(d, cls, c, s) : -1;

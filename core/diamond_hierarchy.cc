@@ -269,7 +269,7 @@ Point DiamondHierarchy::LocateLeaf(const std::array<double, kMaxDim>& x) const {
   for (;;) {
     const int k = d - cls;  // spine is (s[0], s[k])
     Point c{};
-    for (int j = 0; j < d; ++j) c[j] = (s[0][j] + s[k][j]) / 2;
+    for (int j = 0; j < d; ++j) c[j] = static_cast<uint32_t>((uint64_t{s[0][j]} + s[k][j]) / 2);
     if (!IsRefined(c)) return c;
     // Bisect at c: (s_0..s_{k-1}, c, m...) and (s_1..s_k, c, m...).
     SimplexPoints a{}, b{};

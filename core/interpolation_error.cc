@@ -1,6 +1,7 @@
 #include "core/interpolation_error.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 
@@ -24,13 +25,21 @@ CubeFrame MakeFrame(const ScalarField& f, int N, const Cube& cube) {
     fr.o[k] = int64_t{cube.pos[k]} * fr.h;
     fr.up[k] = (cube.pos[k] & 1u) != 0;
   }
-  for (unsigned m = 0; m < (1u << fr.d); ++m) {
-    Point p{};
-    for (int k = 0; k < fr.d; ++k) {
-      const bool upper = (((m >> k) & 1u) != 0) != fr.up[k];
-      p[k] = static_cast<uint32_t>(fr.o[k] + (upper ? fr.h : 0));
-    }
-    fr.F[m] = f.at(p);
+  // F[m] = values[a + sum over k in m of (upper at a ? -h : h) * stride_k].
+  int64_t base = 0, step[kMaxDim];
+  int64_t stride = 1;
+  for (int k = 0; k < fr.d; ++k) {
+    base += (fr.o[k] + (fr.up[k] ? fr.h : 0)) * stride;
+    step[k] = (fr.up[k] ? -fr.h : fr.h) * stride;
+    stride *= f.size[k];
+  }
+  int64_t index[1 << kMaxDim];
+  index[0] = base;
+  fr.F[0] = f.values[base];
+  for (unsigned m = 1; m < (1u << fr.d); ++m) {
+    const int k = std::countr_zero(m);
+    index[m] = index[m & (m - 1)] + step[k];
+    fr.F[m] = f.values[index[m]];
   }
   return fr;
 }
@@ -199,10 +208,12 @@ double CubeInterpolate(const ScalarField& field, int N, const Cube& cube,
   return g / fr.h;
 }
 
-double CubeError(const ScalarField& field, int N, const Cube& cube, double stop_above) {
-  if (cube.level >= N) return 0;
+namespace {
+
+// CubeError for a compile-time dimension (the loops over axes unroll).
+template <int d>
+double CubeErrorD(const ScalarField& field, int N, const Cube& cube, double stop_above) {
   const CubeFrame fr = MakeFrame(field, N, cube);
-  const int d = fr.d;
   const int64_t h = fr.h;
   const double inv_h = 1.0 / static_cast<double>(h);
   int64_t stride[kMaxDim];
@@ -245,21 +256,38 @@ double CubeError(const ScalarField& field, int N, const Cube& cube, double stop_
     }
     int64_t row = x_start * stride[0];
     for (int k = 1; k < d; ++k) row += (fr.o[k] + t[k]) * stride[k];
-    int r = d - 1;
-    for (int64_t u0 = 0; u0 <= h; ++u0) {
-      while (r > 0 && w[r] <= u0) --r;
-      const double g = (A[r] + B[r] * static_cast<double>(u0)) * inv_h;
-      const double e = std::abs(double{values[row + x_step * u0]} - g);
-      if (e > err) {
-        err = e;
-        if (err > stop_above) return err;
+    // u_0 < w[r] (and >= w[r+1]) puts axis 0 after the first r others:
+    // g = (A[r] + B[r] u_0) / h there (h is a power of two: exact scaling).
+    const float* v = values + row;
+    int64_t u0 = 0;
+    for (int r = d - 1; r >= 0; --r) {
+      const int64_t last = r > 0 ? w[r] - 1 : h;
+      const double a = A[r] * inv_h, b = B[r] * inv_h;
+      for (; u0 <= last; ++u0) {
+        const double e = std::abs(double{v[x_step * u0]} - (a + b * static_cast<double>(u0)));
+        err = std::max(err, e);
       }
     }
+    if (err > stop_above) return err;
     int k = 1;
     while (k < d && ++t[k] > h) t[k++] = 0;
     if (k == d) break;
   }
   return err;
+}
+
+}  // namespace
+
+double CubeError(const ScalarField& field, int N, const Cube& cube, double stop_above) {
+  if (cube.level >= N) return 0;
+  switch (field.dim) {
+    case 2: return CubeErrorD<2>(field, N, cube, stop_above);
+    case 3: return CubeErrorD<3>(field, N, cube, stop_above);
+    case 4: return CubeErrorD<4>(field, N, cube, stop_above);
+    case 5: return CubeErrorD<5>(field, N, cube, stop_above);
+    case 6: return CubeErrorD<6>(field, N, cube, stop_above);
+  }
+  return 0;
 }
 
 double DiamondError(const ScalarField& field, int N, const Diamond& diamond,

@@ -45,9 +45,10 @@ inline constexpr double kNoStop = std::numeric_limits<double>::infinity();
 
 // [in] field: CheckVertexGrid(field, N) is OK (not checked here).
 // [in] cube: level <= N, pos in range, in field.dim dimensions.
-// [in] stop_above: the scan stops at the first sample whose error exceeds
-// it and returns that error (a lower bound of the maximum, > stop_above);
-// with kNoStop the result is the maximum.
+// [in] stop_above: the scan stops soon after a sample's error exceeds it
+// (at the end of that row of samples) and returns the largest error seen,
+// a lower bound of the maximum that is > stop_above; with kNoStop (or when
+// no sample exceeds it) the result is the maximum.
 // Returns the maximum of |f - g| over the cube's samples (absolute units).
 double CubeError(const ScalarField& field, int N, const Cube& cube,
                  double stop_above = kNoStop);

@@ -153,8 +153,10 @@ int CountShapeClasses(const SimplexMesh& mesh) {
   const int d = mesh.dim;
   std::set<std::vector<uint64_t>> classes;
   std::vector<uint64_t> sq((d + 1) * (d + 1));
+  const size_t nv = mesh.num_vertices();
   for (size_t t = 0; t < mesh.num_simplices(); ++t) {
     const uint32_t* s = mesh.simplex(t);
+    if (std::any_of(s, s + d + 1, [nv](uint32_t v) { return v >= nv; })) continue;
     uint64_t g = 0;
     for (int a = 0; a <= d; ++a) {
       for (int b = 0; b <= d; ++b) {
@@ -185,7 +187,9 @@ int CountShapeClasses(const SimplexMesh& mesh) {
 
 int64_t MaxValence(const SimplexMesh& mesh) {
   std::vector<int64_t> count(mesh.num_vertices(), 0);
-  for (uint32_t v : mesh.simplices) ++count[v];
+  for (uint32_t v : mesh.simplices) {
+    if (v < count.size()) ++count[v];  // bad indices are CheckConforming's to report
+  }
   int64_t m = 0;
   for (int64_t c : count) m = std::max(m, c);
   return m;
@@ -194,12 +198,15 @@ int64_t MaxValence(const SimplexMesh& mesh) {
 int64_t CountDiamonds(const SimplexMesh& mesh) {
   const int d = mesh.dim;
   absl::flat_hash_set<uint64_t> centres;
-  for (size_t t = 0; t < mesh.num_simplices(); ++t) {
+  const size_t nv = mesh.num_vertices();
+  for (size_t t = 0; t < mesh.num_simplices() && t < mesh.diamond_class.size(); ++t) {
     const uint32_t* s = mesh.simplex(t);
+    if (mesh.diamond_class[t] >= d) continue;
     const int end = d - mesh.diamond_class[t];
+    if (s[0] >= nv || s[end] >= nv) continue;
     Point mid{};
     for (int k = 0; k < d; ++k) {
-      mid[k] = (mesh.coords[size_t{s[0]} * d + k] + mesh.coords[size_t{s[end]} * d + k]) / 2;
+      mid[k] = static_cast<uint32_t>((uint64_t{mesh.coords[size_t{s[0]} * d + k]} + mesh.coords[size_t{s[end]} * d + k]) / 2);
     }
     centres.insert(PackPoint(d, mid));
   }

@@ -495,8 +495,7 @@ absl::StatusOr<ScalarField> ReadNrrd(std::istream& header,
                        int64_t* v) -> absl::Status {
     const ParseIntResult r = ParseInt64(text, v);
     if (r != ParseIntResult::kOk) {
-      return at(f.line, absl::StrCat(Str(field), ": ",
-                                     DescribeBadInt("value", text, r, false)));
+      return at(f.line, DescribeBadInt(field, text, r, false));
     }
     return absl::OkStatus();
   };
@@ -538,7 +537,7 @@ absl::StatusOr<ScalarField> ReadNrrd(std::istream& header,
                                          layout.dim));
     }
     for (int k = 0; k < n; ++k) {
-      if (absl::Status st = parse_int(**f, "sizes", parts[k], &layout.size[k]); !st.ok()) {
+      if (absl::Status st = parse_int(**f, "sizes entry", parts[k], &layout.size[k]); !st.ok()) {
         return st;
       }
     }

@@ -24,6 +24,9 @@ struct CellArray {
   const std::vector<uint8_t>* data;
 };
 
+// The optional point data array "value" (Float32, one per point).
+constexpr const char* kPointValueName = "value";
+
 // The point of grid coordinates c on a grid of level `grid`.
 inline double GridToUnit(uint32_t c, int grid) { return std::ldexp(double(c), -grid); }
 
@@ -32,7 +35,8 @@ inline double GridToUnit(uint32_t c, int grid) { return std::ldexp(double(c), -g
 // conn(cell, j): the index of the j-th point of a cell, j < vpc.
 template <typename Index, typename PointFn, typename ConnFn>
 void WriteGridAs(std::ostream& os, size_t np, size_t nc, int vpc, uint8_t type,
-                 PointFn point, ConnFn conn, const std::vector<CellArray>& cells) {
+                 PointFn point, ConnFn conn, const std::vector<CellArray>& cells,
+                 const std::vector<float>* point_values) {
   const char* index_type = sizeof(Index) == 4 ? "Int32" : "Int64";
   const uint64_t header = sizeof(uint64_t);
   uint64_t offset = 0;
@@ -47,6 +51,7 @@ void WriteGridAs(std::ostream& os, size_t np, size_t nc, int vpc, uint8_t type,
   const uint64_t types_at = next(uint64_t{nc});
   std::vector<uint64_t> cells_at;
   for (size_t a = 0; a < cells.size(); ++a) cells_at.push_back(next(uint64_t{nc}));
+  const uint64_t values_at = point_values ? next(uint64_t{np} * sizeof(float)) : 0;
 
   std::string xml = absl::StrCat(
       "<?xml version=\"1.0\"?>\n"
@@ -75,6 +80,12 @@ void WriteGridAs(std::ostream& os, size_t np, size_t nc, int vpc, uint8_t type,
     }
     absl::StrAppend(&xml, "      </CellData>\n");
   }
+  if (point_values) {
+    absl::StrAppend(&xml, "      <PointData Scalars=\"", kPointValueName, "\">\n",
+                    "        <DataArray type=\"Float32\" Name=\"", kPointValueName,
+                    "\" format=\"appended\" offset=\"", values_at, "\"/>\n",
+                    "      </PointData>\n");
+  }
   absl::StrAppend(&xml,
                   "    </Piece>\n"
                   "  </UnstructuredGrid>\n"
@@ -101,18 +112,23 @@ void WriteGridAs(std::ostream& os, size_t np, size_t nc, int vpc, uint8_t type,
     w.AppendRaw(uint64_t{nc});
     w.AppendBytes(a.data->data(), nc);
   }
+  if (point_values) {
+    w.AppendRaw(uint64_t{np} * sizeof(float));
+    w.AppendBytes(point_values->data(), np * sizeof(float));
+  }
   w.Append("\n  </AppendedData>\n</VTKFile>\n");
   w.Flush();
 }
 
 template <typename PointFn, typename ConnFn>
 absl::Status WriteGrid(std::ostream& os, size_t np, size_t nc, int vpc, uint8_t type,
-                       PointFn point, ConnFn conn, const std::vector<CellArray>& cells) {
+                       PointFn point, ConnFn conn, const std::vector<CellArray>& cells,
+                       const std::vector<float>* point_values = nullptr) {
   constexpr uint64_t kInt32Max = std::numeric_limits<int32_t>::max();
   if (np <= kInt32Max && uint64_t{nc} * vpc <= kInt32Max) {
-    WriteGridAs<int32_t>(os, np, nc, vpc, type, point, conn, cells);
+    WriteGridAs<int32_t>(os, np, nc, vpc, type, point, conn, cells, point_values);
   } else {
-    WriteGridAs<int64_t>(os, np, nc, vpc, type, point, conn, cells);
+    WriteGridAs<int64_t>(os, np, nc, vpc, type, point, conn, cells, point_values);
   }
   if (!os) return absl::DataLossError("writing the .vtu output failed");
   return absl::OkStatus();
@@ -120,7 +136,8 @@ absl::Status WriteGrid(std::ostream& os, size_t np, size_t nc, int vpc, uint8_t 
 
 }  // namespace
 
-absl::Status WriteVtu(const SimplexMesh& mesh, std::ostream& os) {
+absl::Status WriteVtu(const SimplexMesh& mesh, std::ostream& os,
+                      const std::vector<float>* point_values) {
   const int d = mesh.dim;
   if (d != 2 && d != 3) {
     return absl::InvalidArgumentError(absl::StrCat(
@@ -143,16 +160,22 @@ absl::Status WriteVtu(const SimplexMesh& mesh, std::ostream& os) {
     }
     cells.push_back({name, data});
   }
+  if (point_values && point_values->size() != mesh.num_vertices()) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "the point values have ", point_values->size(), " entries for ",
+        mesh.num_vertices(), " vertices"));
+  }
   const int grid = mesh.grid;
   auto point = [&](size_t v, double* xyz) {
     for (int k = 0; k < d; ++k) xyz[k] = GridToUnit(mesh.coords[v * d + k], grid);
   };
   auto conn = [&](size_t t, int j) { return mesh.simplices[t * (d + 1) + j]; };
   return WriteGrid(os, mesh.num_vertices(), nc, d + 1,
-                   d == 2 ? kVtkTriangle : kVtkTetra, point, conn, cells);
+                   d == 2 ? kVtkTriangle : kVtkTetra, point, conn, cells, point_values);
 }
 
-absl::Status WriteCubesVtu(const CubeMesh& mesh, std::ostream& os) {
+absl::Status WriteCubesVtu(const CubeMesh& mesh, std::ostream& os,
+                           const std::function<double(const double*)>& point_value) {
   const int d = mesh.dim;
   if (d != 2 && d != 3) {
     return absl::InvalidArgumentError(absl::StrCat(
@@ -179,9 +202,18 @@ absl::Status WriteCubesVtu(const CubeMesh& mesh, std::ostream& os) {
     for (int k = 0; k < d; ++k) xyz[k] = GridToUnit(p[k], grid);
   };
   auto cell_point = [&](size_t c, int j) { return conn[c * corners + j]; };
+  std::vector<float> values;
+  if (point_value) {
+    values.reserve(points.size());
+    for (size_t v = 0; v < points.size(); ++v) {
+      double xyz[3] = {0, 0, 0};
+      point(v, xyz);
+      values.push_back(static_cast<float>(point_value(xyz)));
+    }
+  }
   return WriteGrid(os, points.size(), mesh.cubes.size(), corners,
                    d == 2 ? kVtkPixel : kVtkVoxel, point, cell_point,
-                   {CellArray{"level", &level}});
+                   {CellArray{"level", &level}}, point_value ? &values : nullptr);
 }
 
 }  // namespace diamesh

@@ -4,7 +4,10 @@
 #   install-deps.sh --bench  also the libraries the benchmarks compare with
 set -euo pipefail
 packages=(g++ cmake ninja-build pkg-config libabsl-dev libcli11-dev libfmt-dev
-          libgtest-dev libgmock-dev libbenchmark-dev zlib1g-dev)
+          libgtest-dev libgmock-dev libbenchmark-dev zlib1g-dev
+          libzstd-dev liblz4-dev
+          libgrpc++-dev protobuf-compiler protobuf-compiler-grpc libprotobuf-dev
+          grpc-proto librocksdb-dev libsnappy-dev)
 if [[ "${1:-}" == "--bench" ]]; then
   packages+=(libp4est-dev libopenmpi-dev libcgal-dev valgrind)
 fi

@@ -4,18 +4,22 @@
 #include <sys/wait.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <cstdlib>
 #include <filesystem>
 #include <initializer_list>
 #include <fstream>
 #include <regex>
+#include <set>
 #include <sstream>
 #include <string>
+#include <vector>
 
 namespace {
 
 namespace fs = std::filesystem;
 using ::testing::AllOf;
+using ::testing::AnyOf;
 using ::testing::HasSubstr;
 using ::testing::Not;
 
@@ -75,6 +79,55 @@ class CliTest : public ::testing::Test {
 };
 
 constexpr char kHead2[] = "diamesh-cubes 1\ndim 2\n";
+
+// A simplex as its vertices' coordinates (scaled to the grid of level 32),
+// sorted: independent of vertex numbering and order.
+using CoordSimplex = std::vector<std::vector<uint64_t>>;
+
+// The simplices of a .simplices text as a set; count = the simplex lines.
+std::set<CoordSimplex> SimplexSet(const std::string& text, size_t* count = nullptr) {
+  std::istringstream in(text);
+  std::string line, word;
+  std::vector<std::string> lines;
+  while (std::getline(in, line)) {
+    const size_t at = line.find_first_not_of(" \t");
+    if (at != std::string::npos && line[at] != '#') lines.push_back(line);
+  }
+  auto value = [&](size_t i, const std::string& key) {
+    std::istringstream l(lines.at(i));
+    std::string k;
+    long v = -1;
+    l >> k >> v;
+    EXPECT_EQ(k, key);
+    return v;
+  };
+  const long d = value(1, "dim"), grid = value(2, "grid"), nv = value(3, "vertices");
+  std::vector<std::vector<uint64_t>> vertices;
+  for (long v = 0; v < nv; ++v) {
+    std::istringstream l(lines.at(4 + v));
+    std::vector<uint64_t> c(d);
+    for (uint64_t& x : c) {
+      l >> x;
+      x <<= 32 - grid;
+    }
+    vertices.push_back(c);
+  }
+  const long ns = value(4 + nv, "simplices");
+  std::set<CoordSimplex> out;
+  for (long t = 0; t < ns; ++t) {
+    std::istringstream l(lines.at(5 + nv + t));
+    CoordSimplex s(d + 1);
+    for (auto& p : s) {
+      size_t v;
+      l >> v;
+      p = vertices.at(v);
+    }
+    std::sort(s.begin(), s.end());
+    out.insert(s);
+  }
+  if (count) *count = static_cast<size_t>(ns);
+  return out;
+}
 
 TEST_F(CliTest, GoodPathGenerateTriangulateCheck) {
   Result r = Run("generate --dim 3 --kind point --level 5 --seed 3 --out in.cubes");
@@ -263,6 +316,223 @@ TEST_F(CliTest, HelpExitsZero) {
   r = Run("triangulate --help");
   EXPECT_EQ(r.status, 0);
   EXPECT_THAT(r.out, HasSubstr("--no-balance"));
+}
+
+// encode then decode gives the triangulation triangulate writes, in every
+// dimension; triangulate and check read the .diamonds file too.
+TEST_F(CliTest, EncodeDecodeMatchesTriangulate) {
+  struct Case {
+    const char* generate;
+    bool vtu;
+  };
+  for (const Case& c : {Case{"--dim 2 --kind point --level 6 --seed 2", true},
+                        Case{"--dim 3 --kind sphere --level 4", true},
+                        Case{"--dim 4 --kind random --level 3 --seed 5", false}}) {
+    SCOPED_TRACE(c.generate);
+    fs::remove(P("d.vtu"));
+    ASSERT_EQ(Run(std::string("generate ") + c.generate + " --out in.cubes").status, 0);
+    ASSERT_EQ(Run("balance --in in.cubes --out balanced.cubes").status, 0);
+    Result r = Run("triangulate --in in.cubes --out t.simplices");
+    ASSERT_EQ(r.status, 0) << r.err;
+    r = Run("encode --in in.cubes --out m.diamonds");
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_TRUE(r.err.empty()) << r.err;
+    EXPECT_THAT(r.out, AllOf(HasSubstr("cubes:"), HasSubstr("simplices:"),
+                             HasSubstr("diamonds:"), HasSubstr("simplices per diamond:"),
+                             HasSubstr("in memory"), HasSubstr("serialized"),
+                             HasSubstr("zstd -3"), HasSubstr("lz4"),
+                             HasSubstr("explicit/encoding")));
+    EXPECT_FALSE(fs::exists(P("m.diamonds.tmp")));
+    r = Run(std::string("decode --in m.diamonds --out d.simplices") +
+            (c.vtu ? " --vtu d.vtu" : ""));
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_THAT(r.out, AllOf(HasSubstr("diamonds:"), HasSubstr("vertices:"),
+                             HasSubstr("simplices:")));
+    EXPECT_EQ(fs::exists(P("d.vtu")), c.vtu);
+    if (c.vtu) EXPECT_THAT(Slurp(P("d.vtu")), HasSubstr("diamond_class"));
+    size_t nt = 0, nd = 0;
+    const std::set<CoordSimplex> t = SimplexSet(Slurp(P("t.simplices")), &nt);
+    const std::set<CoordSimplex> dec = SimplexSet(Slurp(P("d.simplices")), &nd);
+    EXPECT_EQ(nt, t.size());  // no duplicates
+    EXPECT_EQ(nd, dec.size());
+    EXPECT_GT(nt, 0u);
+    EXPECT_TRUE(t == dec) << nt << " triangulated vs " << nd << " decoded simplices";
+
+    // triangulate on the .diamonds file decodes it.
+    r = Run("triangulate --in m.diamonds --out t2.simplices");
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_TRUE(r.err.empty()) << r.err;
+    EXPECT_EQ(Slurp(P("t2.simplices")), Slurp(P("d.simplices")));
+    // check on the .diamonds file: the usual checks plus the record count.
+    r = Run("check --mesh m.diamonds --cubes balanced.cubes");
+    EXPECT_EQ(r.status, 0) << r.out << r.err;
+    EXPECT_THAT(r.out, AllOf(HasSubstr("PASS diamonds"), HasSubstr("PASS conforming"),
+                             HasSubstr("PASS volume"), HasSubstr("PASS theorem 5.1"),
+                             Not(HasSubstr("hierarchy")), Not(HasSubstr("FAIL"))));
+  }
+}
+
+TEST_F(CliTest, EncodeJsonAndNoBalance) {
+  ASSERT_EQ(Run("generate --dim 3 --kind point --level 5 --seed 3 --out in.cubes").status, 0);
+  Result r = Run("encode --in in.cubes --out m.diamonds --json");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(std::regex_match(r.out, std::regex("\\{[^{}]*\\}\n"))) << r.out;
+  auto field = [&](const std::string& key) {
+    std::smatch m;
+    EXPECT_TRUE(std::regex_search(r.out, m, std::regex("\"" + key + "\": ([0-9.]+)")))
+        << key << " in " << r.out;
+    return m.empty() ? -1.0 : std::stod(m[1]);
+  };
+  const double simplices = field("simplices"), diamonds = field("diamonds");
+  EXPECT_GT(simplices, 0);
+  EXPECT_GT(diamonds, 0);
+  EXPECT_NEAR(field("simplices_per_diamond"), simplices / diamonds, 1e-3);
+  EXPECT_EQ(field("encoding_file_bytes"), static_cast<double>(fs::file_size(P("m.diamonds"))));
+  EXPECT_EQ(field("explicit_memory_bytes"), simplices * 4 * 4 + field("vertices") * 3 * 4);
+  for (const char* row : {"memory", "file", "zstd", "lz4"}) {
+    const std::string k(row);
+    EXPECT_GT(field("encoding_" + k + "_bytes"), 0) << k;
+    EXPECT_NEAR(field("ratio_" + k),
+                field("explicit_" + k + "_bytes") / field("encoding_" + k + "_bytes"), 1e-2)
+        << k;
+    EXPECT_NEAR(field("encoding_" + k + "_per_simplex"),
+                field("encoding_" + k + "_bytes") / simplices, 1e-3)
+        << k;
+  }
+  // An unbalanced input with --no-balance: exit 2, no output.
+  ExpectBadInput("encode --in in.cubes --out o.diamonds --no-balance",
+                 {"in.cubes:", "not edge-balanced", "(line "});
+  EXPECT_FALSE(fs::exists(P("o.diamonds")));
+  EXPECT_FALSE(fs::exists(P("o.diamonds.tmp")));
+  // A balanced one encodes the same with --no-balance.
+  ASSERT_EQ(Run("balance --in in.cubes --out balanced.cubes").status, 0);
+  r = Run("encode --in balanced.cubes --out again.diamonds --no-balance");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(Slurp(P("again.diamonds")), Slurp(P("m.diamonds")));
+}
+
+TEST_F(CliTest, HierarchyThenCheck) {
+  Result r = Run("hierarchy --dim 3 --level 5 --refine-point 0.3,0.4,0.5 "
+                 "--refine-point 0.9,0.1,0.2 --depth 12 --out h.diamonds");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_THAT(r.out, AllOf(HasSubstr("refined diamonds:"), HasSubstr("records:"),
+                           HasSubstr("simplices:"), HasSubstr("leaf depth 12")));
+  r = Run("check --mesh h.diamonds");
+  EXPECT_EQ(r.status, 0) << r.out << r.err;
+  EXPECT_THAT(r.out, AllOf(HasSubstr("diamond mesh"), HasSubstr("PASS diamonds"),
+                           HasSubstr("PASS hierarchy"), HasSubstr("PASS conforming"),
+                           HasSubstr("PASS volume"), HasSubstr("PASS shape classes"),
+                           Not(HasSubstr("FAIL"))));
+  r = Run("decode --in h.diamonds --out h.simplices --vtu h.vtu");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(fs::exists(P("h.vtu")));
+
+  // Detected by its magic bytes whatever its name; --no-balance is ignored
+  // with a note.
+  fs::copy_file(P("h.diamonds"), P("h.bin"));
+  r = Run("triangulate --in h.bin --out t.simplices --no-balance");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_THAT(r.err, AllOf(HasSubstr("note"), HasSubstr("--no-balance is ignored")));
+  EXPECT_EQ(Slurp(P("t.simplices")), Slurp(P("h.simplices")));
+  r = Run("check --mesh h.bin");
+  EXPECT_EQ(r.status, 0) << r.out << r.err;
+
+  // The maximum depth D*N - 1 in 2D, the JSON figures, depth 0 = the root.
+  r = Run("hierarchy --dim 2 --level 4 --refine-point 0.1,0.2 --depth 7 --out f.diamonds "
+          "--json");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(std::regex_match(r.out, std::regex("\\{[^{}]*\\}\n"))) << r.out;
+  EXPECT_THAT(r.out, AllOf(HasSubstr("\"refined\": "), HasSubstr("\"diamonds\": "),
+                           HasSubstr("\"simplices\": ")));
+  EXPECT_EQ(Run("check --mesh f.diamonds").status, 0);
+  r = Run("hierarchy --dim 4 --level 2 --refine-point 0.5,0.5,0.5,0.5 --depth 0 "
+          "--out root.diamonds --json");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_THAT(r.out, AllOf(HasSubstr("\"refined\": 0"), HasSubstr("\"diamonds\": 1,"),
+                           HasSubstr("\"simplices\": 24")));
+  EXPECT_EQ(Run("check --mesh root.diamonds").status, 0);
+  // The finest grid of dim 2 (level 31): coordinates up to 2^31.
+  r = Run("hierarchy --dim 2 --level 31 --refine-point 0.3,0.7 --refine-point 1,1 "
+          "--depth 61 --out deep.diamonds");
+  ASSERT_EQ(r.status, 0) << r.err;
+  r = Run("check --mesh deep.diamonds");
+  EXPECT_EQ(r.status, 0) << r.out << r.err;
+}
+
+TEST_F(CliTest, BadHierarchyFlags) {
+  const std::string tail = " --depth 4 --out h.diamonds";
+  ExpectBadInput("hierarchy --dim 3 --level 4 --refine-point 0.5,0.5" + tail,
+                 {"--refine-point '0.5,0.5'", "expected 3", "got 2"});
+  ExpectBadInput("hierarchy --dim 2 --level 4 --refine-point 0.5,0.5,0.5" + tail,
+                 {"expected 2", "got 3"});
+  ExpectBadInput("hierarchy --dim 2 --level 4 --refine-point 1.5,0.5" + tail,
+                 {"1.5", "outside [0, 1]"});
+  ExpectBadInput("hierarchy --dim 2 --level 4 --refine-point=-0.1,0.5" + tail,
+                 {"-0.1", "outside [0, 1]"});
+  ExpectBadInput("hierarchy --dim 2 --level 4 --refine-point 0.5,abc" + tail,
+                 {"'abc' is not a number"});
+  ExpectBadInput("hierarchy --dim 2 --level 4 --refine-point 0.5,0.5x" + tail,
+                 {"'0.5x' is not a number"});
+  ExpectBadInput("hierarchy --dim 2 --level 4 --refine-point 0.5,nan" + tail,
+                 {"'nan' is not a number"});
+  ExpectBadInput("hierarchy --dim 2 --level 4 --refine-point 0.5, --depth 4 --out h.diamonds",
+                 {"is not a number"});
+  // A good point, then a bad one: still rejected before any work.
+  ExpectBadInput("hierarchy --dim 2 --level 4 --refine-point 0.5,0.5 --refine-point 2,2" + tail,
+                 {"'2,2'", "outside [0, 1]"});
+  ExpectBadInput("hierarchy --dim 2 --level 4 --refine-point 0.5,0.5 --depth 8 --out h.diamonds",
+                 {"--depth 8 is outside [0, 7]"});
+  ExpectBadInput("hierarchy --dim 2 --level 4 --refine-point 0.5,0.5 --depth -1 --out h.diamonds",
+                 {"--depth"});
+  ExpectBadInput("hierarchy --dim 2 --level 0 --refine-point 0.5,0.5" + tail, {"--level 0"});
+  ExpectBadInput("hierarchy --dim 3 --level 21 --refine-point 0.5,0.5,0.5" + tail,
+                 {"--level 21 is outside [1, 20]"});
+  ExpectBadInput("hierarchy --dim 7 --level 2 --refine-point 0.5,0.5" + tail, {"--dim 7"});
+  ExpectBadInput("hierarchy --dim 2 --level 4" + tail, {"--refine-point"});
+  EXPECT_FALSE(fs::exists(P("h.diamonds")));
+}
+
+TEST_F(CliTest, MalformedDiamondsFiles) {
+  ASSERT_EQ(Run("generate --dim 3 --kind sphere --level 4 --out in.cubes").status, 0);
+  ASSERT_EQ(Run("encode --in in.cubes --out m.diamonds").status, 0);
+  const std::string good = Slurp(P("m.diamonds"));
+  ASSERT_GT(good.size(), 64u);
+  std::string flipped = good;
+  flipped[good.size() / 2] ^= 0x10;
+  Write("flipped.diamonds", flipped);
+  Write("half.diamonds", good.substr(0, good.size() / 2));
+  Write("nocrc.diamonds", good.substr(0, good.size() - 1));
+  Write("header.diamonds", good.substr(0, 20));
+  Write("magic.diamonds", good.substr(0, 5));
+  Write("empty.diamonds", "");
+  for (const char* name : {"flipped", "half", "nocrc", "header", "magic", "empty"}) {
+    const std::string f = std::string(name) + ".diamonds";
+    SCOPED_TRACE(f);
+    for (const std::string& cmd : {"decode --in " + f + " --out o.simplices",
+                                   "check --mesh " + f,
+                                   "triangulate --in " + f + " --out o.simplices"}) {
+      const Result r = Run(cmd);
+      EXPECT_EQ(r.status, 2) << cmd << "\n" << r.out << r.err;
+      EXPECT_TRUE(r.err.starts_with("diamesh: " + f + ": ")) << r.err;
+      EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+      EXPECT_THAT(r.err, AnyOf(HasSubstr("checksum"), HasSubstr("truncated"))) << cmd;
+    }
+    EXPECT_FALSE(fs::exists(P("o.simplices")));
+  }
+  // Not a .diamonds file at all, by its name.
+  Write("text.diamonds", "diamesh-simplices 1\n");
+  ExpectBadInput("decode --in text.diamonds --out o.simplices",
+                 {"text.diamonds: ", "not a .diamonds file"});
+  ExpectBadInput("decode --in missing.diamonds --out o.simplices",
+                 {"cannot open 'missing.diamonds'"});
+  ExpectBadInput("decode --in m.diamonds --out o.simplices --vtu o.simplices",
+                 {"name the same file"});
+  // A .diamonds file in 4D has no .vtu.
+  ASSERT_EQ(Run("generate --dim 4 --kind uniform --level 1 --out u.cubes").status, 0);
+  ASSERT_EQ(Run("encode --in u.cubes --out u.diamonds").status, 0);
+  ExpectBadInput("decode --in u.diamonds --out o.simplices --vtu o.vtu",
+                 {"--vtu needs dim 2 or 3", "dim 4"});
+  EXPECT_FALSE(fs::exists(P("o.simplices")));
 }
 
 }  // namespace

@@ -55,11 +55,14 @@ bool InDomain(int d, int grid, const Point& p) {
   return true;
 }
 
-// The simplex as a sorted set of packed vertices.
-using Key = std::vector<uint64_t>;
+// A simplex as its sorted packed vertices; unused entries are ~0 and sort
+// last.
+using Key = std::array<uint64_t, kMaxDim + 1>;
+constexpr uint64_t kPad = ~uint64_t{0};
 Key KeyOf(int d, const SimplexPoints& s) {
   Key k;
-  for (int v = 0; v <= d; ++v) k.push_back(PackPoint(d, s[v]));
+  k.fill(kPad);
+  for (int v = 0; v <= d; ++v) k[v] = PackPoint(d, s[v]);
   std::sort(k.begin(), k.end());
   return k;
 }
@@ -295,22 +298,30 @@ TEST_P(DiamondGrid, SimplicesTileTheDomain) {
     // Conforming among themselves. A facet is on the diamond's boundary iff
     // it misses a spine endpoint: a facet holding the whole spine passes
     // through the central vertex, which is interior to the diamond.
-    std::map<Key, int> facets;
-    std::map<Key, bool> holds_spine;
+    std::vector<Key> all_facets;
     const uint64_t ka = PackPoint(d, a), kb = PackPoint(d, b);
     for (const SimplexPoints& s : simplices) {
       for (int skip = 0; skip <= d; ++skip) {
         Key f;
+        f.fill(kPad);
+        int n = 0;
         for (int v = 0; v <= d; ++v) {
-          if (v != skip) f.push_back(PackPoint(d, s[v]));
+          if (v != skip) f[n++] = PackPoint(d, s[v]);
         }
         std::sort(f.begin(), f.end());
-        ++facets[f];
-        holds_spine[f] = std::count(f.begin(), f.end(), ka) && std::count(f.begin(), f.end(), kb);
+        all_facets.push_back(f);
       }
     }
-    for (const auto& [f, n] : facets) {
-      if (!holds_spine[f]) {
+    std::sort(all_facets.begin(), all_facets.end());
+    for (size_t r = 0; r < all_facets.size();) {
+      const Key& f = all_facets[r];
+      size_t end = r;
+      while (end < all_facets.size() && all_facets[end] == f) ++end;
+      const int n = static_cast<int>(end - r);
+      r = end;
+      const bool holds_spine = std::count(f.begin(), f.begin() + d, ka) &&
+                               std::count(f.begin(), f.begin() + d, kb);
+      if (!holds_spine) {
         ASSERT_EQ(n, 1) << what << ": boundary facet shared";
         continue;
       }
@@ -323,16 +334,17 @@ TEST_P(DiamondGrid, SimplicesTileTheDomain) {
       for (int k = 0; k < d && !on_wall; ++k) {
         for (uint32_t wall : {0u, 1u << grid}) {
           bool all = true;
-          for (uint64_t v : f) all = all && UnpackPoint(d, v)[k] == wall;
+          for (int v = 0; v < d; ++v) all = all && UnpackPoint(d, f[v])[k] == wall;
           on_wall = on_wall || all;
         }
       }
       ASSERT_TRUE(on_wall) << what;
     }
     // No two simplices are the same.
-    std::set<Key> distinct;
-    for (const SimplexPoints& s : simplices) distinct.insert(KeyOf(d, s));
-    ASSERT_EQ(distinct.size(), simplices.size()) << what;
+    std::vector<Key> distinct;
+    for (const SimplexPoints& s : simplices) distinct.push_back(KeyOf(d, s));
+    std::sort(distinct.begin(), distinct.end());
+    ASSERT_TRUE(std::adjacent_find(distinct.begin(), distinct.end()) == distinct.end()) << what;
 
     // Parent indices: -1 only for the root; otherwise an index into
     // Parents() whose central vertex is a vertex of the simplex (it was
@@ -501,23 +513,25 @@ TEST_P(DiamondGrid, RefinementBisectsIntoChildren) {
       continue;
     }
     // Bisect each simplex at the central vertex: replace one spine end.
-    std::multiset<Key> halves;
+    std::vector<Key> halves;
     for (const SimplexPoints& s : dm.Simplices()) {
       SimplexPoints lo = s, hi = s;
       lo[0] = dm.centre();
       hi[d - i] = dm.centre();
-      halves.insert(KeyOf(d, lo));
-      halves.insert(KeyOf(d, hi));
+      halves.push_back(KeyOf(d, lo));
+      halves.push_back(KeyOf(d, hi));
     }
-    std::multiset<Key> from_children;
+    std::vector<Key> from_children;
     for (const Point& ch : children) {
       const Diamond& cd = all.at(PackPoint(d, ch));
       const std::vector<Point> cparents = cd.Parents();
       cd.ForEachSimplex([&](int parent, const Point&, const SimplexPoints& s) {
         ASSERT_GE(parent, 0) << what;
-        if (cparents[parent] == dm.centre()) from_children.insert(KeyOf(d, s));
+        if (cparents[parent] == dm.centre()) from_children.push_back(KeyOf(d, s));
       });
     }
+    std::sort(halves.begin(), halves.end());
+    std::sort(from_children.begin(), from_children.end());
     ASSERT_EQ(from_children.size(), halves.size()) << what;
     ASSERT_TRUE(from_children == halves) << what;
     ++checked;

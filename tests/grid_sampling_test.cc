@@ -105,7 +105,8 @@ TEST(GridSampling, ExplicitLevelAnd4D) {
 
 TEST(GridSampling, Checks) {
   EXPECT_TRUE(CheckVertexGridLevel(3, 8).ok());
-  EXPECT_FALSE(CheckVertexGridLevel(3, 9).ok());  // 513^3 > the sample cap
+  EXPECT_TRUE(CheckVertexGridLevel(3, 9).ok());    // 513^3 samples
+  EXPECT_FALSE(CheckVertexGridLevel(3, 10).ok());  // 1025^3 > the sample cap
   EXPECT_TRUE(CheckVertexGridLevel(2, 12).ok());
   EXPECT_EQ(CheckVertexGridLevel(6, 9).message(),
             "grid level 9 is not in [0, 8] for dimension 6");

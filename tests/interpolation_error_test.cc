@@ -72,12 +72,25 @@ bool Barycentric(int d, const std::array<std::array<double, kMaxDim>, kMaxDim + 
 
 using Simplex = std::array<std::array<double, kMaxDim>, kMaxDim + 1>;
 
-// The maximum error over all samples of the field in the union of the
-// simplices (in field coordinates).
+// The maximum error over the samples of the field in the union of the
+// simplices (in field coordinates): every sample of their bounding box is
+// tried against every simplex.
 double BruteForce(const ScalarField& f, const std::vector<Simplex>& simplices) {
   const int d = f.dim;
+  Point lo{}, hi{};
+  for (int k = 0; k < d; ++k) {
+    double a = 1e300, b = -1e300;
+    for (const Simplex& s : simplices) {
+      for (int j = 0; j <= d; ++j) {
+        a = std::min(a, s[j][k]);
+        b = std::max(b, s[j][k]);
+      }
+    }
+    lo[k] = static_cast<uint32_t>(std::lround(a));
+    hi[k] = static_cast<uint32_t>(std::lround(b));
+  }
   double err = 0;
-  Point p{};
+  Point p = lo;
   for (;;) {
     for (const Simplex& s : simplices) {
       double lambda[kMaxDim + 1];
@@ -91,7 +104,10 @@ double BruteForce(const ScalarField& f, const std::vector<Simplex>& simplices) {
       err = std::max(err, std::abs(f.at(p) - g));
     }
     int k = 0;
-    while (k < d && ++p[k] == f.size[k]) p[k++] = 0;
+    while (k < d && ++p[k] > hi[k]) {
+      p[k] = lo[k];
+      ++k;
+    }
     if (k == d) break;
   }
   return err;
@@ -183,12 +199,18 @@ TEST(InterpolationError, QuadraticFieldHasError) {
 
 class BruteForceTest : public ::testing::TestWithParam<int> {};
 
+// Grid levels and sampling strides that keep the reference fast.
+int CubeGridLevel(int d) { return d <= 3 ? 4 : 7 - d; }
+int DiamondGridLevel(int d) { return d <= 3 ? 3 : d == 6 ? 1 : 2; }
+// How many diamonds of each class to check (all of them in 2D and 3D).
+size_t DiamondsPerClass(int d) { return d <= 3 ? 1000000 : d == 4 ? 60 : 4; }
+
 TEST_P(BruteForceTest, CubesMatchTheReference) {
   const int d = GetParam();
-  const int N = d == 4 ? 3 : 4;
+  const int N = CubeGridLevel(d);
   const ScalarField f = RandomField(d, N, 11);
   for (int L = 0; L < N; ++L) {
-    for (uint64_t r = 0; r < (d == 4 ? 6 : 12); ++r) {
+    for (uint64_t r = 0; r < (d <= 3 ? 12 : 3); ++r) {
       const Cube c = RandomCube(d, L, r * 1000 + L);
       const std::vector<Simplex> simplices = CubeSimplices(d, N, c);
       ASSERT_EQ(static_cast<int64_t>(simplices.size()), Factorial(d));
@@ -225,23 +247,28 @@ TEST_P(BruteForceTest, CubesMatchTheReference) {
 
 TEST_P(BruteForceTest, DiamondsMatchTheReference) {
   const int d = GetParam();
-  const int N = d == 4 ? 2 : 3;
+  const int N = DiamondGridLevel(d);
   const ScalarField f = RandomField(d, N, 23);
-  const std::vector<Diamond> all = AllDiamonds(d, N);
+  std::vector<std::vector<Diamond>> by_class(d);
+  for (const Diamond& dm : AllDiamonds(d, N)) by_class[dm.cls()].push_back(dm);
   int checked = 0;
-  for (size_t i = 0; i < all.size(); i += (d == 4 ? 3 : 1)) {
-    const Diamond& dm = all[i];
-    const double ref = BruteForce(f, ToSimplices(d, dm.Simplices(), 1.0));
-    ASSERT_NEAR(DiamondError(f, N, dm), ref, 1e-5)
-        << "centre " << PackPoint(d, dm.centre()) << " class " << dm.cls();
-    ++checked;
+  for (int i = 0; i < d; ++i) {
+    ASSERT_FALSE(by_class[i].empty()) << "class " << i;
+    const size_t step = std::max<size_t>(1, by_class[i].size() / DiamondsPerClass(d));
+    for (size_t j = 0; j < by_class[i].size(); j += step) {
+      const Diamond& dm = by_class[i][j];
+      const double ref = BruteForce(f, ToSimplices(d, dm.Simplices(), 1.0));
+      ASSERT_NEAR(DiamondError(f, N, dm), ref, 1e-5)
+          << "centre " << PackPoint(d, dm.centre()) << " class " << dm.cls();
+      ++checked;
+    }
   }
   EXPECT_GT(checked, 10);
 }
 
 TEST_P(BruteForceTest, ClassZeroDiamondIsItsCube) {
   const int d = GetParam();
-  const int N = 3;
+  const int N = DiamondGridLevel(d);
   const ScalarField f = RandomField(d, N, 3);
   for (const Diamond& dm : AllDiamonds(d, N)) {
     if (dm.cls() != 0) continue;
@@ -252,7 +279,7 @@ TEST_P(BruteForceTest, ClassZeroDiamondIsItsCube) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Dims, BruteForceTest, ::testing::Values(2, 3, 4));
+INSTANTIATE_TEST_SUITE_P(Dims, BruteForceTest, ::testing::Values(2, 3, 4, 5, 6));
 
 TEST(InterpolationError, StopAbove) {
   const ScalarField f = RandomField(3, 4, 1);

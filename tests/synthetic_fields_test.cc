@@ -45,7 +45,9 @@ TEST(SyntheticFields, SphereDistance) {
   }
   const ScalarField f5 = Sample(SyntheticKind::kSphere, 5, 2);  // time in axis 4
   // t = 0.5: centre (0.5, 0.5, 0.5, 0.5).
-  EXPECT_FLOAT_EQ(f5.at(Point{2, 2, 2, 2, 1}), -0.3f);
+  EXPECT_FLOAT_EQ(f5.at(Point{2, 2, 2, 2, 2}), -0.3f);
+  // t = 0.25: centre x = 0.4, so (0.5, ...) is at distance 0.1.
+  EXPECT_FLOAT_EQ(f5.at(Point{2, 2, 2, 2, 1}), -0.2f);
 }
 
 TEST(SyntheticFields, FourDimensionalSphereMovesAlongXOverTime) {

@@ -56,7 +56,7 @@ TEST_P(TriangulateDims, PointCascade) {
 TEST_P(TriangulateDims, RandomSeeds) {
   const int d = GetParam();
   for (uint64_t seed = 1; seed <= 4; ++seed) {
-    ExpectValid(Balanced(d, GeneratorKind::kRandom, d <= 3 ? 5 : 3, seed));
+    ExpectValid(Balanced(d, GeneratorKind::kRandom, d <= 3 ? 5 : (d == 4 ? 3 : 2), seed));
   }
 }
 
@@ -498,7 +498,12 @@ namespace {
 
 // d = 6 has 3^6 = 729 local points per cube: more than a byte indexes.
 TEST(Triangulate6D, ConformingWithExactVolume) {
-  const CubeMesh cubes = Balance(*GenerateCubeMesh(6, GeneratorKind::kPoint, 2, 3), Connectivity::kEdge);
+  // One refined cube among uniform level-1 cubes: every kind of face.
+  CubeMesh cubes = *GenerateCubeMesh(6, GeneratorKind::kUniform, 1);
+  const Cube split = cubes.cubes[0];
+  cubes.cubes.erase(cubes.cubes.begin());
+  for (unsigned j = 0; j < 64; ++j) cubes.cubes.push_back(ChildCube(6, split, j));
+  ASSERT_TRUE(IsBalanced(cubes, Connectivity::kEdge));
   absl::StatusOr<SimplexMesh> t = Triangulate(cubes);
   ASSERT_TRUE(t.ok()) << t.status();
   EXPECT_TRUE(CheckConforming(*t).ok()) << CheckConforming(*t);

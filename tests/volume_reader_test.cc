@@ -322,7 +322,7 @@ TEST(Nrrd, HeaderErrors) {
   EXPECT_EQ(NrrdError("NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2\nencoding: raw\n\n1"),
             "v.nrrd:4: sizes has 2 entries, but dimension is 3");
   EXPECT_EQ(NrrdError("NRRD0004\ntype: uchar\ndimension: 2\nsizes: 2 x\nencoding: raw\n\n1"),
-            "v.nrrd:4: sizes: 'x' is not an integer");
+            "v.nrrd:4: sizes entry 'x' is not an integer");
   EXPECT_EQ(NrrdError("NRRD0004\ntype: uchar\ndimension: 7\nsizes: 1 1 1 1 1 1 1\n"
                       "encoding: raw\n\n1"),
             "v.nrrd:3: NRRD dimension 7 is not supported: must be in [2, 6]");

@@ -1,0 +1,95 @@
+// diamesh decode --in M.diamonds --out M.simplices [--vtu M.vtu] [--json]
+//
+// Expands a .diamonds file (either family) into an indexed .simplices mesh,
+// and optionally a .vtu with the diamond_class cell data.
+#include <chrono>
+#include <memory>
+#include <string>
+
+#include "absl/strings/str_cat.h"
+#include "client/commands.h"
+#include "client/file_io.h"
+#include "core/diamond_encoding.h"
+#include "core/diamond_file.h"
+#include "core/simplices_format.h"
+#include "core/vtu_writer.h"
+#include "fmt/core.h"
+
+namespace diamesh::cli {
+
+namespace {
+
+const char* FamilyName(MeshFamily f) {
+  return f == MeshFamily::kDiamondMesh ? "diamond mesh" : "cube triangulation";
+}
+
+}  // namespace
+
+int RunDecode(const DecodeFlags& o) {
+  using Clock = std::chrono::steady_clock;
+  if (!o.vtu.empty() && o.vtu == o.out) {
+    return ReportError(absl::InvalidArgumentError(
+        absl::StrCat("--vtu and --out name the same file '", o.out, "'")));
+  }
+  absl::StatusOr<DiamondFile> file = ReadDiamondsFile(o.in);
+  if (!file.ok()) return ReportError(file.status());
+  const DiamondRecords& records = file->records;
+  const int d = records.dim;
+  if (!o.vtu.empty() && d != 2 && d != 3) {
+    return ReportError(absl::InvalidArgumentError(absl::StrCat(
+        "--vtu needs dim 2 or 3, but '", o.in, "' has dim ", d)));
+  }
+  absl::StatusOr<std::unique_ptr<OutputFile>> out = OutputFile::Create(o.out);
+  if (!out.ok()) return ReportError(out.status());
+  std::unique_ptr<OutputFile> vtu;
+  if (!o.vtu.empty()) {
+    absl::StatusOr<std::unique_ptr<OutputFile>> v = OutputFile::Create(o.vtu);
+    if (!v.ok()) return ReportError(v.status());
+    vtu = std::move(*v);
+  }
+  const Clock::time_point start = Clock::now();
+  const SimplexMesh mesh = DecodeToMesh(records);  // records are valid (ParseDiamonds)
+  const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+
+  WriteSimplices(mesh, (*out)->stream());
+  if (vtu) {
+    if (absl::Status st = WriteVtu(mesh, vtu->stream()); !st.ok()) return ReportError(st);
+  }
+  if (absl::Status st = (*out)->Commit(); !st.ok()) return ReportError(st);
+  if (vtu) {
+    if (absl::Status st = vtu->Commit(); !st.ok()) return ReportError(st);
+  }
+
+  if (o.json) {
+    fmt::print(
+        "{{\"dim\": {}, \"grid\": {}, \"family\": \"{}\", \"diamonds\": {}, "
+        "\"vertices\": {}, \"simplices\": {}, \"seconds\": {:.6f}}}\n",
+        d, records.grid,
+        file->family == MeshFamily::kDiamondMesh ? "diamond_mesh" : "cube_triangulation",
+        records.size(), mesh.num_vertices(), mesh.num_simplices(), seconds);
+    return kExitOk;
+  }
+  fmt::print("dim:        {}\n", d);
+  fmt::print("grid:       {}\n", records.grid);
+  fmt::print("family:     {}\n", FamilyName(file->family));
+  fmt::print("diamonds:   {} (records)\n", records.size());
+  fmt::print("vertices:   {}\n", mesh.num_vertices());
+  fmt::print("simplices:  {}\n", mesh.num_simplices());
+  fmt::print("time:       {:.3f} s (decode)\n", seconds);
+  fmt::print("wrote {}{}\n", o.out, o.vtu.empty() ? "" : absl::StrCat(" and ", o.vtu));
+  return kExitOk;
+}
+
+Command AddDecodeCommand(CLI::App& app) {
+  auto o = std::make_shared<DecodeFlags>();
+  CLI::App* sub = app.add_subcommand(
+      "decode", "Expand a .diamonds encoding into a .simplices mesh (and .vtu)");
+  sub->add_option("--in", o->in, "input .diamonds file")->required();
+  sub->add_option("--out", o->out, "output .simplices file")->required();
+  sub->add_option("--vtu", o->vtu,
+                  "also write a VTK .vtu file with diamond_class cell data (dim 2 or 3)");
+  sub->add_flag("--json", o->json, "print the figures as one JSON object");
+  return {sub, [o] { return RunDecode(*o); }};
+}
+
+}  // namespace diamesh::cli

@@ -1,0 +1,428 @@
+#include "client/mesh_client.h"
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
+#include <fstream>
+#include <iterator>
+#include <sstream>
+#include <thread>
+#include <utility>
+
+#include "absl/container/flat_hash_map.h"
+#include "absl/strings/str_cat.h"
+#include "core/hypercube.h"
+
+namespace diamesh::client {
+namespace {
+
+using HealthStatus = grpc::health::v1::HealthCheckResponse::ServingStatus;
+
+absl::StatusOr<std::string> ReadWholeFile(const std::string& path) {
+  errno = 0;
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    const int err = errno;
+    return absl::NotFoundError(absl::StrCat("cannot open '", path, "': ",
+                                            err ? std::strerror(err) : "unknown error"));
+  }
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (in.bad()) return absl::DataLossError(absl::StrCat("cannot read '", path, "'"));
+  return bytes;
+}
+
+}  // namespace
+
+absl::Status GrpcToAbsl(const grpc::Status& status) {
+  if (status.ok()) return absl::OkStatus();
+  return absl::Status(static_cast<absl::StatusCode>(status.error_code()),
+                      status.error_message());
+}
+
+absl::Status RequestStatusToAbsl(const v1::RequestStatus& status) {
+  if (status.code() == 0) return absl::OkStatus();
+  const int code = status.code();
+  const absl::StatusCode c = (code > 0 && code <= 16) ? static_cast<absl::StatusCode>(code)
+                                                      : absl::StatusCode::kUnknown;
+  return absl::Status(c, status.message());
+}
+
+std::string ServingStatusName(HealthStatus s) {
+  return grpc::health::v1::HealthCheckResponse::ServingStatus_Name(s);
+}
+
+// ---------------------------------------------------------------- sessions
+
+RefineSession::~RefineSession() {
+  if (stream_ && !finished_) {
+    context_->TryCancel();
+    v1::RefineResponse ignored;
+    while (stream_->Read(&ignored)) {
+    }
+    stream_->Finish().ok();
+  }
+}
+
+bool RefineSession::Send(const v1::RefineRequest& request) { return stream_->Write(request); }
+
+bool RefineSession::Read(v1::RefineResponse* response) { return stream_->Read(response); }
+
+bool RefineSession::WritesDone() { return stream_->WritesDone(); }
+
+absl::Status RefineSession::Finish() {
+  finished_ = true;
+  return GrpcToAbsl(stream_->Finish());
+}
+
+void RefineSession::Cancel() { context_->TryCancel(); }
+
+// ------------------------------------------------------------------ client
+
+absl::StatusOr<MeshClient> MeshClient::Connect(const std::string& target,
+                                               const ClientOptions& options) {
+  if (target.empty()) return absl::InvalidArgumentError("the server address is empty");
+  if (options.auth_token) {
+    if (options.auth_token->empty()) return absl::InvalidArgumentError("the token is empty");
+    for (unsigned char c : *options.auth_token) {
+      if (c < 0x20 || c == 0x7f) {
+        return absl::InvalidArgumentError("the token contains control characters");
+      }
+    }
+  }
+  std::shared_ptr<grpc::ChannelCredentials> creds;
+  if (!options.tls_root_cert_file.empty()) {
+    absl::StatusOr<std::string> pem = ReadWholeFile(options.tls_root_cert_file);
+    if (!pem.ok()) return pem.status();
+    grpc::SslCredentialsOptions ssl;
+    ssl.pem_root_certs = *pem;
+    creds = grpc::SslCredentials(ssl);
+  } else {
+    creds = grpc::InsecureChannelCredentials();
+  }
+  grpc::ChannelArguments args;
+  args.SetMaxReceiveMessageSize(options.max_receive_message_bytes > 0
+                                    ? options.max_receive_message_bytes
+                                    : -1);
+  args.SetMaxSendMessageSize(-1);
+  if (options.max_reconnect_backoff_ms > 0) {
+    const int ms = options.max_reconnect_backoff_ms;
+    args.SetInt(GRPC_ARG_INITIAL_RECONNECT_BACKOFF_MS, std::min(ms, 100));
+    // Not GRPC_ARG_MIN_RECONNECT_BACKOFF_MS: it is also the connection
+    // timeout, which must stay generous on a loaded machine.
+    args.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, ms);
+  }
+  MeshClient c;
+  c.options_ = options;
+  c.channel_ = grpc::CreateCustomChannel(target, creds, args);
+  c.stub_ = v1::MeshService::NewStub(c.channel_);
+  c.health_stub_ = grpc::health::v1::Health::NewStub(c.channel_);
+  return c;
+}
+
+MeshClient MeshClient::WithDeadline(std::chrono::milliseconds deadline) const {
+  MeshClient c = *this;
+  c.options_.deadline = deadline;
+  return c;
+}
+
+MeshClient MeshClient::WithToken(std::optional<std::string> token) const {
+  MeshClient c = *this;
+  c.options_.auth_token = std::move(token);
+  return c;
+}
+
+std::unique_ptr<grpc::ClientContext> MeshClient::NewContext() const {
+  auto ctx = std::make_unique<grpc::ClientContext>();
+  if (options_.deadline.count() > 0) {
+    ctx->set_deadline(std::chrono::system_clock::now() + options_.deadline);
+  }
+  if (options_.auth_token) ctx->AddMetadata("authorization", "Bearer " + *options_.auth_token);
+  return ctx;
+}
+
+absl::StatusOr<v1::Mesh> MeshClient::CreateMesh(const v1::CreateMeshRequest& request) const {
+  auto ctx = NewContext();
+  v1::Mesh mesh;
+  if (grpc::Status st = stub_->CreateMesh(ctx.get(), request, &mesh); !st.ok()) {
+    return GrpcToAbsl(st);
+  }
+  return mesh;
+}
+
+absl::StatusOr<v1::Mesh> MeshClient::GetMesh(const std::string& name) const {
+  auto ctx = NewContext();
+  v1::GetMeshRequest request;
+  request.set_name(name);
+  v1::Mesh mesh;
+  if (grpc::Status st = stub_->GetMesh(ctx.get(), request, &mesh); !st.ok()) {
+    return GrpcToAbsl(st);
+  }
+  return mesh;
+}
+
+absl::StatusOr<std::vector<v1::Mesh>> MeshClient::ListMeshes() const {
+  auto ctx = NewContext();
+  v1::ListMeshesResponse response;
+  if (grpc::Status st = stub_->ListMeshes(ctx.get(), v1::ListMeshesRequest(), &response);
+      !st.ok()) {
+    return GrpcToAbsl(st);
+  }
+  return std::vector<v1::Mesh>(response.meshes().begin(), response.meshes().end());
+}
+
+absl::Status MeshClient::DeleteMesh(const std::string& name) const {
+  auto ctx = NewContext();
+  v1::DeleteMeshRequest request;
+  request.set_name(name);
+  v1::DeleteMeshResponse response;
+  return GrpcToAbsl(stub_->DeleteMesh(ctx.get(), request, &response));
+}
+
+absl::StatusOr<v1::UploadCubesResponse> MeshClient::UploadCubes(
+    const std::string& name, const CubeMesh& cubes, size_t cubes_per_chunk,
+    const ProgressFn& progress) const {
+  if (cubes_per_chunk == 0) cubes_per_chunk = 65536;
+  const int d = cubes.dim;
+  if (!IsSupportedDim(d)) {
+    return absl::InvalidArgumentError(absl::StrCat("the cubes have dimension ", d));
+  }
+  auto ctx = NewContext();
+  v1::UploadCubesResponse response;
+  std::unique_ptr<grpc::ClientWriter<v1::UploadCubesRequest>> writer =
+      stub_->UploadCubes(ctx.get(), &response);
+  const size_t n = cubes.cubes.size();
+  size_t next = 0;
+  bool first = true;
+  while (first || next < n) {
+    v1::UploadCubesRequest msg;
+    if (first) msg.set_name(name);
+    first = false;
+    const size_t end = std::min(n, next + cubes_per_chunk);
+    msg.mutable_cubes()->Reserve(static_cast<int>((end - next) * (d + 1)));
+    for (; next < end; ++next) {
+      const Cube& c = cubes.cubes[next];
+      msg.add_cubes(static_cast<uint32_t>(c.level));
+      for (int k = 0; k < d; ++k) msg.add_cubes(c.pos[k]);
+    }
+    if (!writer->Write(msg)) break;  // the server ended the call: Finish says why
+    if (progress) progress(next, n);
+  }
+  writer->WritesDone();
+  if (grpc::Status st = writer->Finish(); !st.ok()) return GrpcToAbsl(st);
+  return response;
+}
+
+absl::StatusOr<v1::UploadCubesResponse> MeshClient::UploadCubesMessages(
+    const std::vector<v1::UploadCubesRequest>& messages) const {
+  auto ctx = NewContext();
+  v1::UploadCubesResponse response;
+  std::unique_ptr<grpc::ClientWriter<v1::UploadCubesRequest>> writer =
+      stub_->UploadCubes(ctx.get(), &response);
+  for (const v1::UploadCubesRequest& m : messages) {
+    if (!writer->Write(m)) break;
+  }
+  writer->WritesDone();
+  if (grpc::Status st = writer->Finish(); !st.ok()) return GrpcToAbsl(st);
+  return response;
+}
+
+absl::StatusOr<v1::UploadVolumeResponse> MeshClient::UploadVolume(
+    const std::string& name, const std::vector<int64_t>& dims,
+    const std::vector<float>& samples, v1::Padding padding, size_t samples_per_chunk,
+    const ProgressFn& progress) const {
+  if (samples_per_chunk == 0) samples_per_chunk = size_t{1} << 20;
+  auto ctx = NewContext();
+  v1::UploadVolumeResponse response;
+  std::unique_ptr<grpc::ClientWriter<v1::UploadVolumeRequest>> writer =
+      stub_->UploadVolume(ctx.get(), &response);
+  const size_t n = samples.size();
+  size_t next = 0;
+  bool first = true;
+  while (first || next < n) {
+    v1::UploadVolumeRequest msg;
+    if (first) {
+      msg.set_name(name);
+      for (int64_t v : dims) msg.add_dims(v);
+      msg.set_padding(padding);
+    }
+    first = false;
+    const size_t end = std::min(n, next + samples_per_chunk);
+    msg.mutable_samples()->Add(samples.begin() + next, samples.begin() + end);
+    next = end;
+    if (!writer->Write(msg)) break;
+    if (progress) progress(next, n);
+  }
+  writer->WritesDone();
+  if (grpc::Status st = writer->Finish(); !st.ok()) return GrpcToAbsl(st);
+  return response;
+}
+
+absl::StatusOr<v1::UploadVolumeResponse> MeshClient::UploadVolumeMessages(
+    const std::vector<v1::UploadVolumeRequest>& messages) const {
+  auto ctx = NewContext();
+  v1::UploadVolumeResponse response;
+  std::unique_ptr<grpc::ClientWriter<v1::UploadVolumeRequest>> writer =
+      stub_->UploadVolume(ctx.get(), &response);
+  for (const v1::UploadVolumeRequest& m : messages) {
+    if (!writer->Write(m)) break;
+  }
+  writer->WritesDone();
+  if (grpc::Status st = writer->Finish(); !st.ok()) return GrpcToAbsl(st);
+  return response;
+}
+
+std::unique_ptr<RefineSession> MeshClient::Refine() const {
+  std::unique_ptr<RefineSession> s(new RefineSession());
+  s->context_ = NewContext();
+  s->stream_ = stub_->Refine(s->context_.get());
+  return s;
+}
+
+absl::StatusOr<std::vector<v1::RefineResponse>> MeshClient::RefineAll(
+    const std::vector<v1::RefineRequest>& requests) const {
+  std::unique_ptr<RefineSession> session = Refine();
+  std::thread writer([&] {
+    for (const v1::RefineRequest& r : requests) {
+      if (!session->Send(r)) return;
+    }
+    session->WritesDone();
+  });
+  std::vector<v1::RefineResponse> responses;
+  responses.reserve(requests.size());
+  v1::RefineResponse response;
+  while (session->Read(&response)) responses.push_back(std::move(response));
+  // Read failed: the stream is over, so the writer is not blocked for long.
+  writer.join();
+  if (absl::Status st = session->Finish(); !st.ok()) return st;
+  if (responses.size() != requests.size()) {
+    return absl::InternalError(absl::StrCat("the Refine stream ended with ", responses.size(),
+                                            " responses for ", requests.size(),
+                                            " requests"));
+  }
+  return responses;
+}
+
+absl::StatusOr<uint64_t> MeshClient::Extract(
+    const v1::ExtractRequest& request,
+    const std::function<absl::Status(const v1::ExtractResponse&)>& on_chunk) const {
+  auto ctx = NewContext();
+  std::unique_ptr<grpc::ClientReader<v1::ExtractResponse>> reader =
+      stub_->Extract(ctx.get(), request);
+  v1::ExtractResponse chunk;
+  uint64_t version = 0;
+  absl::Status callback_status;
+  while (reader->Read(&chunk)) {
+    version = chunk.version();
+    callback_status = on_chunk(chunk);
+    if (!callback_status.ok()) {
+      ctx->TryCancel();
+      while (reader->Read(&chunk)) {
+      }
+      break;
+    }
+  }
+  grpc::Status st = reader->Finish();
+  if (!callback_status.ok()) return callback_status;
+  if (!st.ok()) return GrpcToAbsl(st);
+  return version;
+}
+
+absl::StatusOr<ExtractedMesh> MeshClient::ExtractToMesh(const v1::ExtractRequest& request,
+                                                        const ProgressFn& progress,
+                                                        uint64_t total_hint) const {
+  ExtractedMesh out;
+  SimplexMesh& m = out.mesh;
+  absl::flat_hash_map<uint64_t, uint32_t> index;
+  bool have_version = false;
+  std::optional<bool> values_mode;  // whether chunks carry values
+  uint64_t done = 0;
+  auto malformed = [](auto&&... parts) {
+    return absl::InternalError(absl::StrCat("malformed Extract response: ", parts...));
+  };
+  absl::StatusOr<uint64_t> version = Extract(request, [&](const v1::ExtractResponse& r)
+                                                           -> absl::Status {
+    const v1::Simplices& s = r.simplices();
+    if (have_version && r.version() != out.version) {
+      return malformed("version ", r.version(), " after ", out.version);
+    }
+    out.version = r.version();
+    have_version = true;
+    ++out.chunks;
+    if (s.coords_size() == 0 && s.values_size() == 0 && s.dim() == 0) return absl::OkStatus();
+    const int d = s.dim();
+    if (!IsSupportedDim(d)) return malformed("dim ", d);
+    if (s.grid() < 1 || s.grid() > MaxGridLevel(d)) return malformed("grid ", s.grid());
+    if (m.dim == 0) {
+      m.dim = d;
+      m.grid = s.grid();
+    } else if (m.dim != d || m.grid != s.grid()) {
+      return malformed("dim ", d, " grid ", s.grid(), " after dim ", m.dim, " grid ", m.grid);
+    }
+    const int per = (d + 1) * d;
+    if (s.coords_size() % per != 0) {
+      return malformed(s.coords_size(), " coordinates is not a multiple of ", per);
+    }
+    const size_t n = s.coords_size() / per;
+    if (s.values_size() != 0 && s.values_size() != static_cast<int>(n * (d + 1))) {
+      return malformed(s.values_size(), " values for ", n, " simplices");
+    }
+    if (n > 0 && values_mode && *values_mode != (s.values_size() != 0)) {
+      return malformed("chunks with and without values");
+    }
+    const uint32_t side = uint32_t{1} << m.grid;
+    for (size_t t = 0; t < n; ++t) {
+      for (int j = 0; j <= d; ++j) {
+        Point p{};
+        for (int k = 0; k < d; ++k) {
+          const uint32_t c = s.coords((t * (d + 1) + j) * d + k);
+          if (c > side) return malformed("coordinate ", c, " beyond 2^grid");
+          p[k] = c;
+        }
+        auto [it, inserted] =
+            index.try_emplace(PackPoint(d, p), static_cast<uint32_t>(index.size()));
+        if (inserted) {
+          for (int k = 0; k < d; ++k) m.coords.push_back(p[k]);
+          if (s.values_size()) out.vertex_values.push_back(s.values(t * (d + 1) + j));
+        }
+        m.simplices.push_back(it->second);
+      }
+    }
+    if (n > 0) {
+      const bool with_values = s.values_size() != 0;
+      if (!values_mode) values_mode = with_values;
+      if (*values_mode != with_values) {
+        return malformed("chunks with and without values");
+      }
+    }
+    out.max_chunk_simplices = std::max<uint64_t>(out.max_chunk_simplices, n);
+    done += n;
+    if (progress) progress(done, total_hint);
+    return absl::OkStatus();
+  });
+  if (!version.ok()) return version.status();
+  return out;
+}
+
+absl::StatusOr<v1::StatsResponse> MeshClient::Stats(const std::string& name) const {
+  auto ctx = NewContext();
+  v1::StatsRequest request;
+  request.set_name(name);
+  v1::StatsResponse response;
+  if (grpc::Status st = stub_->Stats(ctx.get(), request, &response); !st.ok()) {
+    return GrpcToAbsl(st);
+  }
+  return response;
+}
+
+absl::StatusOr<HealthStatus> MeshClient::Health(const std::string& service) const {
+  auto ctx = NewContext();
+  grpc::health::v1::HealthCheckRequest request;
+  request.set_service(service);
+  grpc::health::v1::HealthCheckResponse response;
+  if (grpc::Status st = health_stub_->Check(ctx.get(), request, &response); !st.ok()) {
+    return GrpcToAbsl(st);
+  }
+  return response.status();
+}
+
+}  // namespace diamesh::client

@@ -1,0 +1,414 @@
+#include "server/mesh_reader.h"
+
+#include <algorithm>
+#include <cstring>
+
+#include "absl/strings/str_cat.h"
+#include "core/diamond_hierarchy.h"
+#include "core/interpolation_error.h"
+#include "server/storage_keys.h"
+
+namespace diamesh::server {
+
+float FieldSampler::At(uint64_t packed) const {
+  const int d = f_->dim;
+  const Point p = UnpackPoint(d, packed);
+  if (shift_ == 0) return f_->at(p);
+  // shift 1: coordinates on the field's grid are p/2; odd ones sit halfway.
+  int odd[kMaxDim];
+  int m = 0;
+  Point base{};
+  for (int k = 0; k < d; ++k) {
+    base[k] = p[k] >> 1;
+    if (p[k] & 1u) odd[m++] = k;
+  }
+  if (m == 0) return f_->at(base);
+  double sum = 0;
+  for (unsigned j = 0; j < (1u << m); ++j) {
+    Point q = base;
+    for (int i = 0; i < m; ++i) q[odd[i]] += (j >> i) & 1u;
+    sum += f_->at(q);
+  }
+  return static_cast<float>(sum / (1u << m));
+}
+
+void AppendSimplices(int d, const uint64_t* packed, size_t n, const FieldSampler* sampler,
+                     diamesh::v1::Simplices* out) {
+  const size_t verts = n * (d + 1);
+  auto* coords = out->mutable_coords();
+  const int add = static_cast<int>(verts * d);
+  coords->Reserve(coords->size() + add);
+  uint32_t* c = coords->AddNAlreadyReserved(add);  // no zero fill
+  const int bits = PointKeyBits(d);
+  const uint64_t field = (uint64_t{1} << bits) - 1;
+  for (size_t v = 0; v < verts; ++v) {
+    uint64_t key = packed[v];
+    for (int k = 0; k < d; ++k) {
+      *c++ = static_cast<uint32_t>(key & field);
+      key >>= bits;
+    }
+  }
+  if (sampler) {
+    auto* values = out->mutable_values();
+    values->Reserve(values->size() + static_cast<int>(verts));
+    float* f = values->AddNAlreadyReserved(static_cast<int>(verts));
+    for (size_t v = 0; v < verts; ++v) f[v] = sampler->At(packed[v]);
+  }
+}
+
+SimplexChunker::SimplexChunker(int d, int grid, size_t chunk, const FieldSampler* sampler,
+                               Emit emit)
+    : d_(d), grid_(grid), chunk_(std::max<size_t>(chunk, 1)), sampler_(sampler),
+      emit_(std::move(emit)) {
+  msg_.set_dim(d_);
+  msg_.set_grid(grid_);
+  msg_.mutable_coords()->Reserve(static_cast<int>(chunk_ * (d_ + 1) * d_));
+  if (sampler_) msg_.mutable_values()->Reserve(static_cast<int>(chunk_ * (d_ + 1)));
+}
+
+absl::Status SimplexChunker::Flush() {
+  if (!emit_(msg_)) return absl::CancelledError("the client went away");
+  msg_.mutable_coords()->Clear();
+  msg_.mutable_values()->Clear();
+  in_msg_ = 0;
+  return absl::OkStatus();
+}
+
+absl::Status SimplexChunker::Add(const uint64_t* packed, size_t n) {
+  while (n > 0) {
+    const size_t m = std::min(n, chunk_ - in_msg_);
+    AppendSimplices(d_, packed, m, sampler_, &msg_);
+    in_msg_ += m;
+    total_ += m;
+    packed += m * (d_ + 1);
+    n -= m;
+    if (in_msg_ == chunk_) {
+      if (absl::Status st = Flush(); !st.ok()) return st;
+    }
+  }
+  return absl::OkStatus();
+}
+
+absl::Status SimplexChunker::Finish() {
+  if (in_msg_ > 0) return Flush();
+  return absl::OkStatus();
+}
+
+namespace {
+
+// The key ranges [lower, upper) of a mesh's records in a CF whose keys are
+// mesh id | CentreKey | ...: the whole mesh, or the Morton blocks of box.
+std::vector<std::pair<std::string, std::string>> ScanRanges(uint32_t id, int d,
+                                                            const std::optional<GridBox>& box) {
+  std::vector<std::pair<std::string, std::string>> out;
+  if (!box) {
+    out.emplace_back(MeshPrefix(id), MeshEnd(id));
+    return out;
+  }
+  for (const auto& [first, last] : MortonRangesForBox(d, box->lo, box->hi)) {
+    out.emplace_back(DiamondKey(id, first),
+                     last == UINT64_MAX ? MeshEnd(id) : DiamondKey(id, last + 1));
+  }
+  return out;
+}
+
+constexpr size_t kRecordBlock = 4096;
+
+}  // namespace
+
+absl::Status LoadCubes(const MeshStore& store, const rocksdb::Snapshot* snap, uint32_t id,
+                       int d, int max_level, CubeMesh* cubes) {
+  cubes->dim = d;
+  cubes->cubes.clear();
+  RangeIterator it(store.db(), store.cubes(), snap, MeshPrefix(id), MeshEnd(id));
+  for (; it.Valid(); it.Next()) {
+    Cube c;
+    const rocksdb::Slice k = it.key();
+    if (absl::Status st = DecodeCubeKey(std::string_view(k.data(), k.size()), d, max_level, &c);
+        !st.ok()) {
+      return st;
+    }
+    const rocksdb::Slice v = it.value();
+    if (absl::Status st = CheckCubeValue(std::string_view(v.data(), v.size())); !st.ok()) return st;
+    cubes->cubes.push_back(c);
+  }
+  return it.status();
+}
+
+absl::Status LoadRecords(const MeshStore& store, const rocksdb::Snapshot* snap, uint32_t id,
+                         int d, int grid, RecordMap* records) {
+  records->clear();
+  RangeIterator it(store.db(), store.diamonds(), snap, MeshPrefix(id), MeshEnd(id));
+  for (; it.Valid(); it.Next()) {
+    const rocksdb::Slice k = it.key();
+    if (k.size() != kDiamondKeySize) return absl::DataLossError("corrupt record: diamond key size");
+    const uint64_t key = DiamondKeyCentre(k.data());
+    Mask m{};
+    const rocksdb::Slice v = it.value();
+    if (absl::Status st = DecodeDiamondValue(d, grid, key, std::string_view(v.data(), v.size()),
+                                             m.data());
+        !st.ok()) {
+      return st;
+    }
+    records->emplace_hint(records->end(), key, m);
+  }
+  return it.status();
+}
+
+absl::Status LoadRecordsFromExplicit(const MeshStore& store, const rocksdb::Snapshot* snap,
+                                     uint32_t id, int d, int grid, RecordMap* records) {
+  records->clear();
+  RangeIterator it(store.db(), store.simplices(), snap, MeshPrefix(id), MeshEnd(id));
+  uint64_t packed[kMaxDim + 1];
+  for (; it.Valid(); it.Next()) {
+    const rocksdb::Slice k = it.key();
+    if (k.size() != kSimplexKeySize) return absl::DataLossError("corrupt record: simplex key size");
+    const rocksdb::Slice v = it.value();
+    if (absl::Status st = DecodeSimplexValue(d, std::string_view(v.data(), v.size()), packed);
+        !st.ok()) {
+      return st;
+    }
+    const uint64_t key = DiamondKeyCentre(k.data());
+    const int bit = static_cast<uint8_t>(k[12]);
+    if (bit >= MaskBits(d)) return absl::DataLossError("corrupt record: simplex key mask bit");
+    Mask& m = (*records)[key];
+    m[bit >> 3] |= static_cast<uint8_t>(1u << (bit & 7));
+  }
+  if (absl::Status st = it.status(); !st.ok()) return st;
+  for (const auto& [key, m] : *records) {
+    if (absl::Status st = CheckDiamondMask(d, grid, key, m.data()); !st.ok()) return st;
+  }
+  return absl::OkStatus();
+}
+
+absl::Status LoadRecordsInBox(const MeshStore& store, const rocksdb::Snapshot* snap,
+                              uint32_t id, int d, int grid, const std::optional<GridBox>& box,
+                              DiamondRecords* records) {
+  records->dim = d;
+  records->grid = grid;
+  records->keys.clear();
+  records->masks.clear();
+  const int mask_bytes = MaskBytes(d);
+  uint8_t mask[20];
+  for (const auto& [lo, hi] : ScanRanges(id, d, box)) {
+    RangeIterator it(store.db(), store.diamonds(), snap, lo, hi);
+    for (; it.Valid(); it.Next()) {
+      const rocksdb::Slice k = it.key();
+      if (k.size() != kDiamondKeySize) return absl::DataLossError("corrupt record: diamond key size");
+      const uint64_t key = DiamondKeyCentre(k.data());
+      if (box && !box->Contains(d, FastCentreOfKey(d, key))) continue;
+      const rocksdb::Slice v = it.value();
+      if (absl::Status st =
+              DecodeDiamondValue(d, grid, key, std::string_view(v.data(), v.size()), mask);
+          !st.ok()) {
+        return st;
+      }
+      records->keys.push_back(key);
+      records->masks.insert(records->masks.end(), mask, mask + mask_bytes);
+    }
+    if (absl::Status st = it.status(); !st.ok()) return st;
+  }
+  return absl::OkStatus();
+}
+
+absl::Status LoadField(const MeshStore& store, const rocksdb::Snapshot* snap, uint32_t id,
+                       int d, int N, ScalarField* field) {
+  std::array<int64_t, kMaxDim> size{1, 1, 1, 1, 1, 1};
+  for (int k = 0; k < d; ++k) size[k] = (int64_t{1} << N) + 1;
+  absl::StatusOr<ScalarField> made = MakeScalarField(d, size);
+  if (!made.ok()) return absl::DataLossError(absl::StrCat("field: ", std::string(made.status().message())));
+  const int64_t total = made->SampleCount();
+  std::vector<float> values;
+  values.reserve(total);
+  const uint32_t chunks = FieldChunks(total);
+  RangeIterator it(store.db(), store.fields(), snap, MeshPrefix(id), MeshEnd(id));
+  uint32_t expect = 0;
+  for (; it.Valid(); it.Next()) {
+    const rocksdb::Slice k = it.key();
+    if (k.size() != 8 || ReadU32BE(k.data() + 4) != expect || expect >= chunks) {
+      return absl::DataLossError(absl::StrCat("corrupt record: field chunk ", expect, " missing"));
+    }
+    const size_t n = static_cast<size_t>(
+        std::min<int64_t>(kFieldChunkSamples, total - int64_t{expect} * kFieldChunkSamples));
+    const rocksdb::Slice v = it.value();
+    if (absl::Status st = DecodeFieldValue(std::string_view(v.data(), v.size()), n, values);
+        !st.ok()) {
+      return st;
+    }
+    ++expect;
+  }
+  if (absl::Status st = it.status(); !st.ok()) return st;
+  if (expect != chunks) {
+    return absl::DataLossError(absl::StrCat("corrupt record: field has ", expect, " of ", chunks,
+                                            " chunks"));
+  }
+  made->values = std::move(values);
+  *field = *std::move(made);
+  return absl::OkStatus();
+}
+
+size_t DecodePart(int d, int grid, uint64_t key, int bit, std::vector<uint64_t>& packed) {
+  DiamondRecords one;
+  one.dim = d;
+  one.grid = grid;
+  one.keys.push_back(key);
+  one.masks.assign(MaskBytes(d), 0);
+  one.masks[bit >> 3] = static_cast<uint8_t>(1u << (bit & 7));
+  const size_t cap = MaxSimplicesPerRecord(d);
+  const size_t at = packed.size();
+  packed.resize(at + cap * (d + 1));
+  size_t next = 0;
+  const size_t n = DecodeChunk(one, next, 1, packed.data() + at, cap);
+  packed.resize(at + n * (d + 1));
+  return n;
+}
+
+namespace {
+
+absl::Status DecodeBlock(const DiamondRecords& block, std::vector<uint64_t>& buf, size_t cap,
+                         SimplexChunker& out) {
+  size_t next = 0;
+  while (next < block.size()) {
+    const size_t n = DecodeChunk(block, next, block.size(), buf.data(), cap);
+    if (absl::Status st = out.Add(buf.data(), n); !st.ok()) return st;
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+absl::Status ExtractFromRecords(const MeshStore& store, const rocksdb::Snapshot* snap,
+                                uint32_t id, int d, int grid,
+                                const std::optional<GridBox>& box,
+                                const InterruptCheck& interrupt, SimplexChunker& out) {
+  const int mask_bytes = MaskBytes(d);
+  const size_t cap = std::max<size_t>(65536, MaxSimplicesPerRecord(d));
+  std::vector<uint64_t> buf(cap * (d + 1));
+  DiamondRecords block;
+  block.dim = d;
+  block.grid = grid;
+  block.keys.reserve(kRecordBlock);
+  block.masks.reserve(kRecordBlock * mask_bytes);
+  uint8_t mask[20];
+  auto flush = [&]() -> absl::Status {
+    if (absl::Status st = DecodeBlock(block, buf, cap, out); !st.ok()) return st;
+    block.keys.clear();
+    block.masks.clear();
+    return interrupt ? interrupt() : absl::OkStatus();
+  };
+  for (const auto& [lo, hi] : ScanRanges(id, d, box)) {
+    RangeIterator it(store.db(), store.diamonds(), snap, lo, hi);
+    for (; it.Valid(); it.Next()) {
+      const rocksdb::Slice k = it.key();
+      if (k.size() != kDiamondKeySize) return absl::DataLossError("corrupt record: diamond key size");
+      const uint64_t key = DiamondKeyCentre(k.data());
+      if (box && !box->Contains(d, FastCentreOfKey(d, key))) continue;
+      const rocksdb::Slice v = it.value();
+      if (absl::Status st =
+              DecodeDiamondValue(d, grid, key, std::string_view(v.data(), v.size()), mask);
+          !st.ok()) {
+        return st;
+      }
+      block.keys.push_back(key);
+      block.masks.insert(block.masks.end(), mask, mask + mask_bytes);
+      if (block.keys.size() == kRecordBlock) {
+        if (absl::Status st = flush(); !st.ok()) return st;
+      }
+    }
+    if (absl::Status st = it.status(); !st.ok()) return st;
+  }
+  if (absl::Status st = flush(); !st.ok()) return st;
+  return out.Finish();
+}
+
+absl::Status ExtractFromExplicit(const MeshStore& store, const rocksdb::Snapshot* snap,
+                                 uint32_t id, int d, int grid,
+                                 const std::optional<GridBox>& box,
+                                 const InterruptCheck& interrupt, SimplexChunker& out) {
+  const size_t cap = 16384;
+  std::vector<uint64_t> buf(cap * (d + 1));
+  size_t n = 0;
+  const uint32_t top = uint32_t{1} << grid;
+  const int bits = PointKeyBits(d);
+  const uint64_t field = (uint64_t{1} << bits) - 1;
+  for (const auto& [lo, hi] : ScanRanges(id, d, box)) {
+    RangeIterator it(store.db(), store.simplices(), snap, lo, hi);
+    for (; it.Valid(); it.Next()) {
+      const rocksdb::Slice k = it.key();
+      if (k.size() != kSimplexKeySize) return absl::DataLossError("corrupt record: simplex key size");
+      if (box && !box->Contains(d, FastCentreOfKey(d, DiamondKeyCentre(k.data())))) continue;
+      const rocksdb::Slice v = it.value();
+      uint64_t* dst = &buf[n * (d + 1)];
+      if (absl::Status st = DecodeSimplexValue(d, std::string_view(v.data(), v.size()), dst);
+          !st.ok()) {
+        return st;
+      }
+      for (int j = 0; j <= d; ++j) {
+        uint64_t key = dst[j];
+        for (int a = 0; a < d; ++a, key >>= bits) {
+          if ((key & field) > top) {
+            return absl::DataLossError("corrupt record: explicit simplex vertex off the grid");
+          }
+        }
+      }
+      if (++n == cap) {
+        if (absl::Status st = out.Add(buf.data(), n); !st.ok()) return st;
+        n = 0;
+        if (interrupt) {
+          if (absl::Status st = interrupt(); !st.ok()) return st;
+        }
+      }
+    }
+    if (absl::Status st = it.status(); !st.ok()) return st;
+  }
+  if (absl::Status st = out.Add(buf.data(), n); !st.ok()) return st;
+  return out.Finish();
+}
+
+absl::Status ExtractLevelOfDetail(const MeshStore& store, const rocksdb::Snapshot* snap,
+                                  uint32_t id, int d, int grid, const ScalarField& field,
+                                  double lod_error, const std::optional<GridBox>& box,
+                                  const InterruptCheck& interrupt, SimplexChunker& out) {
+  DiamondRecords all;
+  if (absl::Status st = LoadRecordsInBox(store, snap, id, d, grid, std::nullopt, &all);
+      !st.ok()) {
+    return st;
+  }
+  absl::StatusOr<DiamondHierarchy> full = DiamondHierarchy::FromRecords(all);
+  if (!full.ok()) {
+    return absl::DataLossError(
+        absl::StrCat("the stored records are no diamond mesh: ", std::string(full.status().message())));
+  }
+  absl::StatusOr<DiamondHierarchy> lod = DiamondHierarchy::Create(d, grid);
+  if (!lod.ok()) return lod.status();
+  size_t n = 0;
+  for (const Point& c : full->RefinedCentres()) {
+    if (interrupt && (++n & 255) == 0) {
+      if (absl::Status st = interrupt(); !st.ok()) return st;
+    }
+    if (lod->IsRefined(c)) continue;
+    const Diamond dm = *Diamond::FromCentre(d, grid, c);
+    if (DiamondError(field, grid, dm, lod_error) > lod_error) {
+      if (absl::StatusOr<std::vector<Point>> r = lod->Refine(c); !r.ok()) return r.status();
+    }
+  }
+  DiamondRecords rec = lod->Encode();
+  if (box) {
+    DiamondRecords kept;
+    kept.dim = d;
+    kept.grid = grid;
+    const int mb = MaskBytes(d);
+    for (size_t r = 0; r < rec.size(); ++r) {
+      if (!box->Contains(d, FastCentreOfKey(d, rec.keys[r]))) continue;
+      kept.keys.push_back(rec.keys[r]);
+      kept.masks.insert(kept.masks.end(), rec.mask(r), rec.mask(r) + mb);
+    }
+    rec = std::move(kept);
+  }
+  const size_t cap = std::max<size_t>(65536, MaxSimplicesPerRecord(d));
+  std::vector<uint64_t> buf(cap * (d + 1));
+  if (absl::Status st = DecodeBlock(rec, buf, cap, out); !st.ok()) return st;
+  return out.Finish();
+}
+
+}  // namespace diamesh::server

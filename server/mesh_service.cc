@@ -1,0 +1,574 @@
+#include "server/mesh_service.h"
+
+#include <chrono>
+#include <cmath>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
+#include "core/grid_sampling.h"
+#include "core/scalar_field.h"
+#include "server/storage_keys.h"
+
+namespace diamesh::server {
+
+namespace v1 = diamesh::v1;
+using Clock = std::chrono::steady_clock;
+
+grpc::Status ToGrpc(const absl::Status& st) {
+  if (st.ok()) return grpc::Status::OK;
+  return grpc::Status(static_cast<grpc::StatusCode>(st.code()), std::string(st.message()));
+}
+
+namespace {
+
+grpc::Status Invalid(const std::string& msg) {
+  return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, msg);
+}
+
+InterruptCheck ContextCheck(grpc::ServerContext* context) {
+  return [context]() -> absl::Status {
+    if (context->deadline() < std::chrono::system_clock::now()) {
+      return absl::DeadlineExceededError("the deadline passed; nothing was changed");
+    }
+    if (context->IsCancelled()) return absl::CancelledError("the call was cancelled");
+    return absl::OkStatus();
+  };
+}
+
+const char* OperationName(const v1::RefineRequest& r) {
+  switch (r.operation_case()) {
+    case v1::RefineRequest::kRefinePoint: return "refine_point";
+    case v1::RefineRequest::kRefineDiamond: return "refine_diamond";
+    case v1::RefineRequest::kCoarsenDiamond: return "coarsen_diamond";
+    case v1::RefineRequest::kRefineBox: return "refine_box";
+    case v1::RefineRequest::kRefineToError: return "refine_to_error";
+    case v1::RefineRequest::OPERATION_NOT_SET: break;
+  }
+  return "none";
+}
+
+}  // namespace
+
+absl::StatusOr<std::unique_ptr<MeshServiceImpl>> MeshServiceImpl::Create(MeshStore* store,
+                                                                         const Options& options) {
+  std::unique_ptr<MeshServiceImpl> s(new MeshServiceImpl(store, options));
+  RangeIterator it(store->db(), store->meshes(), nullptr, "", std::string(1, '\x7f'));
+  uint32_t max_id = 0;
+  for (; it.Valid(); it.Next()) {
+    const std::string name = it.key().ToString();
+    const auto start = Clock::now();
+    uint32_t id = 0;
+    v1::Mesh desc;
+    absl::Status st = DecodeMeshValue(name, std::string_view(it.value().data(), it.value().size()),
+                                      &id, &desc);
+    if (!st.ok()) {
+      // Without a descriptor there is no id: the record stays, unusable.
+      s->log_.Event("load_failed", absl::StrCat("mesh=", name, " message=\"", std::string(st.message()), "\""));
+      desc.set_name(name);
+      s->meshes_[name] = MeshState::Broken(store, 0, desc, st, options.limits);
+      continue;
+    }
+    max_id = std::max(max_id, id);
+    absl::StatusOr<std::unique_ptr<MeshState>> m = MeshState::Load(store, id, desc, options.limits);
+    if (!m.ok()) {
+      s->log_.Event("load_failed", absl::StrCat("mesh=", name, " message=\"",
+                                                std::string(m.status().message()), "\""));
+      s->meshes_[name] = MeshState::Broken(store, id, desc, m.status(), options.limits);
+      continue;
+    }
+    s->log_.Event("loaded", absl::StrCat("mesh=", name, " version=", desc.version(),
+                                         " simplices=", (*m)->ListEntry()->counts().simplices(),
+                                         " ms=", MillisSince(start)));
+    s->meshes_[name] = std::shared_ptr<MeshState>(std::move(*m));
+  }
+  if (absl::Status st = it.status(); !st.ok()) return st;
+  s->next_id_ = max_id + 1;
+  return s;
+}
+
+size_t MeshServiceImpl::num_meshes() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return meshes_.size();
+}
+
+absl::StatusOr<std::shared_ptr<MeshState>> MeshServiceImpl::Find(const std::string& name) const {
+  if (absl::Status st = ValidateMeshName(name); !st.ok()) return st;
+  std::lock_guard<std::mutex> lock(mu_);
+  auto it = meshes_.find(name);
+  if (it == meshes_.end()) return absl::NotFoundError(absl::StrCat("mesh '", name, "' not found"));
+  return it->second;
+}
+
+grpc::Status MeshServiceImpl::CreateMesh(grpc::ServerContext* context,
+                                         const v1::CreateMeshRequest* request, v1::Mesh* response) {
+  const auto start = Clock::now();
+  grpc::Status status = [&]() -> grpc::Status {
+    if (grpc::Status a = auth_.Check(*context); !a.ok()) return a;
+    if (absl::Status st = MeshState::ValidateCreate(*request); !st.ok()) return ToGrpc(st);
+    uint32_t id;
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      if (meshes_.contains(request->name()) || creating_.contains(request->name())) {
+        return grpc::Status(grpc::StatusCode::ALREADY_EXISTS,
+                            absl::StrCat("mesh '", request->name(), "' already exists"));
+      }
+      creating_.insert(request->name());
+      id = next_id_++;
+    }
+    absl::StatusOr<std::unique_ptr<MeshState>> m =
+        MeshState::Create(store_, id, *request, options_.limits);
+    std::lock_guard<std::mutex> lock(mu_);
+    creating_.erase(request->name());
+    if (!m.ok()) return ToGrpc(m.status());
+    *response = *(*m)->ListEntry();
+    meshes_[request->name()] = std::shared_ptr<MeshState>(std::move(*m));
+    return grpc::Status::OK;
+  }();
+  log_.Rpc("CreateMesh", request->name(), status, MillisSince(start));
+  return status;
+}
+
+grpc::Status MeshServiceImpl::GetMesh(grpc::ServerContext* context, const v1::GetMeshRequest* request,
+                                      v1::Mesh* response) {
+  const auto start = Clock::now();
+  grpc::Status status = [&]() -> grpc::Status {
+    if (grpc::Status a = auth_.Check(*context); !a.ok()) return a;
+    absl::StatusOr<std::shared_ptr<MeshState>> m = Find(request->name());
+    if (!m.ok()) return ToGrpc(m.status());
+    absl::StatusOr<v1::Mesh> d = (*m)->Descriptor();
+    if (!d.ok()) return ToGrpc(d.status());
+    *response = *std::move(d);
+    return grpc::Status::OK;
+  }();
+  log_.Rpc("GetMesh", request->name(), status, MillisSince(start));
+  return status;
+}
+
+grpc::Status MeshServiceImpl::ListMeshes(grpc::ServerContext* context, const v1::ListMeshesRequest*,
+                                         v1::ListMeshesResponse* response) {
+  const auto start = Clock::now();
+  grpc::Status status = [&]() -> grpc::Status {
+    if (grpc::Status a = auth_.Check(*context); !a.ok()) return a;
+    std::vector<std::shared_ptr<MeshState>> all;
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      for (const auto& [name, m] : meshes_) all.push_back(m);
+    }
+    for (const auto& m : all) {
+      if (std::optional<v1::Mesh> d = m->ListEntry()) *response->add_meshes() = *std::move(d);
+    }
+    return grpc::Status::OK;
+  }();
+  log_.Rpc("ListMeshes", "", status, MillisSince(start),
+           absl::StrCat("meshes=", response->meshes_size()));
+  return status;
+}
+
+grpc::Status MeshServiceImpl::DeleteMesh(grpc::ServerContext* context,
+                                         const v1::DeleteMeshRequest* request,
+                                         v1::DeleteMeshResponse*) {
+  const auto start = Clock::now();
+  grpc::Status status = [&]() -> grpc::Status {
+    if (grpc::Status a = auth_.Check(*context); !a.ok()) return a;
+    absl::StatusOr<std::shared_ptr<MeshState>> m = Find(request->name());
+    if (!m.ok()) return ToGrpc(m.status());
+    if (absl::Status st = (*m)->Delete(); !st.ok()) return ToGrpc(st);
+    std::lock_guard<std::mutex> lock(mu_);
+    auto it = meshes_.find(request->name());
+    if (it != meshes_.end() && it->second == *m) meshes_.erase(it);
+    return grpc::Status::OK;
+  }();
+  log_.Rpc("DeleteMesh", request->name(), status, MillisSince(start));
+  return status;
+}
+
+grpc::Status MeshServiceImpl::UploadCubes(grpc::ServerContext* context,
+                                          grpc::ServerReader<v1::UploadCubesRequest>* reader,
+                                          v1::UploadCubesResponse* response) {
+  const auto start = Clock::now();
+  std::string name;
+  uint64_t received = 0;
+  grpc::Status status = [&]() -> grpc::Status {
+    if (grpc::Status a = auth_.Check(*context); !a.ok()) return a;
+    v1::UploadCubesRequest req;
+    std::shared_ptr<MeshState> mesh;
+    CubeMesh cubes;
+    int d = 0, N = 0;
+    size_t message = 0;
+    const InterruptCheck interrupt = ContextCheck(context);
+    while (reader->Read(&req)) {
+      if (!mesh) {
+        name = req.name();
+        absl::StatusOr<std::shared_ptr<MeshState>> m = Find(name);
+        if (!m.ok()) return ToGrpc(m.status());
+        mesh = *m;
+        if (mesh->kind() != v1::MESH_KIND_CUBES) {
+          return grpc::Status(grpc::StatusCode::FAILED_PRECONDITION,
+                              absl::StrCat("mesh '", name, "' is not a CUBES mesh"));
+        }
+        d = mesh->dim();
+        N = mesh->max_level();
+        cubes.dim = d;
+      } else if (!req.name().empty() && req.name() != name) {
+        return Invalid(absl::StrCat("name: message ", message, " names '", req.name(),
+                                    "', the first named '", name, "'"));
+      }
+      if (req.cubes_size() % (d + 1) != 0) {
+        return Invalid(absl::StrCat("cubes: message ", message, " has ", req.cubes_size(),
+                                    " values, not a multiple of d+1 = ", d + 1,
+                                    " (a level, then d positions, per cube)"));
+      }
+      const size_t n = req.cubes_size() / (d + 1);
+      if (cubes.cubes.size() + n > options_.limits.max_cells) {
+        return grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED,
+                            absl::StrCat("more than the server's limit of ", options_.limits.max_cells,
+                                         " cubes"));
+      }
+      for (size_t i = 0; i < n; ++i) {
+        const uint32_t* v = req.cubes().data() + i * (d + 1);
+        const size_t index = cubes.cubes.size();
+        if (v[0] > static_cast<uint32_t>(N)) {
+          return Invalid(absl::StrCat("cubes: cube ", index, " has level ", v[0],
+                                      ", above the mesh's max_level ", N));
+        }
+        Cube c{static_cast<int>(v[0]), {}};
+        for (int k = 0; k < d; ++k) {
+          if (uint64_t{v[1 + k]} >= (uint64_t{1} << c.level)) {
+            return Invalid(absl::StrCat("cubes: cube ", index, " of level ", c.level, " has position ",
+                                        v[1 + k], " on axis ", k, ", outside [0, 2^", c.level, ")"));
+          }
+          c.pos[k] = v[1 + k];
+        }
+        cubes.cubes.push_back(c);
+      }
+      received = cubes.cubes.size();
+      ++message;
+      if ((message & 63) == 0) {
+        if (absl::Status st = interrupt(); !st.ok()) return ToGrpc(st);
+      }
+    }
+    if (!mesh) return Invalid("name: no message was received");
+    if (absl::Status st = interrupt(); !st.ok()) return ToGrpc(st);
+    absl::StatusOr<v1::Mesh> done = mesh->ReplaceCubes(cubes);
+    if (!done.ok()) return ToGrpc(done.status());
+    *response->mutable_mesh() = *std::move(done);
+    response->set_cubes_received(received);
+    return grpc::Status::OK;
+  }();
+  log_.Rpc("UploadCubes", name, status, MillisSince(start), absl::StrCat("cubes=", received));
+  return status;
+}
+
+grpc::Status MeshServiceImpl::UploadVolume(grpc::ServerContext* context,
+                                           grpc::ServerReader<v1::UploadVolumeRequest>* reader,
+                                           v1::UploadVolumeResponse* response) {
+  const auto start = Clock::now();
+  std::string name;
+  uint64_t received = 0;
+  grpc::Status status = [&]() -> grpc::Status {
+    if (grpc::Status a = auth_.Check(*context); !a.ok()) return a;
+    v1::UploadVolumeRequest req;
+    std::shared_ptr<MeshState> mesh;
+    ScalarField volume;
+    Padding padding = Padding::kClamp;
+    int64_t expected = 0;
+    size_t message = 0;
+    const InterruptCheck interrupt = ContextCheck(context);
+    while (reader->Read(&req)) {
+      if (!mesh) {
+        name = req.name();
+        absl::StatusOr<std::shared_ptr<MeshState>> m = Find(name);
+        if (!m.ok()) return ToGrpc(m.status());
+        mesh = *m;
+        const int d = mesh->dim();
+        if (req.dims_size() != d) {
+          return Invalid(absl::StrCat("dims: the first message must give ", d, " sides, not ",
+                                      req.dims_size()));
+        }
+        std::array<int64_t, kMaxDim> size{1, 1, 1, 1, 1, 1};
+        for (int k = 0; k < d; ++k) {
+          if (req.dims(k) < 1 || req.dims(k) > kMaxVolumeSide) {
+            return Invalid(absl::StrCat("dims: side ", k, " = ", req.dims(k), " is outside [1, ",
+                                        kMaxVolumeSide, "]"));
+          }
+          size[k] = req.dims(k);
+        }
+        absl::StatusOr<ScalarField> f = MakeScalarField(d, size);
+        if (!f.ok()) return Invalid(absl::StrCat("dims: ", std::string(f.status().message())));
+        volume = *std::move(f);
+        expected = volume.SampleCount();
+        volume.values.clear();
+        volume.values.reserve(expected);
+        switch (req.padding()) {
+          case v1::PADDING_UNSPECIFIED:
+          case v1::PADDING_CLAMP: padding = Padding::kClamp; break;
+          case v1::PADDING_ZERO: padding = Padding::kZero; break;
+          case v1::PADDING_MIN: padding = Padding::kMin; break;
+          default: return Invalid(absl::StrCat("padding: unknown value ", req.padding()));
+        }
+      } else {
+        if (!req.name().empty() && req.name() != name) {
+          return Invalid(absl::StrCat("name: message ", message, " names '", req.name(),
+                                      "', the first named '", name, "'"));
+        }
+        if (req.dims_size() > 0) {
+          bool same = req.dims_size() == volume.dim;
+          for (int k = 0; same && k < volume.dim; ++k) same = req.dims(k) == volume.size[k];
+          if (!same) return Invalid(absl::StrCat("dims: message ", message, " changes the sides"));
+        }
+      }
+      const int64_t have = static_cast<int64_t>(volume.values.size());
+      if (have + req.samples_size() > expected) {
+        return Invalid(absl::StrCat("samples: more than the expected ", expected, " (",
+                                    ShapeToString(volume), ")"));
+      }
+      for (int i = 0; i < req.samples_size(); ++i) {
+        const float v = req.samples(i);
+        if (!std::isfinite(v)) {
+          return Invalid(absl::StrCat("samples: sample ", have + i, " is ", std::isnan(v) ? "NaN" : "infinite"));
+        }
+      }
+      volume.values.insert(volume.values.end(), req.samples().begin(), req.samples().end());
+      received = volume.values.size();
+      ++message;
+      if ((message & 63) == 0) {
+        if (absl::Status st = interrupt(); !st.ok()) return ToGrpc(st);
+      }
+    }
+    if (!mesh) return Invalid("name: no message was received");
+    if (static_cast<int64_t>(volume.values.size()) != expected) {
+      return Invalid(absl::StrCat("samples: expected ", expected, " (", ShapeToString(volume),
+                                  "), got ", volume.values.size()));
+    }
+    int level = 0;
+    absl::StatusOr<ScalarField> grid = ToVertexGrid(volume, padding, &level);
+    if (!grid.ok()) return Invalid(absl::StrCat("dims: ", std::string(grid.status().message())));
+    if (level != mesh->max_level()) {
+      return Invalid(absl::StrCat(
+          "dims: a ", ShapeToString(volume), " volume goes onto the vertex grid of level ", level,
+          " (sides up to 2^", level, "+1), but the mesh's max_level is ", mesh->max_level(),
+          ": its largest side must be in [2^", mesh->max_level() - 1, "+2, 2^", mesh->max_level(),
+          "+1]"));
+    }
+    if (absl::Status st = interrupt(); !st.ok()) return ToGrpc(st);
+    absl::StatusOr<v1::Mesh> done = mesh->SetField(*std::move(grid));
+    if (!done.ok()) return ToGrpc(done.status());
+    *response->mutable_mesh() = *std::move(done);
+    response->set_samples_received(received);
+    return grpc::Status::OK;
+  }();
+  log_.Rpc("UploadVolume", name, status, MillisSince(start), absl::StrCat("samples=", received));
+  return status;
+}
+
+grpc::Status MeshServiceImpl::Refine(
+    grpc::ServerContext* context,
+    grpc::ServerReaderWriter<v1::RefineResponse, v1::RefineRequest>* stream) {
+  const auto stream_start = Clock::now();
+  if (grpc::Status a = auth_.Check(*context); !a.ok()) {
+    log_.Rpc("Refine", "", a, MillisSince(stream_start));
+    return a;
+  }
+  const InterruptCheck interrupt = ContextCheck(context);
+  v1::RefineRequest req;
+  uint64_t requests = 0, failed = 0;
+  std::string last_name;
+  while (stream->Read(&req)) {
+    const auto start = Clock::now();
+    ++requests;
+    v1::RefineResponse resp;
+    std::shared_ptr<MeshState> mesh;
+    absl::Status st;
+    if (absl::StatusOr<std::shared_ptr<MeshState>> m = Find(req.name()); m.ok()) {
+      mesh = *m;
+      st = mesh->Refine(req, interrupt, &resp);
+    } else {
+      st = m.status();
+    }
+    last_name = req.name();
+    resp.set_request_id(req.request_id());
+    resp.mutable_status()->set_code(static_cast<int>(st.code()));
+    if (!st.ok()) {
+      ++failed;
+      resp.mutable_status()->set_message(std::string(st.message()));
+      if (mesh) {
+        if (absl::StatusOr<v1::Mesh> d = mesh->Descriptor(); d.ok()) {
+          resp.set_version(d->version());
+          *resp.mutable_counts() = d->counts();
+        }
+      }
+    }
+    const double ms = MillisSince(start);
+    log_.Rpc("Refine.request", req.name(), ToGrpc(st), ms,
+             absl::StrCat("request_id=", req.request_id(), " op=", OperationName(req),
+                          " version=", resp.version(), " removed=",
+                          resp.removed().coords_size() / std::max(1, resp.removed().dim() * (resp.removed().dim() + 1)),
+                          " added=",
+                          resp.added().coords_size() / std::max(1, resp.added().dim() * (resp.added().dim() + 1))));
+    if (!stream->Write(resp)) break;
+  }
+  grpc::Status status = grpc::Status::OK;
+  if (context->IsCancelled()) status = grpc::Status(grpc::StatusCode::CANCELLED, "the stream was cancelled");
+  log_.Rpc("Refine", last_name, status, MillisSince(stream_start),
+           absl::StrCat("requests=", requests, " failed=", failed));
+  return status;
+}
+
+grpc::Status MeshServiceImpl::Extract(grpc::ServerContext* context, const v1::ExtractRequest* request,
+                                      grpc::ServerWriter<v1::ExtractResponse>* writer) {
+  const auto start = Clock::now();
+  uint64_t total = 0;
+  uint64_t version = 0;
+  grpc::Status status = [&]() -> grpc::Status {
+    if (grpc::Status a = auth_.Check(*context); !a.ok()) return a;
+    absl::StatusOr<std::shared_ptr<MeshState>> m = Find(request->name());
+    if (!m.ok()) return ToGrpc(m.status());
+    const MeshState& mesh = **m;
+    const int d = mesh.dim();
+    const int grid = mesh.grid();
+    bool from_explicit = false;
+    switch (request->source()) {
+      case v1::EXTRACT_SOURCE_UNSPECIFIED:
+      case v1::EXTRACT_SOURCE_DIAMOND: break;
+      case v1::EXTRACT_SOURCE_EXPLICIT: from_explicit = true; break;
+      default: return Invalid(absl::StrCat("source: unknown value ", request->source()));
+    }
+    if (!std::isfinite(request->lod_error()) || request->lod_error() < 0) {
+      return Invalid(absl::StrCat("lod_error: ", request->lod_error(), " is not a finite number >= 0"));
+    }
+    const bool lod = request->lod_error() > 0;
+    if (lod && mesh.kind() != v1::MESH_KIND_DIAMONDS) {
+      return Invalid("lod_error: a level of detail applies to DIAMONDS meshes only");
+    }
+    if (lod && from_explicit) {
+      return Invalid("lod_error: a level of detail is extracted from the diamond records, not EXPLICIT");
+    }
+    if (from_explicit && !mesh.stores_explicit()) {
+      return grpc::Status(grpc::StatusCode::FAILED_PRECONDITION,
+                          absl::StrCat("mesh '", mesh.name(), "' has no explicit store (storage ",
+                                       v1::StorageForm_Name(v1::STORAGE_FORM_DIAMOND), ")"));
+    }
+    if (!from_explicit && !mesh.stores_diamonds()) {
+      return grpc::Status(grpc::StatusCode::FAILED_PRECONDITION,
+                          absl::StrCat("mesh '", mesh.name(),
+                                       "' stores explicit simplices only; use source EXPLICIT"));
+    }
+    std::optional<GridBox> box;
+    if (request->has_box() && (request->box().lo_size() > 0 || request->box().hi_size() > 0)) {
+      const v1::Box& b = request->box();
+      if (b.lo_size() != d || b.hi_size() != d) {
+        return Invalid(absl::StrCat("box: lo and hi need ", d, " values each, not ", b.lo_size(),
+                                    " and ", b.hi_size()));
+      }
+      GridBox g;
+      const double scale = std::ldexp(1.0, grid);
+      for (int k = 0; k < d; ++k) {
+        const double lo = b.lo(k), hi = b.hi(k);
+        if (!std::isfinite(lo) || !std::isfinite(hi) || lo < 0 || hi > 1 || lo > hi) {
+          return Invalid(absl::StrCat("box: axis ", k, ": [", lo, ", ", hi,
+                                      "] is not an interval of [0, 1]"));
+        }
+        const double a = std::ceil(lo * scale), z = std::floor(hi * scale);
+        if (a > z) {
+          g.lo[k] = 1;
+          g.hi[k] = 0;  // empty
+        } else {
+          g.lo[k] = static_cast<uint32_t>(a);
+          g.hi[k] = static_cast<uint32_t>(z);
+        }
+      }
+      box = g;
+    }
+    absl::StatusOr<MeshState::View> view = mesh.Read(request->version());
+    if (!view.ok()) return ToGrpc(view.status());
+    version = view->version;
+    if (lod && !view->field) {
+      return grpc::Status(grpc::StatusCode::FAILED_PRECONDITION,
+                          absl::StrCat("mesh '", mesh.name(), "' has no field samples; lod_error needs them"));
+    }
+    const bool values = request->with_values() && view->field;
+    // Bound a message's size: coords are varints of at most 5 bytes.
+    const size_t per_simplex = (d + 1) * d * 5 + (values ? (d + 1) * 4 : 0) + 1;
+    const size_t room = options_.limits.max_message_bytes > 4096 ? options_.limits.max_message_bytes - 4096 : 1;
+    size_t chunk = request->chunk_simplices() == 0 ? 65536 : request->chunk_simplices();
+    chunk = std::max<size_t>(1, std::min(chunk, room / per_simplex));
+    std::optional<FieldSampler> sampler;
+    if (values) sampler.emplace(view->field.get(), mesh.max_level(), grid);
+    v1::ExtractResponse resp;
+    resp.set_version(version);
+    grpc::WriteOptions wo;
+    SimplexChunker chunker(d, grid, chunk, sampler ? &*sampler : nullptr, [&](v1::Simplices& s) {
+      resp.mutable_simplices()->Swap(&s);
+      const bool ok = writer->Write(resp, wo);
+      resp.mutable_simplices()->Swap(&s);
+      return ok;
+    });
+    const InterruptCheck interrupt = ContextCheck(context);
+    absl::Status st;
+    if (lod) {
+      st = ExtractLevelOfDetail(*store_, view->snapshot.get(), mesh.id(), d, grid, *view->field,
+                                request->lod_error(), box, interrupt, chunker);
+    } else if (from_explicit) {
+      st = ExtractFromExplicit(*store_, view->snapshot.get(), mesh.id(), d, grid, box, interrupt, chunker);
+    } else {
+      st = ExtractFromRecords(*store_, view->snapshot.get(), mesh.id(), d, grid, box, interrupt, chunker);
+    }
+    total = chunker.total();
+    if (!st.ok()) return ToGrpc(st);
+    if (total == 0) {
+      resp.mutable_simplices()->set_dim(d);
+      resp.mutable_simplices()->set_grid(grid);
+      if (!writer->Write(resp)) return grpc::Status(grpc::StatusCode::CANCELLED, "the client went away");
+    }
+    return grpc::Status::OK;
+  }();
+  log_.Rpc("Extract", request->name(), status, MillisSince(start),
+           absl::StrCat("version=", version, " simplices=", total,
+                        " source=", request->source() == v1::EXTRACT_SOURCE_EXPLICIT ? "explicit" : "diamond"));
+  return status;
+}
+
+grpc::Status MeshServiceImpl::Stats(grpc::ServerContext* context, const v1::StatsRequest* request,
+                                    v1::StatsResponse* response) {
+  const auto start = Clock::now();
+  grpc::Status status = [&]() -> grpc::Status {
+    if (grpc::Status a = auth_.Check(*context); !a.ok()) return a;
+    absl::StatusOr<std::shared_ptr<MeshState>> m = Find(request->name());
+    if (!m.ok()) return ToGrpc(m.status());
+    const MeshState& mesh = **m;
+    absl::StatusOr<v1::Mesh> desc = mesh.Descriptor();
+    if (!desc.ok()) return ToGrpc(desc.status());
+    const uint64_t simplices = desc->counts().simplices();
+    auto add = [&](v1::StorageForm form,
+                   std::initializer_list<rocksdb::ColumnFamilyHandle*> cfs) -> absl::Status {
+      v1::StorageBytes* b = response->add_storage();
+      b->set_form(form);
+      for (auto* cf : cfs) {
+        absl::StatusOr<MeshStore::RangeBytes> r = store_->Bytes(cf, mesh.id());
+        if (!r.ok()) return r.status();
+        b->set_sst_bytes(b->sst_bytes() + r->sst);
+        b->set_memtable_bytes(b->memtable_bytes() + r->memtable);
+        b->set_total_bytes(b->total_bytes() + r->total);
+      }
+      b->set_bytes_per_simplex(simplices ? static_cast<double>(b->total_bytes()) / simplices : 0.0);
+      return absl::OkStatus();
+    };
+    if (mesh.stores_diamonds()) {
+      absl::Status st = mesh.kind() == v1::MESH_KIND_CUBES
+                            ? add(v1::STORAGE_FORM_DIAMOND, {store_->diamonds(), store_->cubes()})
+                            : add(v1::STORAGE_FORM_DIAMOND, {store_->diamonds()});
+      if (!st.ok()) return ToGrpc(st);
+    }
+    if (mesh.stores_explicit()) {
+      if (absl::Status st = add(v1::STORAGE_FORM_EXPLICIT, {store_->simplices()}); !st.ok()) {
+        return ToGrpc(st);
+      }
+    }
+    *response->mutable_mesh() = *std::move(desc);
+    return grpc::Status::OK;
+  }();
+  log_.Rpc("Stats", request->name(), status, MillisSince(start));
+  return status;
+}
+
+}  // namespace diamesh::server

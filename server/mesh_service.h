@@ -1,0 +1,101 @@
+// The gRPC handlers of diamesh.v1.MeshService (synchronous API), and the
+// registry of meshes (name -> MeshState).
+//
+// Every handler: checks the bearer token (auth.h), validates its request
+// (INVALID_ARGUMENT naming the field), finds the mesh (NOT_FOUND), runs, and
+// writes one log line (request_log.h; Refine: one line per request and one
+// for the stream). absl::Status codes map one to one onto gRPC codes.
+//
+//   CreateMesh   registry lock only to reserve the name and an id; the mesh
+//                is built and committed outside it.
+//   Refine       per request: MeshState::Refine under the mesh's write
+//                mutex; a failed request gets its status in its response
+//                (version and counts of the unchanged mesh) and the stream
+//                goes on; the stream itself ends OK unless the token is
+//                wrong. Deadline and cancellation are checked inside long
+//                operations (DEADLINE_EXCEEDED / CANCELLED, nothing changed).
+//   Extract      reads a snapshot (the current version, or a held one);
+//                messages of exactly chunk_simplices simplices (the last one
+//                shorter; at least one message, possibly empty, carrying the
+//                version). chunk_simplices is clamped so that a message fits
+//                max_message_bytes. Values only when asked and the mesh has
+//                field samples (the field of the latest UploadVolume).
+//   Stats        bytes per storage form, from RocksDB's approximations for
+//                the mesh's key ranges: DIAMOND = "diamonds" CF (+ "cubes"
+//                for CUBES meshes), EXPLICIT = "simplices" CF.
+#ifndef DIAMESH_SERVER_MESH_SERVICE_H_
+#define DIAMESH_SERVER_MESH_SERVICE_H_
+
+#include <map>
+#include <memory>
+#include <mutex>
+#include <set>
+#include <string>
+
+#include "diamesh/v1/mesh_service.grpc.pb.h"
+#include "server/auth.h"
+#include "server/mesh_state.h"
+#include "server/mesh_store.h"
+#include "server/request_log.h"
+
+namespace diamesh::server {
+
+class MeshServiceImpl final : public diamesh::v1::MeshService::Service {
+ public:
+  struct Options {
+    Limits limits;
+    std::string auth_token;  // empty: no authentication
+    bool log = true;
+  };
+
+  // Loads every stored mesh. A mesh that fails to load is kept as broken
+  // (its calls fail with the load error, DATA_LOSS; it can be deleted).
+  static absl::StatusOr<std::unique_ptr<MeshServiceImpl>> Create(MeshStore* store,
+                                                                 const Options& options);
+
+  grpc::Status CreateMesh(grpc::ServerContext* context, const diamesh::v1::CreateMeshRequest* request,
+                          diamesh::v1::Mesh* response) override;
+  grpc::Status GetMesh(grpc::ServerContext* context, const diamesh::v1::GetMeshRequest* request,
+                       diamesh::v1::Mesh* response) override;
+  grpc::Status ListMeshes(grpc::ServerContext* context, const diamesh::v1::ListMeshesRequest* request,
+                          diamesh::v1::ListMeshesResponse* response) override;
+  grpc::Status DeleteMesh(grpc::ServerContext* context, const diamesh::v1::DeleteMeshRequest* request,
+                          diamesh::v1::DeleteMeshResponse* response) override;
+  grpc::Status UploadCubes(grpc::ServerContext* context,
+                           grpc::ServerReader<diamesh::v1::UploadCubesRequest>* reader,
+                           diamesh::v1::UploadCubesResponse* response) override;
+  grpc::Status UploadVolume(grpc::ServerContext* context,
+                            grpc::ServerReader<diamesh::v1::UploadVolumeRequest>* reader,
+                            diamesh::v1::UploadVolumeResponse* response) override;
+  grpc::Status Refine(grpc::ServerContext* context,
+                      grpc::ServerReaderWriter<diamesh::v1::RefineResponse,
+                                               diamesh::v1::RefineRequest>* stream) override;
+  grpc::Status Extract(grpc::ServerContext* context, const diamesh::v1::ExtractRequest* request,
+                       grpc::ServerWriter<diamesh::v1::ExtractResponse>* writer) override;
+  grpc::Status Stats(grpc::ServerContext* context, const diamesh::v1::StatsRequest* request,
+                     diamesh::v1::StatsResponse* response) override;
+
+  size_t num_meshes() const;
+  const RequestLog& log() const { return log_; }
+
+ private:
+  MeshServiceImpl(MeshStore* store, const Options& options)
+      : store_(store), options_(options), auth_(options.auth_token), log_(options.log) {}
+  absl::StatusOr<std::shared_ptr<MeshState>> Find(const std::string& name) const;
+
+  MeshStore* store_;
+  Options options_;
+  BearerAuth auth_;
+  RequestLog log_;
+  mutable std::mutex mu_;
+  std::map<std::string, std::shared_ptr<MeshState>> meshes_;
+  std::set<std::string> creating_;
+  uint32_t next_id_ = 1;
+};
+
+// absl::Status -> grpc::Status (same codes).
+grpc::Status ToGrpc(const absl::Status& st);
+
+}  // namespace diamesh::server
+
+#endif  // DIAMESH_SERVER_MESH_SERVICE_H_

@@ -1,0 +1,1134 @@
+#include "server/mesh_state.h"
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+
+#include "absl/container/flat_hash_set.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
+#include "core/balance.h"
+#include "core/cube_parts.h"
+#include "core/diamond.h"
+#include "core/diamond_encoding.h"
+#include "core/grid_sampling.h"
+#include "core/interpolation_error.h"
+#include "core/synthetic_fields.h"
+#include "core/triangulate.h"
+#include "server/storage_keys.h"
+
+namespace diamesh::server {
+
+namespace v1 = diamesh::v1;
+
+namespace {
+
+std::string PointString(int d, const Point& p) {
+  return absl::StrCat("(", absl::StrJoin(p.begin(), p.begin() + d, ", "), ")");
+}
+
+bool TestBit(const Mask& m, int bit) { return (m[bit >> 3] >> (bit & 7)) & 1u; }
+void SetBit(Mask& m, int bit) { m[bit >> 3] |= static_cast<uint8_t>(1u << (bit & 7)); }
+void ClearBit(Mask& m, int bit) { m[bit >> 3] &= static_cast<uint8_t>(~(1u << (bit & 7))); }
+bool IsEmpty(const Mask& m) {
+  return std::all_of(m.begin(), m.end(), [](uint8_t b) { return b == 0; });
+}
+
+// The class of the diamond whose centre has this key.
+int ClassOfKey(int d, uint64_t key) {
+  const Point c = FastCentreOfKey(d, key);
+  uint32_t all = 0;
+  for (int k = 0; k < d; ++k) all |= c[k];
+  const int s = std::countr_zero(all | (uint32_t{1} << 31));
+  int odd = 0;
+  for (int k = 0; k < d; ++k) odd += (c[k] >> s) & 1u;
+  return d - odd;
+}
+
+int64_t SimplicesOfDiamond(int d, int grid, const Point& c) {
+  int64_t n = 0;
+  Diamond::FromCentre(d, grid, c)->ForEachSimplex(
+      [&](int, const Point&, const SimplexPoints&) { ++n; });
+  return n;
+}
+
+// A box of [0,1]^d as doubles.
+struct UnitBox {
+  std::array<double, kMaxDim> lo{}, hi{};
+};
+
+// Whether the closed cell [a, b] (unit coordinates) meets the box: on every
+// axis their interiors overlap, or, on an axis where the box is flat, the
+// cell's closed extent contains it. So a box [0, 0.5] does not pick the
+// cells that only touch the plane x = 0.5 from the other side.
+bool Meets(int d, const UnitBox& box, const double* a, const double* b) {
+  for (int k = 0; k < d; ++k) {
+    if (box.lo[k] < box.hi[k]) {
+      if (!(a[k] < box.hi[k] && b[k] > box.lo[k])) return false;
+    } else if (!(a[k] <= box.lo[k] && box.lo[k] <= b[k])) {
+      return false;
+    }
+  }
+  return true;
+}
+
+bool CubeMeets(int d, int N, const UnitBox& box, const Cube& c) {
+  double a[kMaxDim], b[kMaxDim];
+  const double inv = std::ldexp(1.0, -c.level);
+  for (int k = 0; k < d; ++k) {
+    a[k] = c.pos[k] * inv;
+    b[k] = (c.pos[k] + 1) * inv;
+  }
+  (void)N;
+  return Meets(d, box, a, b);
+}
+
+// The diamond's domain lies in the cube of side 2^(s+1) around its centre.
+bool DiamondMeets(int d, int grid, const UnitBox& box, const Diamond& dm) {
+  double a[kMaxDim], b[kMaxDim];
+  const double inv = std::ldexp(1.0, -grid);
+  const double h = std::ldexp(1.0, dm.scale());
+  for (int k = 0; k < d; ++k) {
+    a[k] = std::max(0.0, (dm.centre()[k] - h) * inv);
+    b[k] = std::min(1.0, (dm.centre()[k] + h) * inv);
+  }
+  return Meets(d, box, a, b);
+}
+
+absl::Status BadArg(const std::string& field, const std::string& what) {
+  return absl::InvalidArgumentError(absl::StrCat(field, ": ", what));
+}
+
+absl::StatusOr<std::array<double, kMaxDim>> ParsePoint(
+    int d, const google::protobuf::RepeatedField<double>& v, const std::string& field) {
+  if (v.size() != d) {
+    return BadArg(field, absl::StrCat("has ", v.size(), " coordinates, the mesh has dimension ", d));
+  }
+  std::array<double, kMaxDim> x{};
+  for (int k = 0; k < d; ++k) {
+    if (!std::isfinite(v[k]) || v[k] < 0 || v[k] > 1) {
+      return BadArg(field, absl::StrCat("coordinate ", k, " = ", v[k], " is outside [0, 1]"));
+    }
+    x[k] = v[k];
+  }
+  return x;
+}
+
+absl::StatusOr<UnitBox> ParseBox(int d, const v1::Box& b, const std::string& field) {
+  absl::StatusOr<std::array<double, kMaxDim>> lo = ParsePoint(d, b.lo(), field + ".lo");
+  if (!lo.ok()) return lo.status();
+  absl::StatusOr<std::array<double, kMaxDim>> hi = ParsePoint(d, b.hi(), field + ".hi");
+  if (!hi.ok()) return hi.status();
+  UnitBox box{*lo, *hi};
+  for (int k = 0; k < d; ++k) {
+    if (box.lo[k] > box.hi[k]) {
+      return BadArg(field, absl::StrCat("lo[", k, "] = ", box.lo[k], " > hi[", k, "] = ", box.hi[k]));
+    }
+  }
+  return box;
+}
+
+absl::Status CheckLevel(int level, int max, const std::string& field, const std::string& why) {
+  if (level < 0 || level > max) {
+    return BadArg(field, absl::StrCat("level ", level, " is outside [0, ", max, "] (", why, ")"));
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<Point> ParseCentre(int d, int grid, const google::protobuf::RepeatedField<uint32_t>& v,
+                                  const std::string& field) {
+  if (v.size() != d) {
+    return BadArg(field, absl::StrCat("has ", v.size(), " coordinates, the mesh has dimension ", d));
+  }
+  Point c{};
+  const uint64_t top = uint64_t{1} << grid;
+  for (int k = 0; k < d; ++k) {
+    if (v[k] > top) {
+      return BadArg(field, absl::StrCat("coordinate ", k, " = ", v[k], " is outside [0, ", top,
+                                        "] (the vertex grid ", grid, ")"));
+    }
+    c[k] = v[k];
+  }
+  return c;
+}
+
+}  // namespace
+
+absl::Status ValidateMeshName(const std::string& name, const char* field) {
+  if (name.empty() || name.size() > 128) {
+    return BadArg(field, absl::StrCat("must have 1 to 128 characters, not ", name.size()));
+  }
+  for (char ch : name) {
+    const bool ok = (ch >= 'A' && ch <= 'Z') || (ch >= 'a' && ch <= 'z') ||
+                    (ch >= '0' && ch <= '9') || ch == '_' || ch == '.' || ch == '-';
+    if (!ok) return BadArg(field, "only the characters [A-Za-z0-9_.-] are allowed");
+  }
+  return absl::OkStatus();
+}
+
+struct MeshState::Delta {
+  // CUBES: the tree changes in order, and the net parts and cubes changes.
+  std::vector<CubeTree::Change> changes;
+  absl::flat_hash_map<std::pair<uint64_t, int>, int> parts;
+  absl::flat_hash_map<std::pair<uint64_t, int>, std::pair<Cube, int>> cubes;  // (anchor, level)
+  // DIAMONDS: (refined?, centre) in order.
+  std::vector<std::pair<bool, Point>> ops;
+  // The running change of the simplex count.
+  int64_t simplices = 0;
+  bool empty() const { return changes.empty() && ops.empty(); }
+};
+
+struct MeshState::CubesBuild {
+  std::optional<CubeTree> tree;
+  RecordMap records;
+  absl::flat_hash_map<uint64_t, uint32_t> uses;
+  uint64_t simplices = 0;
+  uint64_t vertices = 0;
+};
+
+MeshState::~MeshState() = default;
+
+bool MeshState::stores_diamonds() const { return storage_ != v1::STORAGE_FORM_EXPLICIT; }
+bool MeshState::stores_explicit() const {
+  return storage_ == v1::STORAGE_FORM_EXPLICIT || storage_ == v1::STORAGE_FORM_BOTH;
+}
+
+absl::Status MeshState::ValidateCreate(const v1::CreateMeshRequest& req) {
+  if (absl::Status st = ValidateMeshName(req.name()); !st.ok()) return st;
+  const int d = req.dim();
+  if (!IsSupportedDim(d)) {
+    return BadArg("dim", absl::StrCat(d, " is outside [", kMinDim, ", ", kMaxDim, "]"));
+  }
+  if (req.kind() != v1::MESH_KIND_CUBES && req.kind() != v1::MESH_KIND_DIAMONDS) {
+    return BadArg("kind", "must be MESH_KIND_CUBES or MESH_KIND_DIAMONDS");
+  }
+  const int max = req.kind() == v1::MESH_KIND_CUBES ? MaxLevel(d) : MaxGridLevel(d);
+  if (req.max_level() < 1 || req.max_level() > max) {
+    return BadArg("max_level", absl::StrCat(req.max_level(), " is outside [1, ", max, "] for ",
+                                            req.kind() == v1::MESH_KIND_CUBES ? "CUBES" : "DIAMONDS",
+                                            " meshes of dimension ", d));
+  }
+  if (!v1::StorageForm_IsValid(req.storage())) {
+    return BadArg("storage", absl::StrCat("unknown storage form ", req.storage()));
+  }
+  if (req.has_field()) {
+    const int N = req.max_level();
+    switch (req.field().source_case()) {
+      case v1::FieldSpec::kSynthetic: {
+        const std::string& name = req.field().synthetic().kind();
+        const auto kind = ParseSyntheticKind(name);
+        if (!kind) {
+          return BadArg("field.synthetic.kind",
+                        absl::StrCat("unknown field '", name, "'; one of ",
+                                     std::string(kSyntheticKindNames)));
+        }
+        const bool only3d = *kind == SyntheticKind::kMarschnerLobb || *kind == SyntheticKind::kHydrogen;
+        if (only3d && d != 3) {
+          return BadArg("field.synthetic.kind", absl::StrCat("'", name, "' is defined in 3D only"));
+        }
+        if (absl::Status st = CheckVertexGridLevel(d, N); !st.ok()) {
+          return BadArg("field", std::string(st.message()));
+        }
+        break;
+      }
+      case v1::FieldSpec::kUploaded:
+        if (absl::Status st = CheckVertexGridLevel(d, N); !st.ok()) {
+          return BadArg("field", std::string(st.message()));
+        }
+        break;
+      case v1::FieldSpec::SOURCE_NOT_SET:
+        break;
+    }
+  }
+  return absl::OkStatus();
+}
+
+void MeshState::InitConstants(uint32_t id, const v1::Mesh& m) {
+  id_ = id;
+  name_ = m.name();
+  d_ = m.dim();
+  N_ = m.max_level();
+  kind_ = m.kind();
+  storage_ = m.storage() == v1::STORAGE_FORM_UNSPECIFIED ? v1::STORAGE_FORM_DIAMOND : m.storage();
+  grid_ = kind_ == v1::MESH_KIND_CUBES ? N_ + 1 : N_;
+}
+
+uint64_t MeshState::CountOfSimplices(uint64_t key, const Mask& mask) const {
+  int ones = 0;
+  for (uint8_t b : mask) ones += std::popcount(b);
+  return static_cast<uint64_t>(ones) * SimplicesPerMaskBit(d_, ClassOfKey(d_, key));
+}
+
+void MeshState::FillCounts(v1::MeshCounts* counts) const {
+  counts->set_cubes(tree_ ? tree_->size() : 0);
+  counts->set_diamonds(records_.size());
+  counts->set_refined_diamonds(hierarchy_ ? hierarchy_->num_refined() : 0);
+  counts->set_simplices(simplices_);
+  counts->set_vertices(vertices_);
+}
+
+void MeshState::PutRecordsAndExplicit(rocksdb::WriteBatch& batch, const RecordMap& records) const {
+  const int mb = MaskBytes(d_);
+  std::vector<uint64_t> pts;
+  for (const auto& [key, mask] : records) {
+    if (stores_diamonds()) batch.Put(store_->diamonds(), DiamondKey(id_, key), DiamondValue(mask.data(), mb));
+    if (!stores_explicit()) continue;
+    for (int bit = 0; bit < MaskBits(d_); ++bit) {
+      if (!TestBit(mask, bit)) continue;
+      pts.clear();
+      const size_t n = DecodePart(d_, grid_, key, bit, pts);
+      for (size_t t = 0; t < n; ++t) {
+        batch.Put(store_->simplices(), SimplexKey(id_, key, bit, static_cast<int>(t)),
+                  SimplexValue(d_, &pts[t * (d_ + 1)]));
+      }
+    }
+  }
+}
+
+absl::StatusOr<MeshState::CubesBuild> MeshState::BuildCubes(int d, int N, const CubeMesh& cubes,
+                                                            const Limits& limits) {
+  if (cubes.cubes.size() > limits.max_cells) {
+    return absl::ResourceExhaustedError(absl::StrCat(
+        cubes.cubes.size(), " cubes exceed the server's limit of ", limits.max_cells, " cells"));
+  }
+  if (cubes.cubes.empty()) return absl::InvalidArgumentError("cubes: no cubes were uploaded");
+  if (absl::Status st = ValidateCubeMesh(cubes); !st.ok()) {
+    return absl::InvalidArgumentError(absl::StrCat("cubes: ", std::string(st.message())));
+  }
+  const CubeMesh balanced = Balance(cubes, Connectivity::kEdge);
+  if (balanced.cubes.size() > limits.max_cells) {
+    return absl::ResourceExhaustedError(absl::StrCat(
+        "the edge-balanced mesh has ", balanced.cubes.size(),
+        " cubes, more than the server's limit of ", limits.max_cells, " cells"));
+  }
+  CubesBuild out;
+  absl::StatusOr<CubeTree> tree = CubeTree::Create(balanced, N);
+  if (!tree.ok()) return absl::InvalidArgumentError(absl::StrCat("cubes: ", std::string(tree.status().message())));
+  TriangulateOptions opt;
+  opt.cell_data = true;
+  opt.validate = false;
+  opt.grid = N + 1;
+  absl::StatusOr<SimplexMesh> tri = Triangulate(balanced, opt);
+  if (!tri.ok()) return tri.status();
+  if (tri->num_simplices() > limits.max_cells) {
+    return absl::ResourceExhaustedError(absl::StrCat(
+        "the triangulation has ", tri->num_simplices(), " simplices, more than the server's limit of ",
+        limits.max_cells, " cells"));
+  }
+  absl::StatusOr<DiamondRecords> rec = EncodeSimplices(*tri);
+  if (!rec.ok()) return rec.status();
+  for (size_t r = 0; r < rec->size(); ++r) {
+    Mask m{};
+    std::copy(rec->mask(r), rec->mask(r) + MaskBytes(d), m.begin());
+    out.records.emplace_hint(out.records.end(), rec->keys[r], m);
+  }
+  std::vector<uint64_t> packed(tri->num_vertices());
+  for (size_t v = 0; v < packed.size(); ++v) packed[v] = PackPoint(d, tri->vertex(v));
+  out.uses.reserve(packed.size());
+  for (uint32_t v : tri->simplices) ++out.uses[packed[v]];
+  out.simplices = tri->num_simplices();
+  out.vertices = out.uses.size();
+  out.tree = *std::move(tree);
+  return out;
+}
+
+void MeshState::Publish(std::shared_ptr<const rocksdb::Snapshot> snapshot) {
+  std::lock_guard<std::mutex> lock(pub_mu_);
+  published_ = current_;
+  pub_field_ = field_;
+  pub_broken_ = broken_;
+  pub_deleted_ = deleted_;
+  if (snapshot) {
+    versions_.emplace_back(current_.version(), std::move(snapshot));
+    while (versions_.size() > kKeptVersions) versions_.pop_front();
+  }
+}
+
+absl::StatusOr<std::unique_ptr<MeshState>> MeshState::Create(MeshStore* store, uint32_t id,
+                                                             const v1::CreateMeshRequest& req,
+                                                             const Limits& limits) {
+  if (absl::Status st = ValidateCreate(req); !st.ok()) return st;
+  std::unique_ptr<MeshState> s(new MeshState());
+  s->store_ = store;
+  s->limits_ = limits;
+  v1::Mesh m;
+  m.set_name(req.name());
+  m.set_dim(req.dim());
+  m.set_max_level(req.max_level());
+  m.set_kind(req.kind());
+  m.set_storage(req.storage() == v1::STORAGE_FORM_UNSPECIFIED ? v1::STORAGE_FORM_DIAMOND
+                                                               : req.storage());
+  if (req.has_field() && req.field().source_case() != v1::FieldSpec::SOURCE_NOT_SET) {
+    *m.mutable_field() = req.field();
+  }
+  m.set_version(1);
+  s->InitConstants(id, m);
+  m.set_grid(s->grid_);
+  const int d = s->d_, N = s->N_;
+
+  if (s->kind_ == v1::MESH_KIND_CUBES) {
+    CubeMesh root{d, {Cube{}}};
+    absl::StatusOr<CubesBuild> b = BuildCubes(d, N, root, limits);
+    if (!b.ok()) return b.status();
+    s->tree_ = std::move(b->tree);
+    s->records_ = std::move(b->records);
+    s->vertex_uses_ = std::move(b->uses);
+    s->simplices_ = b->simplices;
+    s->vertices_ = b->vertices;
+  } else {
+    absl::StatusOr<DiamondHierarchy> h = DiamondHierarchy::Create(d, N);
+    if (!h.ok()) return h.status();
+    const DiamondRecords rec = h->Encode();
+    for (size_t r = 0; r < rec.size(); ++r) {
+      Mask mk{};
+      std::copy(rec.mask(r), rec.mask(r) + MaskBytes(d), mk.begin());
+      s->records_.emplace(rec.keys[r], mk);
+    }
+    s->simplices_ = CountSimplices(rec, 0, rec.size());
+    s->vertices_ = (uint64_t{1} << d) + h->num_refined();
+    s->hierarchy_ = *std::move(h);
+  }
+  std::optional<ScalarField> field;
+  if (m.field().source_case() == v1::FieldSpec::kSynthetic) {
+    absl::StatusOr<ScalarField> f =
+        SampleSynthetic(*ParseSyntheticKind(m.field().synthetic().kind()), d, N);
+    if (!f.ok()) return BadArg("field", std::string(f.status().message()));
+    field = *std::move(f);
+    m.set_has_field_samples(true);
+  }
+  s->FillCounts(m.mutable_counts());
+
+  rocksdb::WriteBatch batch;
+  store->DeleteMeshData(batch, id);  // nothing there: ids are fresh; defensive
+  if (s->tree_) {
+    for (const Cube& c : s->tree_->ToMesh().cubes) {
+      batch.Put(store->cubes(), CubeKey(id, AnchorKey(d, N, c), c.level), CubeValue());
+    }
+  }
+  s->PutRecordsAndExplicit(batch, s->records_);
+  if (field) {
+    const int64_t total = field->SampleCount();
+    for (uint32_t chunk = 0; chunk < FieldChunks(total); ++chunk) {
+      const int64_t at = int64_t{chunk} * kFieldChunkSamples;
+      const size_t n = static_cast<size_t>(std::min<int64_t>(kFieldChunkSamples, total - at));
+      batch.Put(store->fields(), FieldKey(id, chunk), FieldValue(field->values.data() + at, n));
+    }
+  }
+  batch.Put(store->meshes(), m.name(), EncodeMeshValue(id, m));
+  if (absl::Status st = store->Write(&batch, limits.sync); !st.ok()) return st;
+  if (field) {
+    s->field_range_ = field->range();
+    s->field_ = std::make_shared<const ScalarField>(*std::move(field));
+  }
+  s->current_ = m;
+  {
+    std::lock_guard<std::mutex> lock(s->write_mu_);
+    s->Publish(store->Snapshot());
+  }
+  return s;
+}
+
+absl::StatusOr<std::unique_ptr<MeshState>> MeshState::Load(MeshStore* store, uint32_t id,
+                                                           const v1::Mesh& descriptor,
+                                                           const Limits& limits) {
+  std::unique_ptr<MeshState> s(new MeshState());
+  s->store_ = store;
+  s->limits_ = limits;
+  const v1::Mesh& m = descriptor;
+  const int d = m.dim();
+  const bool cubes = m.kind() == v1::MESH_KIND_CUBES;
+  if (!IsSupportedDim(d) || (!cubes && m.kind() != v1::MESH_KIND_DIAMONDS) || m.max_level() < 1 ||
+      m.max_level() > (cubes ? MaxLevel(d) : MaxGridLevel(d)) ||
+      !v1::StorageForm_IsValid(m.storage())) {
+    return absl::DataLossError(absl::StrCat("mesh '", m.name(), "': impossible descriptor"));
+  }
+  s->InitConstants(id, m);
+  const int N = s->N_;
+  std::shared_ptr<const rocksdb::Snapshot> snap = store->Snapshot();
+  auto loss = [&](const absl::Status& st) {
+    return absl::Status(st.code() == absl::StatusCode::kInvalidArgument ? absl::StatusCode::kDataLoss
+                                                                        : st.code(),
+                        absl::StrCat("mesh '", m.name(), "': ", std::string(st.message())));
+  };
+  absl::Status st = s->stores_diamonds()
+                        ? LoadRecords(*store, snap.get(), id, d, s->grid_, &s->records_)
+                        : LoadRecordsFromExplicit(*store, snap.get(), id, d, s->grid_, &s->records_);
+  if (!st.ok()) return loss(st);
+  DiamondRecords rec;
+  rec.dim = d;
+  rec.grid = s->grid_;
+  rec.keys.reserve(s->records_.size());
+  for (const auto& [key, mask] : s->records_) {
+    rec.keys.push_back(key);
+    rec.masks.insert(rec.masks.end(), mask.begin(), mask.begin() + MaskBytes(d));
+  }
+  s->simplices_ = static_cast<uint64_t>(CountSimplices(rec, 0, rec.size()));
+  if (cubes) {
+    CubeMesh mesh;
+    if (st = LoadCubes(*store, snap.get(), id, d, N, &mesh); !st.ok()) return loss(st);
+    absl::StatusOr<CubeTree> tree = CubeTree::Create(mesh, N);
+    if (!tree.ok()) return loss(tree.status());
+    s->tree_ = *std::move(tree);
+    // Vertex uses, from the decoded simplices.
+    const size_t cap = std::max<size_t>(65536, MaxSimplicesPerRecord(d));
+    std::vector<uint64_t> buf(cap * (d + 1));
+    size_t next = 0;
+    while (next < rec.size()) {
+      const size_t n = DecodeChunk(rec, next, rec.size(), buf.data(), cap);
+      for (size_t i = 0; i < n * (d + 1); ++i) ++s->vertex_uses_[buf[i]];
+    }
+    s->vertices_ = s->vertex_uses_.size();
+  } else {
+    absl::StatusOr<DiamondHierarchy> h = DiamondHierarchy::FromRecords(rec);
+    if (!h.ok()) return loss(h.status());
+    s->hierarchy_ = *std::move(h);
+    s->vertices_ = (uint64_t{1} << d) + s->hierarchy_->num_refined();
+  }
+  if (m.has_field_samples()) {
+    ScalarField f;
+    if (st = LoadField(*store, snap.get(), id, d, N, &f); !st.ok()) return loss(st);
+    s->field_range_ = f.range();
+    s->field_ = std::make_shared<const ScalarField>(std::move(f));
+  }
+  s->current_ = m;
+  s->current_.set_storage(s->storage_);
+  s->current_.set_grid(s->grid_);
+  s->FillCounts(s->current_.mutable_counts());
+  {
+    std::lock_guard<std::mutex> lock(s->write_mu_);
+    s->Publish(std::move(snap));
+  }
+  return s;
+}
+
+std::unique_ptr<MeshState> MeshState::Broken(MeshStore* store, uint32_t id,
+                                             const v1::Mesh& descriptor, absl::Status error,
+                                             const Limits& limits) {
+  std::unique_ptr<MeshState> s(new MeshState());
+  s->store_ = store;
+  s->limits_ = limits;
+  s->id_ = id;
+  s->name_ = descriptor.name();
+  s->d_ = descriptor.dim();
+  s->kind_ = descriptor.kind();
+  s->current_ = descriptor;
+  s->broken_ = std::move(error);
+  {
+    std::lock_guard<std::mutex> lock(s->write_mu_);
+    s->Publish(nullptr);
+  }
+  return s;
+}
+
+absl::Status MeshState::Usable() const {
+  if (deleted_) return absl::NotFoundError(absl::StrCat("mesh '", name_, "' not found"));
+  return broken_;
+}
+
+absl::StatusOr<v1::Mesh> MeshState::Descriptor() const {
+  std::lock_guard<std::mutex> lock(pub_mu_);
+  if (pub_deleted_) return absl::NotFoundError(absl::StrCat("mesh '", name_, "' not found"));
+  if (!pub_broken_.ok()) return pub_broken_;
+  return published_;
+}
+
+std::optional<v1::Mesh> MeshState::ListEntry() const {
+  std::lock_guard<std::mutex> lock(pub_mu_);
+  if (pub_deleted_) return std::nullopt;
+  return published_;
+}
+
+absl::StatusOr<MeshState::View> MeshState::Read(uint64_t version) const {
+  std::lock_guard<std::mutex> lock(pub_mu_);
+  if (pub_deleted_) return absl::NotFoundError(absl::StrCat("mesh '", name_, "' not found"));
+  if (!pub_broken_.ok()) return pub_broken_;
+  View v;
+  v.mesh = published_;
+  v.field = pub_field_;
+  if (versions_.empty()) return absl::InternalError("no snapshot");
+  if (version == 0) {
+    v.version = versions_.back().first;
+    v.snapshot = versions_.back().second;
+    return v;
+  }
+  for (const auto& [ver, snap] : versions_) {
+    if (ver == version) {
+      v.version = ver;
+      v.snapshot = snap;
+      return v;
+    }
+  }
+  return absl::OutOfRangeError(absl::StrCat(
+      "version ", version, " of mesh '", name_, "' is not held; the server holds versions ",
+      versions_.front().first, " to ", versions_.back().first));
+}
+
+absl::Status MeshState::Delete() {
+  std::lock_guard<std::mutex> lock(write_mu_);
+  if (deleted_) return absl::NotFoundError(absl::StrCat("mesh '", name_, "' not found"));
+  rocksdb::WriteBatch batch;
+  store_->DeleteMeshData(batch, id_);
+  batch.Delete(store_->meshes(), name_);
+  if (absl::Status st = store_->Write(&batch, limits_.sync); !st.ok()) return st;
+  deleted_ = true;
+  tree_.reset();
+  hierarchy_.reset();
+  records_.clear();
+  vertex_uses_ = {};
+  field_.reset();
+  Publish(nullptr);
+  std::lock_guard<std::mutex> plock(pub_mu_);
+  versions_.clear();
+  return absl::OkStatus();
+}
+
+absl::StatusOr<v1::Mesh> MeshState::SetField(ScalarField field) {
+  std::lock_guard<std::mutex> lock(write_mu_);
+  if (absl::Status st = Usable(); !st.ok()) return st;
+  if (absl::Status st = CheckVertexGrid(field, N_); !st.ok() || field.dim != d_) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "the field is not on the mesh's (2^", N_, "+1)^", d_, " vertex grid"));
+  }
+  rocksdb::WriteBatch batch;
+  batch.DeleteRange(store_->fields(), MeshPrefix(id_), MeshEnd(id_));
+  const int64_t total = field.SampleCount();
+  for (uint32_t chunk = 0; chunk < FieldChunks(total); ++chunk) {
+    const int64_t at = int64_t{chunk} * kFieldChunkSamples;
+    const size_t n = static_cast<size_t>(std::min<int64_t>(kFieldChunkSamples, total - at));
+    batch.Put(store_->fields(), FieldKey(id_, chunk), FieldValue(field.values.data() + at, n));
+  }
+  v1::Mesh next = current_;
+  next.set_version(current_.version() + 1);
+  next.set_has_field_samples(true);
+  next.mutable_field()->mutable_uploaded();
+  batch.Put(store_->meshes(), name_, EncodeMeshValue(id_, next));
+  if (absl::Status st = store_->Write(&batch, limits_.sync); !st.ok()) return st;
+  field_range_ = field.range();
+  field_ = std::make_shared<const ScalarField>(std::move(field));
+  current_ = std::move(next);
+  Publish(store_->Snapshot());
+  return current_;
+}
+
+absl::StatusOr<v1::Mesh> MeshState::ReplaceCubes(const CubeMesh& cubes) {
+  if (kind_ != v1::MESH_KIND_CUBES) {
+    return absl::FailedPreconditionError(
+        absl::StrCat("mesh '", name_, "' is a DIAMONDS mesh; UploadCubes needs a CUBES mesh"));
+  }
+  {
+    std::lock_guard<std::mutex> lock(write_mu_);
+    if (absl::Status st = Usable(); !st.ok()) return st;
+  }
+  // The heavy part (balance, triangulate, encode) runs without the lock.
+  absl::StatusOr<CubesBuild> b = BuildCubes(d_, N_, cubes, limits_);
+  if (!b.ok()) return b.status();
+  std::lock_guard<std::mutex> lock(write_mu_);
+  if (absl::Status st = Usable(); !st.ok()) return st;
+  rocksdb::WriteBatch batch;
+  for (auto* cf : {store_->cubes(), store_->diamonds(), store_->simplices()}) {
+    batch.DeleteRange(cf, MeshPrefix(id_), MeshEnd(id_));
+  }
+  for (const Cube& c : b->tree->ToMesh().cubes) {
+    batch.Put(store_->cubes(), CubeKey(id_, AnchorKey(d_, N_, c), c.level), CubeValue());
+  }
+  PutRecordsAndExplicit(batch, b->records);
+  v1::Mesh next = current_;
+  next.set_version(current_.version() + 1);
+  v1::MeshCounts* counts = next.mutable_counts();
+  counts->set_cubes(b->tree->size());
+  counts->set_diamonds(b->records.size());
+  counts->set_refined_diamonds(0);
+  counts->set_simplices(b->simplices);
+  counts->set_vertices(b->vertices);
+  batch.Put(store_->meshes(), name_, EncodeMeshValue(id_, next));
+  if (absl::Status st = store_->Write(&batch, limits_.sync); !st.ok()) return st;
+  tree_ = std::move(b->tree);
+  records_ = std::move(b->records);
+  vertex_uses_ = std::move(b->uses);
+  simplices_ = b->simplices;
+  vertices_ = b->vertices;
+  current_ = std::move(next);
+  Publish(store_->Snapshot());
+  return current_;
+}
+
+// --- Refine ---
+
+absl::Status MeshState::SplitLeaf(const Cube& leaf, Delta& delta) {
+  const uint64_t size = tree_->size();
+  const size_t budget = limits_.max_cells > size ? limits_.max_cells - size : 0;
+  absl::StatusOr<CubeTree::Change> ch = tree_->Split(leaf, budget);
+  if (!ch.ok()) {
+    if (ch.status().code() == absl::StatusCode::kResourceExhausted) {
+      return absl::ResourceExhaustedError(absl::StrCat(
+          "the refinement would make more than the server's limit of ", limits_.max_cells,
+          " cells"));
+    }
+    return ch.status();
+  }
+  const PartsDelta pd = CubePartsDelta(*tree_, *ch);
+  for (const DiamondPart& p : pd.removed) {
+    if (--delta.parts[{p.key, p.bit}] == 0) delta.parts.erase({p.key, p.bit});
+    delta.simplices -= SimplicesPerMaskBit(d_, ClassOfKey(d_, p.key));
+  }
+  for (const DiamondPart& p : pd.added) {
+    if (++delta.parts[{p.key, p.bit}] == 0) delta.parts.erase({p.key, p.bit});
+    delta.simplices += SimplicesPerMaskBit(d_, ClassOfKey(d_, p.key));
+  }
+  auto note = [&](const Cube& c, int sign) {
+    auto& e = delta.cubes[{AnchorKey(d_, N_, c), c.level}];
+    e.first = c;
+    e.second += sign;
+    if (e.second == 0) delta.cubes.erase({AnchorKey(d_, N_, c), c.level});
+  };
+  for (const Cube& c : ch->removed) note(c, -1);
+  for (const Cube& c : ch->added) note(c, +1);
+  delta.changes.push_back(*std::move(ch));
+  if (static_cast<int64_t>(simplices_) + delta.simplices > static_cast<int64_t>(limits_.max_cells)) {
+    return absl::ResourceExhaustedError(absl::StrCat(
+        "the refinement would make more than the server's limit of ", limits_.max_cells,
+        " simplices"));
+  }
+  return absl::OkStatus();
+}
+
+absl::Status MeshState::MergeCube(const Cube& parent, Delta& delta) {
+  absl::StatusOr<CubeTree::Change> ch = tree_->Merge(parent);
+  if (!ch.ok()) return ch.status();
+  const PartsDelta pd = CubePartsDelta(*tree_, *ch);
+  for (const DiamondPart& p : pd.removed) {
+    if (--delta.parts[{p.key, p.bit}] == 0) delta.parts.erase({p.key, p.bit});
+    delta.simplices -= SimplicesPerMaskBit(d_, ClassOfKey(d_, p.key));
+  }
+  for (const DiamondPart& p : pd.added) {
+    if (++delta.parts[{p.key, p.bit}] == 0) delta.parts.erase({p.key, p.bit});
+    delta.simplices += SimplicesPerMaskBit(d_, ClassOfKey(d_, p.key));
+  }
+  for (const Cube& c : ch->removed) {
+    auto& e = delta.cubes[{AnchorKey(d_, N_, c), c.level}];
+    e.first = c;
+    if (--e.second == 0) delta.cubes.erase({AnchorKey(d_, N_, c), c.level});
+  }
+  for (const Cube& c : ch->added) {
+    auto& e = delta.cubes[{AnchorKey(d_, N_, c), c.level}];
+    e.first = c;
+    if (++e.second == 0) delta.cubes.erase({AnchorKey(d_, N_, c), c.level});
+  }
+  delta.changes.push_back(*std::move(ch));
+  return absl::OkStatus();
+}
+
+absl::Status MeshState::RefineDiamond(const Point& c, Delta& delta) {
+  absl::StatusOr<std::vector<Point>> done = hierarchy_->Refine(c);
+  if (!done.ok()) return done.status();
+  for (const Point& p : *done) {
+    delta.ops.emplace_back(true, p);
+    delta.simplices += SimplicesOfDiamond(d_, grid_, p);
+  }
+  if (static_cast<int64_t>(simplices_) + delta.simplices > static_cast<int64_t>(limits_.max_cells)) {
+    return absl::ResourceExhaustedError(absl::StrCat(
+        "the refinement would make more than the server's limit of ", limits_.max_cells,
+        " simplices"));
+  }
+  return absl::OkStatus();
+}
+
+absl::Status MeshState::CoarsenDiamond(const Point& c, Delta& delta) {
+  if (absl::Status st = hierarchy_->Coarsen(c); !st.ok()) return st;
+  delta.ops.emplace_back(false, c);
+  delta.simplices -= SimplicesOfDiamond(d_, grid_, c);
+  return absl::OkStatus();
+}
+
+void MeshState::Revert(Delta& delta) {
+  for (auto it = delta.changes.rbegin(); it != delta.changes.rend(); ++it) tree_->Revert(*it);
+  for (auto it = delta.ops.rbegin(); it != delta.ops.rend(); ++it) {
+    if (it->first) {
+      hierarchy_->Coarsen(it->second).IgnoreError();
+    } else {
+      hierarchy_->Refine(it->second).IgnoreError();
+    }
+  }
+  delta = Delta();
+}
+
+absl::Status MeshState::ApplyOperation(const v1::RefineRequest& req, const InterruptCheck& interrupt,
+                                       Delta& delta) {
+  const bool cubes = kind_ == v1::MESH_KIND_CUBES;
+  const int d = d_;
+  int ticks = 0;
+  auto tick = [&]() -> absl::Status {
+    if (interrupt && (++ticks & 15) == 0) return interrupt();
+    return absl::OkStatus();
+  };
+  // Levels: CUBES cube levels 0..N; DIAMONDS the cube level of a diamond
+  // (grid - scale - 1), 0..N-1.
+  const int max_level = cubes ? N_ : N_ - 1;
+  const char* level_why = cubes ? "cube levels of a CUBES mesh with max_level N"
+                                : "diamond levels of a DIAMONDS mesh of grid N are at most N-1";
+  switch (req.operation_case()) {
+    case v1::RefineRequest::kRefinePoint: {
+      const v1::RefinePoint& op = req.refine_point();
+      absl::StatusOr<std::array<double, kMaxDim>> x = ParsePoint(d, op.point(), "refine_point.point");
+      if (!x.ok()) return x.status();
+      if (absl::Status st = CheckLevel(op.level(), max_level, "refine_point.level", level_why); !st.ok()) {
+        return st;
+      }
+      if (cubes) {
+        Point cell{};
+        const int64_t side = int64_t{1} << N_;
+        for (int k = 0; k < d; ++k) {
+          cell[k] = static_cast<uint32_t>(
+              std::min<int64_t>(side - 1, static_cast<int64_t>(std::floor((*x)[k] * side))));
+        }
+        for (;;) {
+          const Cube leaf = tree_->Locate(cell);
+          if (leaf.level >= op.level()) break;
+          if (absl::Status st = SplitLeaf(leaf, delta); !st.ok()) return st;
+          if (absl::Status st = tick(); !st.ok()) return st;
+        }
+      } else {
+        for (;;) {
+          const Point c = hierarchy_->LocateLeaf(*x);
+          const Diamond dm = *Diamond::FromCentre(d, grid_, c);
+          if (dm.cube_level() >= op.level()) break;
+          if (absl::Status st = RefineDiamond(c, delta); !st.ok()) return st;
+          if (absl::Status st = tick(); !st.ok()) return st;
+        }
+      }
+      return absl::OkStatus();
+    }
+    case v1::RefineRequest::kRefineDiamond:
+    case v1::RefineRequest::kCoarsenDiamond: {
+      const bool refine = req.operation_case() == v1::RefineRequest::kRefineDiamond;
+      const std::string field = refine ? "refine_diamond.centre" : "coarsen_diamond.centre";
+      absl::StatusOr<Point> c =
+          ParseCentre(d, grid_, (refine ? req.refine_diamond() : req.coarsen_diamond()).centre(), field);
+      if (!c.ok()) return c.status();
+      const auto dm = Diamond::FromCentre(d, grid_, *c);
+      if (!dm) {
+        return BadArg(field, absl::StrCat(PointString(d, *c), " is not the centre of a diamond of the grid ",
+                                          grid_));
+      }
+      if (!cubes) return refine ? RefineDiamond(*c, delta) : CoarsenDiamond(*c, delta);
+      if (dm->cls() != 0) {
+        return BadArg(field, absl::StrCat(PointString(d, *c), " is the centre of a class-", dm->cls(),
+                                          " diamond; a CUBES mesh accepts only cube centres"));
+      }
+      Cube cube{dm->cube_level(), {}};
+      for (int k = 0; k < d; ++k) cube.pos[k] = (*c)[k] >> (dm->scale() + 1);
+      if (cube.level >= N_) {
+        if (refine) {
+          return BadArg(field, absl::StrCat("the cube ", CubeToString(d, cube),
+                                            " is at the maximum level ", N_, " and cannot be split"));
+        }
+        return absl::FailedPreconditionError(
+            absl::StrCat("the cube ", CubeToString(d, cube), " has no children to merge"));
+      }
+      if (!refine) return MergeCube(cube, delta);
+      // Split down to the cube (its ancestors first), then the cube itself;
+      // nothing if it is split already.
+      Point cell{};
+      for (int k = 0; k < d; ++k) cell[k] = cube.pos[k] << (N_ - cube.level);
+      for (;;) {
+        const Cube leaf = tree_->Locate(cell);
+        if (leaf.level > cube.level) break;
+        if (absl::Status st = SplitLeaf(leaf, delta); !st.ok()) return st;
+        if (leaf.level == cube.level) break;
+        if (absl::Status st = tick(); !st.ok()) return st;
+      }
+      return absl::OkStatus();
+    }
+    case v1::RefineRequest::kRefineBox:
+    case v1::RefineRequest::kRefineToError: {
+      const bool to_error = req.operation_case() == v1::RefineRequest::kRefineToError;
+      UnitBox box;
+      for (int k = 0; k < d; ++k) box.hi[k] = 1;
+      int level = 0;
+      double eps = 0;
+      if (to_error) {
+        const v1::RefineToError& op = req.refine_to_error();
+        if (!std::isfinite(op.epsilon()) || op.epsilon() < 0) {
+          return BadArg("refine_to_error.epsilon", absl::StrCat(op.epsilon(), " is not a finite number >= 0"));
+        }
+        if (!field_) {
+          return absl::FailedPreconditionError(absl::StrCat(
+              "mesh '", name_, "' has no field samples; refine_to_error needs a field"));
+        }
+        eps = op.relative() ? op.epsilon() * field_range_.span() : op.epsilon();
+        if (op.has_box() && (op.box().lo_size() > 0 || op.box().hi_size() > 0)) {
+          absl::StatusOr<UnitBox> b = ParseBox(d, op.box(), "refine_to_error.box");
+          if (!b.ok()) return b.status();
+          box = *b;
+        }
+      } else {
+        const v1::RefineBox& op = req.refine_box();
+        if (!op.has_box()) return BadArg("refine_box.box", "is required");
+        absl::StatusOr<UnitBox> b = ParseBox(d, op.box(), "refine_box.box");
+        if (!b.ok()) return b.status();
+        box = *b;
+        if (absl::Status st = CheckLevel(op.level(), max_level, "refine_box.level", level_why); !st.ok()) {
+          return st;
+        }
+        level = op.level();
+      }
+      if (cubes) {
+        Point lo{}, hi{};
+        const double scale = std::ldexp(1.0, grid_);
+        for (int k = 0; k < d; ++k) {
+          lo[k] = static_cast<uint32_t>(std::floor(box.lo[k] * scale));
+          hi[k] = static_cast<uint32_t>(std::ceil(box.hi[k] * scale));
+        }
+        std::vector<Cube> work = tree_->LeavesInBox(lo, hi);
+        while (!work.empty()) {
+          const Cube c = work.back();
+          work.pop_back();
+          if (!tree_->IsLeaf(c) || c.level >= N_ || !CubeMeets(d, N_, box, c)) continue;
+          if (to_error ? CubeError(*field_, N_, c, eps) <= eps : c.level >= level) continue;
+          if (absl::Status st = SplitLeaf(c, delta); !st.ok()) return st;
+          const auto& added = delta.changes.back().added;
+          work.insert(work.end(), added.begin(), added.end());
+          if (absl::Status st = tick(); !st.ok()) return st;
+        }
+      } else {
+        std::vector<Point> work;
+        for (const auto& [key, mask] : records_) work.push_back(CentreOfKey(d, key));
+        while (!work.empty()) {
+          const Point c = work.back();
+          work.pop_back();
+          if (hierarchy_->IsRefined(c)) continue;
+          const Diamond dm = *Diamond::FromCentre(d, grid_, c);
+          if (dm.cls() == d - 1 && dm.scale() == 0) continue;  // finest
+          if (!DiamondMeets(d, grid_, box, dm)) continue;
+          if (to_error ? DiamondError(*field_, N_, dm, eps) <= eps : dm.cube_level() >= level) continue;
+          const size_t before = delta.ops.size();
+          if (absl::Status st = RefineDiamond(c, delta); !st.ok()) return st;
+          for (size_t i = before; i < delta.ops.size(); ++i) {
+            for (const Point& child : Diamond::FromCentre(d, grid_, delta.ops[i].second)->Children()) {
+              if (!hierarchy_->IsRefined(child)) work.push_back(child);
+            }
+          }
+          if (absl::Status st = tick(); !st.ok()) return st;
+        }
+      }
+      return absl::OkStatus();
+    }
+    case v1::RefineRequest::OPERATION_NOT_SET:
+      break;
+  }
+  return BadArg("operation",
+                "no operation set; set one of refine_point, refine_diamond, coarsen_diamond, "
+                "refine_box, refine_to_error");
+}
+
+absl::Status MeshState::Commit(Delta& delta, const InterruptCheck& interrupt,
+                               v1::RefineResponse* response) {
+  const int d = d_;
+  const int mb = MaskBytes(d);
+  struct RecordChange {
+    uint64_t key;
+    Mask old_mask{};
+    Mask new_mask{};
+    bool had = false;
+  };
+  std::vector<RecordChange> changes;
+  absl::flat_hash_map<uint64_t, size_t> index;
+  auto change_of = [&](uint64_t key) -> RecordChange& {
+    auto [it, inserted] = index.try_emplace(key, changes.size());
+    if (inserted) {
+      RecordChange rc{key};
+      if (auto r = records_.find(key); r != records_.end()) {
+        rc.old_mask = r->second;
+        rc.had = true;
+      }
+      rc.new_mask = rc.old_mask;
+      changes.push_back(rc);
+    }
+    return changes[it->second];
+  };
+  if (kind_ == v1::MESH_KIND_CUBES) {
+    for (const auto& [part, net] : delta.parts) {
+      RecordChange& rc = change_of(part.first);
+      if (net == 1 && !TestBit(rc.old_mask, part.second)) {
+        SetBit(rc.new_mask, part.second);
+      } else if (net == -1 && TestBit(rc.old_mask, part.second)) {
+        ClearBit(rc.new_mask, part.second);
+      } else {
+        return absl::InternalError(absl::StrCat("inconsistent part change at key ", part.first,
+                                                " bit ", part.second));
+      }
+    }
+  } else {
+    for (const auto& [refined, p] : delta.ops) {
+      change_of(CentreKey(d, p));
+      for (const Point& child : Diamond::FromCentre(d, grid_, p)->Children()) {
+        change_of(CentreKey(d, child));
+      }
+    }
+    for (RecordChange& rc : changes) {
+      const std::vector<uint8_t> m = hierarchy_->MaskOf(CentreOfKey(d, rc.key));
+      std::copy(m.begin(), m.end(), rc.new_mask.begin());
+    }
+  }
+  std::erase_if(changes, [](const RecordChange& rc) { return rc.old_mask == rc.new_mask; });
+  std::sort(changes.begin(), changes.end(),
+            [](const RecordChange& a, const RecordChange& b) { return a.key < b.key; });
+
+  v1::Simplices* removed = response->mutable_removed();
+  v1::Simplices* added = response->mutable_added();
+  for (v1::Simplices* s : {removed, added}) {
+    s->set_dim(d);
+    s->set_grid(grid_);
+  }
+  if (changes.empty() && delta.cubes.empty()) {
+    // Nothing changed: nothing to commit (undo whatever cancelled out).
+    Revert(delta);
+    response->set_version(current_.version());
+    *response->mutable_counts() = current_.counts();
+    return absl::OkStatus();
+  }
+
+  // The parts removed and added, expanded.
+  struct Part {
+    uint64_t key;
+    int bit;
+    size_t first, count;  // simplices in the expanded array
+  };
+  std::vector<Part> removed_parts, added_parts;
+  std::vector<uint64_t> removed_pts, added_pts;
+  int64_t diamonds = static_cast<int64_t>(records_.size());
+  for (const RecordChange& rc : changes) {
+    for (int bit = 0; bit < MaskBits(d); ++bit) {
+      const bool o = TestBit(rc.old_mask, bit), n = TestBit(rc.new_mask, bit);
+      if (o == n) continue;
+      auto& parts = o ? removed_parts : added_parts;
+      auto& pts = o ? removed_pts : added_pts;
+      const size_t first = pts.size() / (d + 1);
+      const size_t count = DecodePart(d, grid_, rc.key, bit, pts);
+      parts.push_back({rc.key, bit, first, count});
+    }
+    const bool now = !IsEmpty(rc.new_mask);
+    diamonds += (now && !rc.had) - (!now && rc.had);
+  }
+  const uint64_t n_removed = removed_pts.size() / (d + 1);
+  const uint64_t n_added = added_pts.size() / (d + 1);
+  const uint64_t simplices = simplices_ - n_removed + n_added;
+  if (n_added > n_removed && simplices > limits_.max_cells) {
+    return absl::ResourceExhaustedError(absl::StrCat(
+        "the change would make ", simplices, " simplices, more than the server's limit of ",
+        limits_.max_cells));
+  }
+  // Vertices.
+  absl::flat_hash_map<uint64_t, int64_t> vertex_delta;
+  uint64_t vertices = 0;
+  if (kind_ == v1::MESH_KIND_CUBES) {
+    for (uint64_t p : removed_pts) --vertex_delta[p];
+    for (uint64_t p : added_pts) ++vertex_delta[p];
+    int64_t v = static_cast<int64_t>(vertices_);
+    for (const auto& [p, dv] : vertex_delta) {
+      auto it = vertex_uses_.find(p);
+      const int64_t old = it == vertex_uses_.end() ? 0 : it->second;
+      const int64_t now = old + dv;
+      if (now < 0) return absl::InternalError("inconsistent vertex uses");
+      v += (old == 0 && now > 0) - (old > 0 && now == 0);
+    }
+    vertices = static_cast<uint64_t>(v);
+  } else {
+    vertices = (uint64_t{1} << d) + hierarchy_->num_refined();
+  }
+
+  v1::Mesh next = current_;
+  next.set_version(current_.version() + 1);
+  v1::MeshCounts* counts = next.mutable_counts();
+  counts->set_cubes(tree_ ? tree_->size() : 0);
+  counts->set_diamonds(static_cast<uint64_t>(diamonds));
+  counts->set_refined_diamonds(hierarchy_ ? hierarchy_->num_refined() : 0);
+  counts->set_simplices(simplices);
+  counts->set_vertices(vertices);
+
+  std::optional<FieldSampler> sampler;
+  if (field_) sampler.emplace(field_.get(), N_, grid_);
+  AppendSimplices(d, removed_pts.data(), n_removed, sampler ? &*sampler : nullptr, removed);
+  AppendSimplices(d, added_pts.data(), n_added, sampler ? &*sampler : nullptr, added);
+  response->set_version(next.version());
+  *response->mutable_counts() = *counts;
+  if (response->ByteSizeLong() + 1024 > limits_.max_message_bytes) {
+    return absl::ResourceExhaustedError(absl::StrCat(
+        "the answer (", n_removed, " removed and ", n_added, " added simplices, ",
+        response->ByteSizeLong(), " bytes) would exceed the server's max_message_bytes ",
+        limits_.max_message_bytes, "; refine in smaller steps"));
+  }
+
+  rocksdb::WriteBatch batch;
+  if (stores_diamonds()) {
+    for (const RecordChange& rc : changes) {
+      if (IsEmpty(rc.new_mask)) {
+        batch.Delete(store_->diamonds(), DiamondKey(id_, rc.key));
+      } else {
+        batch.Put(store_->diamonds(), DiamondKey(id_, rc.key), DiamondValue(rc.new_mask.data(), mb));
+      }
+    }
+  }
+  for (const auto& [code, entry] : delta.cubes) {
+    const std::string key = CubeKey(id_, code.first, code.second);
+    if (entry.second < 0) {
+      batch.Delete(store_->cubes(), key);
+    } else {
+      batch.Put(store_->cubes(), key, CubeValue());
+    }
+  }
+  if (stores_explicit()) {
+    for (const Part& p : removed_parts) {
+      for (size_t t = 0; t < p.count; ++t) {
+        batch.Delete(store_->simplices(), SimplexKey(id_, p.key, p.bit, static_cast<int>(t)));
+      }
+    }
+    for (const Part& p : added_parts) {
+      for (size_t t = 0; t < p.count; ++t) {
+        batch.Put(store_->simplices(), SimplexKey(id_, p.key, p.bit, static_cast<int>(t)),
+                  SimplexValue(d, &added_pts[(p.first + t) * (d + 1)]));
+      }
+    }
+  }
+  batch.Put(store_->meshes(), name_, EncodeMeshValue(id_, next));
+  if (interrupt) {
+    if (absl::Status st = interrupt(); !st.ok()) return st;
+  }
+  if (absl::Status st = store_->Write(&batch, limits_.sync); !st.ok()) return st;
+
+  // Committed: now the in-memory view follows.
+  for (const RecordChange& rc : changes) {
+    if (IsEmpty(rc.new_mask)) {
+      records_.erase(rc.key);
+    } else {
+      records_[rc.key] = rc.new_mask;
+    }
+  }
+  for (const auto& [p, dv] : vertex_delta) {
+    auto& uses = vertex_uses_[p];
+    uses = static_cast<uint32_t>(static_cast<int64_t>(uses) + dv);
+    if (uses == 0) vertex_uses_.erase(p);
+  }
+  simplices_ = simplices;
+  vertices_ = vertices;
+  current_ = std::move(next);
+  Publish(store_->Snapshot());
+  delta = Delta();
+  return absl::OkStatus();
+}
+
+absl::Status MeshState::Refine(const v1::RefineRequest& request, const InterruptCheck& interrupt,
+                               v1::RefineResponse* response) {
+  std::lock_guard<std::mutex> lock(write_mu_);
+  if (absl::Status st = Usable(); !st.ok()) return st;
+  Delta delta;
+  absl::Status st = ApplyOperation(request, interrupt, delta);
+  if (st.ok()) st = Commit(delta, interrupt, response);
+  if (!st.ok()) {
+    Revert(delta);
+    response->Clear();
+  }
+  return st;
+}
+
+}  // namespace diamesh::server

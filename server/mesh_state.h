@@ -1,0 +1,191 @@
+// The in-memory state of one mesh, and the operations that change it.
+//
+// State (rebuilt from the store at startup, see Load):
+//   - the descriptor (diamesh.v1.Mesh: kind, d, N, storage, field spec,
+//     version, counts);
+//   - CUBES: a CubeTree (max_level N, vertex grid N + 1), always edge-
+//     balanced; DIAMONDS: a DiamondHierarchy over the grid N;
+//   - the diamond records of the current mesh (key -> mask), for both kinds,
+//     whatever the storage form (an EXPLICIT-only mesh rebuilds them from
+//     the keys of its explicit simplices, which name their part);
+//   - CUBES: how many simplex corners use each vertex (for the vertex count;
+//     for DIAMONDS the count is 2^d + refined diamonds);
+//   - the field on the (2^N+1)^d grid, if it has samples.
+//
+// Concurrency. Writers (Refine, ReplaceCubes, SetField, Delete) hold the
+// mesh's write mutex for the whole operation, so a mesh's changes are
+// serialized. A change is computed on the in-memory structures, encoded in
+// one WriteBatch (records, cubes, explicit simplices, descriptor with
+// version + 1), written with WriteOptions.sync = Limits::sync, and only then
+// made visible (records map, counts, published descriptor) and answered; if
+// anything fails before the write succeeds, the in-memory structures are
+// reverted (CubeTree::Revert; hierarchy: coarsen what was refined, refine
+// what was coarsened) and nothing is written. Readers (View: Extract, Stats,
+// GetMesh) never take the write mutex: they copy the published descriptor,
+// field and a RocksDB snapshot under a small mutex held for microseconds,
+// and read the store through the snapshot. The snapshots of the last
+// kKeptVersions committed versions are kept, so a reader can name one; after
+// a restart only the current version is held.
+//
+// A request that changes nothing (e.g. refining what is already refined)
+// commits nothing and answers the current version.
+#ifndef DIAMESH_SERVER_MESH_STATE_H_
+#define DIAMESH_SERVER_MESH_STATE_H_
+
+#include <cstdint>
+#include <deque>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+
+#include "absl/container/flat_hash_map.h"
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "core/cube_tree.h"
+#include "core/diamond_hierarchy.h"
+#include "core/scalar_field.h"
+#include "diamesh/v1/mesh_service.pb.h"
+#include "server/mesh_reader.h"
+#include "server/mesh_store.h"
+
+namespace diamesh::server {
+
+struct Limits {
+  // The most simplices (and cubes) a mesh may have; also the most cubes an
+  // upload may carry. RESOURCE_EXHAUSTED beyond.
+  uint64_t max_cells = 50'000'000;
+  bool sync = true;
+  // A Refine response larger than this fails with RESOURCE_EXHAUSTED
+  // before anything is committed.
+  size_t max_message_bytes = size_t{64} << 20;
+};
+
+inline constexpr size_t kKeptVersions = 16;
+
+// OK for a name of 1..128 characters of [A-Za-z0-9_.-]; INVALID_ARGUMENT
+// naming `field` otherwise.
+absl::Status ValidateMeshName(const std::string& name, const char* field = "name");
+
+class MeshState {
+ public:
+  // What a reader sees: one committed version.
+  struct View {
+    diamesh::v1::Mesh mesh;  // the descriptor (of the latest version)
+    uint64_t version = 0;    // the version the snapshot holds
+    std::shared_ptr<const rocksdb::Snapshot> snapshot;
+    std::shared_ptr<const ScalarField> field;  // null without samples
+  };
+
+  // INVALID_ARGUMENT naming the field for a bad request (name, dim,
+  // max_level, kind, storage, field).
+  static absl::Status ValidateCreate(const diamesh::v1::CreateMeshRequest& req);
+  // Builds the initial mesh (CUBES: the root cube triangulated on grid N+1;
+  // DIAMONDS: the unrefined root diamond), samples a synthetic field, and
+  // commits it all as version 1 in one batch.
+  static absl::StatusOr<std::unique_ptr<MeshState>> Create(
+      MeshStore* store, uint32_t id, const diamesh::v1::CreateMeshRequest& req,
+      const Limits& limits);
+  // Rebuilds the state of a stored mesh. DATA_LOSS when the stored data are
+  // inconsistent.
+  static absl::StatusOr<std::unique_ptr<MeshState>> Load(MeshStore* store, uint32_t id,
+                                                         const diamesh::v1::Mesh& descriptor,
+                                                         const Limits& limits);
+  // A mesh that failed to load: every operation but Delete returns error.
+  static std::unique_ptr<MeshState> Broken(MeshStore* store, uint32_t id,
+                                           const diamesh::v1::Mesh& descriptor,
+                                           absl::Status error, const Limits& limits);
+
+  uint32_t id() const { return id_; }
+  const std::string& name() const { return name_; }
+  int dim() const { return d_; }
+  int max_level() const { return N_; }
+  int grid() const { return grid_; }
+  diamesh::v1::MeshKind kind() const { return kind_; }
+  bool stores_diamonds() const;
+  bool stores_explicit() const;
+
+  // The published descriptor. NOT_FOUND once deleted; the load error for a
+  // broken mesh.
+  absl::StatusOr<diamesh::v1::Mesh> Descriptor() const;
+  // The descriptor for ListMeshes (also for a broken mesh, as stored);
+  // nullopt once deleted.
+  std::optional<diamesh::v1::Mesh> ListEntry() const;
+  // version 0: the latest; otherwise OUT_OF_RANGE unless still held.
+  absl::StatusOr<View> Read(uint64_t version) const;
+
+  // Applies one Refine request (see the service's contract) and fills
+  // response (version, removed, added, counts; the caller sets request_id).
+  // On error nothing has changed; response is left for the caller to fill.
+  absl::Status Refine(const diamesh::v1::RefineRequest& request, const InterruptCheck& interrupt,
+                      diamesh::v1::RefineResponse* response);
+  // CUBES only: replaces the mesh by these cubes (validated, edge-balanced,
+  // triangulated), as one new version.
+  absl::StatusOr<diamesh::v1::Mesh> ReplaceCubes(const CubeMesh& cubes);
+  // Stores the field samples ([in] a field on the (2^N+1)^d grid) as one new
+  // version; the field spec becomes `uploaded`.
+  absl::StatusOr<diamesh::v1::Mesh> SetField(ScalarField field);
+  // Deletes every key of the mesh and its descriptor in one batch.
+  absl::Status Delete();
+
+  ~MeshState();
+
+ private:
+  MeshState() = default;
+  struct Delta;
+  struct CubesBuild;
+
+  static absl::StatusOr<CubesBuild> BuildCubes(int d, int N, const CubeMesh& cubes,
+                                               const Limits& limits);
+  void InitConstants(uint32_t id, const diamesh::v1::Mesh& m);
+  absl::Status Usable() const;  // write_mu_ held
+  void Publish(std::shared_ptr<const rocksdb::Snapshot> snapshot);  // write_mu_ held
+
+  // Operations on the structures, recording what to undo in delta.
+  absl::Status SplitLeaf(const Cube& leaf, Delta& delta);
+  absl::Status MergeCube(const Cube& parent, Delta& delta);
+  absl::Status RefineDiamond(const Point& c, Delta& delta);
+  absl::Status CoarsenDiamond(const Point& c, Delta& delta);
+  absl::Status ApplyOperation(const diamesh::v1::RefineRequest& request,
+                              const InterruptCheck& interrupt, Delta& delta);
+  void Revert(Delta& delta);
+  absl::Status Commit(Delta& delta, const InterruptCheck& interrupt,
+                      diamesh::v1::RefineResponse* response);
+  uint64_t CountOfSimplices(uint64_t key, const Mask& mask) const;
+  void FillCounts(diamesh::v1::MeshCounts* counts) const;  // write_mu_ held
+  void PutRecordsAndExplicit(rocksdb::WriteBatch& batch, const RecordMap& records) const;
+
+  MeshStore* store_ = nullptr;
+  Limits limits_;
+  uint32_t id_ = 0;
+  std::string name_;
+  int d_ = 0, N_ = 0, grid_ = 0;
+  diamesh::v1::MeshKind kind_ = diamesh::v1::MESH_KIND_UNSPECIFIED;
+  diamesh::v1::StorageForm storage_ = diamesh::v1::STORAGE_FORM_DIAMOND;
+
+  // Writer state (write_mu_).
+  mutable std::mutex write_mu_;
+  absl::Status broken_;
+  bool deleted_ = false;
+  diamesh::v1::Mesh current_;  // descriptor of the latest committed version
+  std::optional<CubeTree> tree_;
+  std::optional<DiamondHierarchy> hierarchy_;
+  RecordMap records_;
+  absl::flat_hash_map<uint64_t, uint32_t> vertex_uses_;  // CUBES
+  uint64_t simplices_ = 0;
+  uint64_t vertices_ = 0;
+  std::shared_ptr<const ScalarField> field_;
+  ValueRange field_range_;
+
+  // Published state (pub_mu_, held briefly; readers only take this one).
+  mutable std::mutex pub_mu_;
+  diamesh::v1::Mesh published_;
+  bool pub_deleted_ = false;
+  absl::Status pub_broken_;
+  std::shared_ptr<const ScalarField> pub_field_;
+  std::deque<std::pair<uint64_t, std::shared_ptr<const rocksdb::Snapshot>>> versions_;
+};
+
+}  // namespace diamesh::server
+
+#endif  // DIAMESH_SERVER_MESH_STATE_H_

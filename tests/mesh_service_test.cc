@@ -1,0 +1,371 @@
+// diameshd's gRPC handlers through a real server on a loopback port (in
+// this process) and the generated client stub: auth, every RPC with good
+// and bad input, the Refine stream going on after a failed request,
+// deadlines, Extract chunks.
+#include "server/mesh_service.h"
+
+#include <grpcpp/grpcpp.h>
+#include <grpcpp/health_check_service_interface.h>
+#include <gtest/gtest.h>
+#include <stdlib.h>
+
+#include <filesystem>
+
+#include "grpc/health/v1/health.grpc.pb.h"
+
+namespace diamesh::server {
+namespace {
+
+namespace v1 = diamesh::v1;
+
+class ServiceTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    std::string tmpl = (std::filesystem::temp_directory_path() / "diamesh_svc_XXXXXX").string();
+    ASSERT_NE(mkdtemp(tmpl.data()), nullptr);
+    dir_ = tmpl;
+    Start();
+  }
+  void TearDown() override {
+    Stop();
+    std::filesystem::remove_all(dir_);
+  }
+  void Start(uint64_t max_cells = 2'000'000) {
+    store_ = *MeshStore::Open(dir_);
+    MeshServiceImpl::Options opt;
+    opt.auth_token = "s3cret";
+    opt.limits.max_cells = max_cells;
+    opt.limits.sync = false;
+    opt.log = false;
+    service_ = *MeshServiceImpl::Create(store_.get(), opt);
+    grpc::EnableDefaultHealthCheckService(true);
+    grpc::ServerBuilder b;
+    int port = 0;
+    b.AddListeningPort("127.0.0.1:0", grpc::InsecureServerCredentials(), &port);
+    b.RegisterService(service_.get());
+    server_ = b.BuildAndStart();
+    ASSERT_NE(port, 0);
+    channel_ = grpc::CreateChannel(absl::StrCat("127.0.0.1:", port), grpc::InsecureChannelCredentials());
+    stub_ = v1::MeshService::NewStub(channel_);
+  }
+  void Stop() {
+    server_->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(1));
+    server_.reset();
+    service_.reset();
+    ASSERT_TRUE(store_->Close().ok());
+    store_.reset();
+  }
+  std::unique_ptr<grpc::ClientContext> Ctx(bool token = true) {
+    auto ctx = std::make_unique<grpc::ClientContext>();
+    if (token) ctx->AddMetadata("authorization", "Bearer s3cret");
+    return ctx;
+  }
+  grpc::Status Create(const std::string& name, int d, int N, v1::MeshKind kind,
+                      v1::StorageForm storage = v1::STORAGE_FORM_BOTH, const std::string& field = "",
+                      v1::Mesh* out = nullptr) {
+    v1::CreateMeshRequest r;
+    r.set_name(name);
+    r.set_dim(d);
+    r.set_max_level(N);
+    r.set_kind(kind);
+    r.set_storage(storage);
+    if (!field.empty()) r.mutable_field()->mutable_synthetic()->set_kind(field);
+    v1::Mesh m;
+    auto ctx = Ctx();
+    grpc::Status st = stub_->CreateMesh(ctx.get(), r, &m);
+    if (out) *out = m;
+    return st;
+  }
+  std::vector<v1::ExtractResponse> Extract(const v1::ExtractRequest& r, grpc::Status* st) {
+    auto ctx = Ctx();
+    auto reader = stub_->Extract(ctx.get(), r);
+    std::vector<v1::ExtractResponse> out;
+    v1::ExtractResponse resp;
+    while (reader->Read(&resp)) out.push_back(resp);
+    *st = reader->Finish();
+    return out;
+  }
+
+  std::string dir_;
+  std::unique_ptr<MeshStore> store_;
+  std::unique_ptr<MeshServiceImpl> service_;
+  std::unique_ptr<grpc::Server> server_;
+  std::shared_ptr<grpc::Channel> channel_;
+  std::unique_ptr<v1::MeshService::Stub> stub_;
+};
+
+TEST_F(ServiceTest, TokenIsRequiredButHealthIsOpen) {
+  v1::ListMeshesResponse list;
+  auto no = Ctx(false);
+  EXPECT_EQ(stub_->ListMeshes(no.get(), {}, &list).error_code(), grpc::StatusCode::UNAUTHENTICATED);
+  auto wrong = std::make_unique<grpc::ClientContext>();
+  wrong->AddMetadata("authorization", "Bearer nope");
+  EXPECT_EQ(stub_->ListMeshes(wrong.get(), {}, &list).error_code(), grpc::StatusCode::UNAUTHENTICATED);
+  auto yes = Ctx();
+  EXPECT_TRUE(stub_->ListMeshes(yes.get(), {}, &list).ok());
+  auto health = grpc::health::v1::Health::NewStub(channel_);
+  grpc::ClientContext hctx;
+  grpc::health::v1::HealthCheckRequest hreq;
+  grpc::health::v1::HealthCheckResponse hresp;
+  EXPECT_TRUE(health->Check(&hctx, hreq, &hresp).ok());
+  EXPECT_EQ(hresp.status(), grpc::health::v1::HealthCheckResponse::SERVING);
+}
+
+TEST_F(ServiceTest, ManagementCalls) {
+  v1::Mesh m;
+  ASSERT_TRUE(Create("a", 3, 4, v1::MESH_KIND_CUBES, v1::STORAGE_FORM_UNSPECIFIED, "", &m).ok());
+  EXPECT_EQ(m.version(), 1u);
+  EXPECT_EQ(m.grid(), 5);
+  EXPECT_EQ(m.storage(), v1::STORAGE_FORM_DIAMOND);
+  EXPECT_EQ(m.counts().simplices(), 6u);
+  EXPECT_EQ(m.counts().vertices(), 8u);
+  EXPECT_EQ(Create("a", 3, 4, v1::MESH_KIND_CUBES).error_code(), grpc::StatusCode::ALREADY_EXISTS);
+  EXPECT_EQ(Create("b", 9, 4, v1::MESH_KIND_CUBES).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(Create("b", 3, 4, v1::MESH_KIND_DIAMONDS, v1::STORAGE_FORM_BOTH, "nope").error_code(),
+            grpc::StatusCode::INVALID_ARGUMENT);
+  ASSERT_TRUE(Create("b", 2, 5, v1::MESH_KIND_DIAMONDS, v1::STORAGE_FORM_BOTH, "sphere", &m).ok());
+  EXPECT_TRUE(m.has_field_samples());
+  v1::GetMeshRequest g;
+  g.set_name("b");
+  auto c1 = Ctx();
+  ASSERT_TRUE(stub_->GetMesh(c1.get(), g, &m).ok());
+  EXPECT_EQ(m.kind(), v1::MESH_KIND_DIAMONDS);
+  g.set_name("zz");
+  auto c2 = Ctx();
+  EXPECT_EQ(stub_->GetMesh(c2.get(), g, &m).error_code(), grpc::StatusCode::NOT_FOUND);
+  v1::ListMeshesResponse list;
+  auto c3 = Ctx();
+  ASSERT_TRUE(stub_->ListMeshes(c3.get(), {}, &list).ok());
+  ASSERT_EQ(list.meshes_size(), 2);
+  EXPECT_EQ(list.meshes(0).name(), "a");
+  v1::DeleteMeshRequest del;
+  del.set_name("a");
+  v1::DeleteMeshResponse dresp;
+  auto c4 = Ctx();
+  ASSERT_TRUE(stub_->DeleteMesh(c4.get(), del, &dresp).ok());
+  auto c5 = Ctx();
+  EXPECT_EQ(stub_->DeleteMesh(c5.get(), del, &dresp).error_code(), grpc::StatusCode::NOT_FOUND);
+  // Stats: both forms, with bytes.
+  v1::StatsRequest sreq;
+  sreq.set_name("b");
+  v1::StatsResponse stats;
+  auto c6 = Ctx();
+  ASSERT_TRUE(stub_->Stats(c6.get(), sreq, &stats).ok());
+  ASSERT_EQ(stats.storage_size(), 2);
+  EXPECT_EQ(stats.storage(0).form(), v1::STORAGE_FORM_DIAMOND);
+  EXPECT_EQ(stats.storage(1).form(), v1::STORAGE_FORM_EXPLICIT);
+  EXPECT_GT(stats.storage(1).total_bytes(), 0u);
+  // After a restart, the same meshes.
+  Stop();
+  Start();
+  auto c7 = Ctx();
+  ASSERT_TRUE(stub_->ListMeshes(c7.get(), {}, &list).ok());
+  ASSERT_EQ(list.meshes_size(), 1);
+  EXPECT_EQ(list.meshes(0).name(), "b");
+  EXPECT_TRUE(Create("a", 3, 4, v1::MESH_KIND_CUBES).ok());
+}
+
+TEST_F(ServiceTest, UploadCubesAndVolume) {
+  ASSERT_TRUE(Create("c", 2, 4, v1::MESH_KIND_CUBES).ok());
+  auto upload = [&](const std::vector<std::vector<uint32_t>>& messages, v1::UploadCubesResponse* resp) {
+    auto ctx = Ctx();
+    auto w = stub_->UploadCubes(ctx.get(), resp);
+    bool first = true;
+    for (const auto& values : messages) {
+      v1::UploadCubesRequest r;
+      if (first) r.set_name("c");
+      first = false;
+      for (uint32_t v : values) r.add_cubes(v);
+      if (!w->Write(r)) break;
+    }
+    w->WritesDone();
+    return w->Finish();
+  };
+  v1::UploadCubesResponse resp;
+  // Four level-1 cubes in two messages.
+  ASSERT_TRUE(upload({{1, 0, 0, 1, 1, 0}, {1, 0, 1, 1, 1, 1}}, &resp).ok());
+  EXPECT_EQ(resp.cubes_received(), 4u);
+  EXPECT_EQ(resp.mesh().version(), 2u);
+  EXPECT_EQ(resp.mesh().counts().cubes(), 4u);
+  EXPECT_EQ(resp.mesh().counts().simplices(), 8u);
+  EXPECT_EQ(upload({{1, 0, 0, 1}}, &resp).error_code(), grpc::StatusCode::INVALID_ARGUMENT);  // not 3k
+  EXPECT_EQ(upload({{1, 0, 0, 1, 1, 0, 1, 0, 1}}, &resp).error_code(), grpc::StatusCode::INVALID_ARGUMENT);  // gap
+  EXPECT_EQ(upload({{1, 0, 0, 1, 1, 0, 1, 0, 1, 1, 1, 1, 0, 0, 0}}, &resp).error_code(),
+            grpc::StatusCode::INVALID_ARGUMENT);  // overlap
+  EXPECT_EQ(upload({{1, 2, 0}}, &resp).error_code(), grpc::StatusCode::INVALID_ARGUMENT);  // position
+  EXPECT_EQ(upload({{9, 0, 0}}, &resp).error_code(), grpc::StatusCode::INVALID_ARGUMENT);  // level
+  v1::GetMeshRequest g;
+  g.set_name("c");
+  v1::Mesh m;
+  auto c1 = Ctx();
+  ASSERT_TRUE(stub_->GetMesh(c1.get(), g, &m).ok());
+  EXPECT_EQ(m.version(), 2u);
+
+  auto volume = [&](const std::vector<int64_t>& dims, const std::vector<float>& samples,
+                    v1::UploadVolumeResponse* vr) {
+    auto ctx = Ctx();
+    auto w = stub_->UploadVolume(ctx.get(), vr);
+    v1::UploadVolumeRequest r;
+    r.set_name("c");
+    for (int64_t x : dims) r.add_dims(x);
+    for (size_t i = 0; i < samples.size() / 2; ++i) r.add_samples(samples[i]);
+    w->Write(r);
+    v1::UploadVolumeRequest r2;
+    for (size_t i = samples.size() / 2; i < samples.size(); ++i) r2.add_samples(samples[i]);
+    w->Write(r2);
+    w->WritesDone();
+    return w->Finish();
+  };
+  std::vector<float> s(17 * 17);
+  for (size_t i = 0; i < s.size(); ++i) s[i] = static_cast<float>(i % 17);
+  v1::UploadVolumeResponse vr;
+  EXPECT_EQ(volume({17, 17}, std::vector<float>(s.begin(), s.end() - 1), &vr).error_code(),
+            grpc::StatusCode::INVALID_ARGUMENT);
+  std::vector<float> nan = s;
+  nan[5] = std::nanf("");
+  EXPECT_EQ(volume({17, 17}, nan, &vr).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(volume({5, 5}, std::vector<float>(25, 1.0f), &vr).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  ASSERT_TRUE(volume({17, 17}, s, &vr).ok());
+  EXPECT_EQ(vr.samples_received(), s.size());
+  EXPECT_TRUE(vr.mesh().has_field_samples());
+  // Values come with the extraction: x varies fastest, value = x on grid N.
+  v1::ExtractRequest er;
+  er.set_name("c");
+  er.set_with_values(true);
+  grpc::Status st;
+  const auto msgs = Extract(er, &st);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  ASSERT_EQ(msgs.size(), 1u);
+  const v1::Simplices& x = msgs[0].simplices();
+  ASSERT_EQ(x.values_size() * 2, x.coords_size());
+  for (int v = 0; v < x.values_size(); ++v) EXPECT_FLOAT_EQ(x.values(v), x.coords(2 * v) / 2.0f);
+}
+
+TEST_F(ServiceTest, RefineStreamGoesOnAfterAFailure) {
+  ASSERT_TRUE(Create("r", 3, 5, v1::MESH_KIND_DIAMONDS).ok());
+  auto ctx = Ctx();
+  auto stream = stub_->Refine(ctx.get());
+  std::vector<v1::RefineRequest> reqs(4);
+  for (auto& r : reqs) r.set_name("r");
+  reqs[0].set_request_id(10);
+  for (double v : {0.2, 0.3, 0.4}) reqs[0].mutable_refine_point()->add_point(v);
+  reqs[0].mutable_refine_point()->set_level(2);
+  reqs[1].set_request_id(11);  // no operation
+  reqs[2].set_request_id(12);
+  for (double v : {0.2, 0.3}) reqs[2].mutable_refine_point()->add_point(v);  // wrong dimension
+  reqs[3].set_request_id(13);
+  for (uint32_t c : {16u, 16u, 16u}) reqs[3].mutable_refine_diamond()->add_centre(c);  // the root
+  for (const auto& r : reqs) ASSERT_TRUE(stream->Write(r));
+  v1::RefineRequest missing;
+  missing.set_name("nothere");
+  missing.set_request_id(14);
+  missing.mutable_refine_diamond()->add_centre(1);
+  ASSERT_TRUE(stream->Write(missing));
+  stream->WritesDone();
+  std::vector<v1::RefineResponse> out;
+  v1::RefineResponse resp;
+  while (stream->Read(&resp)) out.push_back(resp);
+  ASSERT_TRUE(stream->Finish().ok());
+  ASSERT_EQ(out.size(), 5u);
+  for (size_t i = 0; i < out.size(); ++i) EXPECT_EQ(out[i].request_id(), 10 + i);
+  EXPECT_EQ(out[0].status().code(), 0);
+  EXPECT_EQ(out[0].version(), 2u);
+  EXPECT_GT(out[0].added().coords_size(), 0);
+  EXPECT_EQ(out[0].removed().coords_size() % 12, 0);
+  EXPECT_EQ(out[1].status().code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(out[1].version(), 2u);
+  EXPECT_EQ(out[2].status().code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_NE(out[2].status().message().find("refine_point.point"), std::string::npos);
+  EXPECT_EQ(out[3].status().code(), 0);  // refined already: nothing to do
+  EXPECT_EQ(out[3].version(), 2u);
+  EXPECT_EQ(out[4].status().code(), grpc::StatusCode::NOT_FOUND);
+
+  // Extract: diamond and explicit agree, chunks have the asked size.
+  v1::ExtractRequest er;
+  er.set_name("r");
+  er.set_chunk_simplices(7);
+  grpc::Status st;
+  const auto a = Extract(er, &st);
+  ASSERT_TRUE(st.ok());
+  er.set_source(v1::EXTRACT_SOURCE_EXPLICIT);
+  const auto b = Extract(er, &st);
+  ASSERT_TRUE(st.ok());
+  ASSERT_EQ(a.size(), b.size());
+  uint64_t total = 0;
+  for (size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].version(), 2u);
+    if (i + 1 < a.size()) {
+      EXPECT_EQ(a[i].simplices().coords_size(), 7 * 12);
+    }
+    total += a[i].simplices().coords_size() / 12;
+  }
+  EXPECT_EQ(total, out[0].counts().simplices());
+  er.set_version(1);
+  er.set_source(v1::EXTRACT_SOURCE_DIAMOND);
+  const auto old = Extract(er, &st);
+  ASSERT_TRUE(st.ok());
+  ASSERT_EQ(old.size(), 1u);
+  EXPECT_EQ(old[0].simplices().coords_size(), 6 * 12);  // the root diamond
+  er.set_version(99);
+  Extract(er, &st);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::OUT_OF_RANGE);
+  er.set_version(0);
+  er.set_lod_error(0.5);
+  Extract(er, &st);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::FAILED_PRECONDITION);  // no field
+  er.set_lod_error(0);
+  er.mutable_box()->add_lo(0);
+  Extract(er, &st);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+}
+
+TEST_F(ServiceTest, DeadlinesAreHonoured) {
+  ASSERT_TRUE(Create("big", 3, 7, v1::MESH_KIND_CUBES, v1::STORAGE_FORM_DIAMOND).ok());
+  auto ctx = Ctx();
+  ctx->set_deadline(std::chrono::system_clock::now() + std::chrono::milliseconds(300));
+  auto stream = stub_->Refine(ctx.get());
+  v1::RefineRequest r;
+  r.set_name("big");
+  for (double v : {0.0, 0.0, 0.0}) r.mutable_refine_box()->mutable_box()->add_lo(v);
+  for (double v : {1.0, 1.0, 1.0}) r.mutable_refine_box()->mutable_box()->add_hi(v);
+  r.mutable_refine_box()->set_level(6);  // 262144 cubes: far more than 300 ms
+  stream->Write(r);
+  stream->WritesDone();
+  v1::RefineResponse resp;
+  while (stream->Read(&resp)) {
+  }
+  EXPECT_EQ(stream->Finish().error_code(), grpc::StatusCode::DEADLINE_EXCEEDED);
+  // The mesh is unchanged (give the handler time to notice and revert).
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  v1::GetMeshRequest g;
+  g.set_name("big");
+  v1::Mesh m;
+  auto c1 = Ctx();
+  ASSERT_TRUE(stub_->GetMesh(c1.get(), g, &m).ok());
+  EXPECT_EQ(m.version(), 1u);
+  EXPECT_EQ(m.counts().cubes(), 1u);
+}
+
+TEST_F(ServiceTest, ResourceLimits) {
+  Stop();
+  Start(/*max_cells=*/500);
+  ASSERT_TRUE(Create("s", 3, 5, v1::MESH_KIND_DIAMONDS).ok());
+  auto ctx = Ctx();
+  auto stream = stub_->Refine(ctx.get());
+  v1::RefineRequest r;
+  r.set_name("s");
+  for (double v : {0.0, 0.0, 0.0}) r.mutable_refine_box()->mutable_box()->add_lo(v);
+  for (double v : {1.0, 1.0, 1.0}) r.mutable_refine_box()->mutable_box()->add_hi(v);
+  r.mutable_refine_box()->set_level(4);
+  stream->Write(r);
+  stream->WritesDone();
+  v1::RefineResponse resp;
+  ASSERT_TRUE(stream->Read(&resp));
+  EXPECT_EQ(resp.status().code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  EXPECT_EQ(resp.version(), 1u);
+  EXPECT_EQ(resp.counts().simplices(), 6u);
+  EXPECT_TRUE(stream->Finish().ok());
+}
+
+}  // namespace
+}  // namespace diamesh::server

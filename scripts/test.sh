@@ -5,6 +5,4 @@ cd "$(dirname "$0")/.."
 scripts/install-deps.sh
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DDIAMESH_BENCHMARKS=OFF
 cmake --build build -j "$(nproc)"
-# The end-to-end service tests (label "service") are left out for now: see
-# README, "Status".
-ctest --test-dir build --output-on-failure -j "$(nproc)" -LE service
+ctest --test-dir build --output-on-failure -j "$(nproc)"

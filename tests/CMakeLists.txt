@@ -56,9 +56,10 @@ foreach(t service_test crash_recovery_test concurrency_test)
     add_dependencies(${t} diameshd)
   endif()
   add_dependencies(${t} diamesh)
-  # Labelled: scripts/test.sh leaves them out (ctest -LE service) while
-  # their fixture's connection to the spawned diameshd fails on this
-  # machine (see README, "Status"); run them with ctest -L service.
+  # Labelled "service": ctest -L service runs just these. (The fixture's
+  # connection problem noted in README "Status" is fixed: it polls health on
+  # a fresh channel per attempt, since a channel that was refused before
+  # the server listened waited seconds to retry.)
   gtest_discover_tests(${t} TEST_PREFIX "${t}." DISCOVERY_TIMEOUT 60
     PROPERTIES TIMEOUT 180 LABELS service)
 endforeach()

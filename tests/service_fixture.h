@@ -186,8 +186,16 @@ class ServerProcess {
       }
       grpc::ChannelArguments args;
       args.SetInt(GRPC_ARG_USE_LOCAL_SUBCHANNEL_POOL, 1);
-      auto channel =
-          grpc::CreateCustomChannel(address(), grpc::InsecureChannelCredentials(), args);
+      std::shared_ptr<grpc::ChannelCredentials> creds = grpc::InsecureChannelCredentials();
+      if (!tls_ca_.empty()) {
+        std::ifstream in(tls_ca_, std::ios::binary);
+        std::stringstream pem;
+        pem << in.rdbuf();
+        grpc::SslCredentialsOptions ssl;
+        ssl.pem_root_certs = pem.str();
+        creds = grpc::SslCredentials(ssl);
+      }
+      auto channel = grpc::CreateCustomChannel(address(), creds, args);
       auto stub = grpc::health::v1::Health::NewStub(channel);
       grpc::ClientContext ctx;
       ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::milliseconds(1000));
@@ -241,6 +249,10 @@ class ServerProcess {
     return status;
   }
 
+  // PEM root certificates for a server started with --tls_cert: the
+  // health checks and Client() then use TLS.
+  void set_tls_ca(std::string path) { tls_ca_ = std::move(path); }
+
   pid_t pid() const { return pid_; }
   int port() const { return port_; }
   std::string address() const { return absl::StrCat("127.0.0.1:", port_); }
@@ -253,6 +265,7 @@ class ServerProcess {
     o.auth_token = std::move(token);
     o.deadline = deadline;
     o.max_reconnect_backoff_ms = 200;
+    o.tls_root_cert_file = tls_ca_;
     return MeshClient::Connect(address(), o);
   }
 
@@ -279,6 +292,7 @@ class ServerProcess {
   int port_ = 0;
   std::string log_path_;
   std::string exit_description_;
+  std::string tls_ca_;
 };
 
 // ------------------------------------------------------------ simplex sets

@@ -1253,6 +1253,34 @@ TEST_F(ServiceTest, BearerTokenIsRequiredWhenConfigured) {
   EXPECT_OK(StatusOf(good.ListMeshes()));
 }
 
+TEST_F(ServiceTest, TlsWithTheServersCertificate) {
+  if (std::system("command -v openssl >/dev/null 2>&1") != 0) {
+    GTEST_SKIP() << "openssl is not installed: cannot make a test certificate";
+  }
+  const std::string cert = dir_ + "/cert.pem", key = dir_ + "/key.pem";
+  const std::string cmd = "openssl req -x509 -newkey rsa:2048 -nodes -days 1 -subj /CN=localhost"
+                          " -addext subjectAltName=IP:127.0.0.1,DNS:localhost -keyout '" +
+                          key + "' -out '" + cert + "' >'" + dir_ + "/openssl.log' 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << "openssl failed";
+  server_.set_tls_ca(cert);
+  StartServer({"--tls_cert=" + cert, "--tls_key=" + key});
+  ASSERT_OK_AND_ASSIGN(v1::Mesh m, Create("m", 3, 3, v1::MESH_KIND_DIAMONDS));
+  ASSERT_OK_AND_ASSIGN(SimplexSet s, ExtractSet("m"));
+  EXPECT_EQ(s.size(), 6u);
+  // A plaintext client gets nowhere.
+  ASSERT_OK_AND_ASSIGN(MeshClient plain,
+                       MeshClient::Connect(server_.address(),
+                                           {.deadline = std::chrono::seconds(3)}));
+  EXPECT_CODE(plain.GetMesh("m"), kUnavailable);
+  // The CLI with --tls-ca.
+  const std::string cli = "'" DIAMESH_CLI "' health --tls-ca '" + cert + "' --server " +
+                          server_.address() + " >/dev/null 2>&1";
+  EXPECT_EQ(std::system(cli.c_str()), 0);
+  // A missing root certificate file is a local error.
+  EXPECT_CODE(MeshClient::Connect(server_.address(), {.tls_root_cert_file = dir_ + "/none.pem"}),
+              kNotFound);
+}
+
 // ------------------------------------------------------------ lifecycle
 
 TEST_F(ServiceTest, SigtermShutsDownCleanlyAndTheDataPersists) {

@@ -1,6 +1,6 @@
-# diameshd on a named volume, and a one-shot client that runs a demo
-# session against it (create from a synthetic field, refine, extract,
-# check, stats). From the repository root:
+# diameshd on a named volume, and a one-shot client that runs the demo
+# session (scripts/demo-session.sh: create from synthetic fields, refine,
+# extract, check, stats) against it. From the repository root:
 #   docker compose -p diamesh -f deploy/compose.yaml up --build --exit-code-from demo
 #   docker compose -p diamesh -f deploy/compose.yaml down   # keeps the volumes; -v removes them
 # Where no registry can be reached, build on a local base:
@@ -44,29 +44,24 @@ services:
       diameshd:
         condition: service_healthy
     restart: "no"
+    # scripts/demo-session.sh, mounted rather than baked in, so that the
+    # image holds only the two binaries.
+    entrypoint: ["/bin/bash", "/usr/local/share/diamesh/demo-session.sh"]
+    command: []
     environment:
       DIAMESH: /usr/local/bin/diamesh
       SERVER: diameshd:50051
-      OUT: /out
-      MESH: demo
+      OUT: /data
+    # The client's own volume on the image's /data, which the diamesh user
+    # owns (a fresh volume takes that ownership; a new mount point would be
+    # root's).
     volumes:
-      - demo-out:/out
-    entrypoint: ["/bin/bash", "-euo", "pipefail", "-c"]
-    # $$ is a literal $ for compose. The delete makes a second `up` start
-    # afresh (the server's volume keeps the mesh otherwise).
-    command:
-      - |
-        "$$DIAMESH" delete --server "$$SERVER" --name "$$MESH" >/dev/null 2>&1 || true
-        "$$DIAMESH" create --server "$$SERVER" --name "$$MESH" --dim 3 --max-level 6 --kind diamonds --field sphere
-        "$$DIAMESH" refine --server "$$SERVER" --name "$$MESH" --error 0.01 --quiet
-        "$$DIAMESH" extract --server "$$SERVER" --name "$$MESH" --out "$$OUT/$$MESH.simplices"
-        "$$DIAMESH" extract --server "$$SERVER" --name "$$MESH" --out "$$OUT/$$MESH.vtu"
-        "$$DIAMESH" check --mesh "$$OUT/$$MESH.simplices"
-        "$$DIAMESH" stats --server "$$SERVER" --name "$$MESH"
-        "$$DIAMESH" list --server "$$SERVER"
+      - ../scripts/demo-session.sh:/usr/local/share/diamesh/demo-session.sh:ro
+      - demo-out:/data
 
 volumes:
   diamesh-data:
-  # The client's .simplices and .vtu; copy them out with e.g.
-  #   docker run --rm -v diamesh_demo-out:/out -v "$PWD":/host --entrypoint cp IMAGE -r /out /host/demo-out
+  # The client's .simplices and .vtu, e.g. into ./demo-out:
+  #   docker run --rm -v diamesh_demo-out:/data -v "$PWD":/host -u 0 --entrypoint cp \
+  #     localhost/diamesh:latest -r /data /host/demo-out
   demo-out:

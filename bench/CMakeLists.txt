@@ -60,3 +60,9 @@ target_include_directories(encoding_bench SYSTEM PRIVATE ${DIAMESH_ZSTD_INCLUDE_
 target_link_libraries(encoding_bench PRIVATE diamesh_core ${DIAMESH_ZSTD_LIBRARY} ${DIAMESH_LZ4_LIBRARY})
 add_test(NAME bench_smoke_encoding_bench COMMAND encoding_bench --quick)
 set_tests_properties(bench_smoke_encoding_bench PROPERTIES TIMEOUT 120 LABELS bench)
+
+# --- pipeline_bench: the stages of Section 6 on synthetic volumes ------------
+add_executable(pipeline_bench pipeline_bench.cc)
+target_link_libraries(pipeline_bench PRIVATE diamesh_core)
+add_test(NAME bench_smoke_pipeline_bench COMMAND pipeline_bench --quick)
+set_tests_properties(bench_smoke_pipeline_bench PROPERTIES TIMEOUT 120 LABELS bench)

@@ -23,6 +23,7 @@ add_library(diamesh_core
   volume_reader.cc
   synthetic_fields.cc
   grid_sampling.cc
+  field_interpolation.cc
   interpolation_error.cc
   plantinga_vegter.cc
   isosurface.cc

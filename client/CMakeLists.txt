@@ -6,9 +6,13 @@ find_library(ZSTD_LIBRARY NAMES zstd REQUIRED)
 find_path(LZ4_INCLUDE_DIR lz4.h REQUIRED)
 find_library(LZ4_LIBRARY NAMES lz4 REQUIRED)
 
+# File access for the CLI (core reads only streams); a library so that its
+# tests link it.
+add_library(diamesh_file_io file_io.cc)
+target_link_libraries(diamesh_file_io PUBLIC diamesh_core)
+
 add_executable(diamesh
   main.cc
-  file_io.cc
   generate_command.cc
   balance_command.cc
   triangulate_command.cc
@@ -19,7 +23,7 @@ add_executable(diamesh
   table1_command.cc
 )
 target_include_directories(diamesh PRIVATE ${ZSTD_INCLUDE_DIR} ${LZ4_INCLUDE_DIR})
-target_link_libraries(diamesh PRIVATE diamesh_core CLI11::CLI11 fmt::fmt
+target_link_libraries(diamesh PRIVATE diamesh_core diamesh_file_io CLI11::CLI11 fmt::fmt
   ${ZSTD_LIBRARY} ${LZ4_LIBRARY})
 
 # The client library for diameshd (mesh_client.h) and the server subcommands.

@@ -5,11 +5,15 @@
 #include <cstring>
 #include <filesystem>
 #include <iterator>
+#include <optional>
 #include <string_view>
 
+#include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_split.h"
 #include "core/cubes_format.h"
 #include "core/simplices_format.h"
+#include "core/volume_reader.h"
 
 namespace diamesh::cli {
 namespace {
@@ -61,6 +65,95 @@ absl::StatusOr<DiamondFile> ReadDiamondsFile(const std::string& path) {
         path, ": truncated: ", bytes.size(), " bytes is shorter than the header"));
   }
   return ParseDiamonds(bytes, path);
+}
+
+absl::StatusOr<ScalarField> ReadVolumeFile(const VolumeFileSpec& v, std::string* description) {
+  namespace fs = std::filesystem;
+  std::string ignored;
+  if (description == nullptr) description = &ignored;
+  std::error_code ec;
+  if (fs::is_directory(v.path, ec)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("cannot read '", v.path, "': it is a directory"));
+  }
+  std::ifstream in(v.path, std::ios::binary);
+  if (!in) {
+    return absl::NotFoundError(
+        absl::StrCat("cannot open '", v.path, "': ", std::strerror(errno)));
+  }
+  if (v.path.ends_with(".nrrd") || v.path.ends_with(".nhdr")) {
+    if (!v.dims.empty() || !v.type.empty() || !v.endian.empty()) {
+      return absl::InvalidArgumentError(
+          "--dims, --type and --endian are for raw volumes; a NRRD header gives them");
+    }
+    *description = "NRRD";
+    const fs::path dir = fs::path(v.path).parent_path();
+    return ReadNrrd(in, v.path,
+                    [dir](std::string name) -> absl::StatusOr<std::unique_ptr<std::istream>> {
+                      fs::path p(name);
+                      if (p.is_relative()) p = dir / p;
+                      auto s = std::make_unique<std::ifstream>(p, std::ios::binary);
+                      if (!*s) {
+                        return absl::NotFoundError(absl::StrCat(
+                            "cannot open '", p.string(), "': ", std::strerror(errno)));
+                      }
+                      return std::unique_ptr<std::istream>(std::move(s));
+                    });
+  }
+  RawVolumeSpec spec;
+  if (v.dims.empty()) {
+    std::optional<RawVolumeSpec> named = RawVolumeSpecFromName(v.path);
+    if (!named) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "--dims and --type are required: '", v.path,
+          "' is not named NAME_XxYxZ_TYPE.raw[.gz]"));
+    }
+    spec = *named;
+  } else {
+    std::string text = v.dims;
+    for (char& ch : text) {
+      if (ch == 'x') ch = ',';
+    }
+    for (absl::string_view part : absl::StrSplit(text, ',')) {
+      int64_t n = 0;
+      if (!absl::SimpleAtoi(part, &n) || n < 1) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            "--dims '", v.dims, "': '", part, "' is not a positive integer"));
+      }
+      spec.dims.push_back(n);
+    }
+    if (spec.dims.size() < kMinDim || spec.dims.size() > kMaxDim) {
+      return absl::InvalidArgumentError(absl::StrCat("--dims '", v.dims, "': ", spec.dims.size(),
+                                                     " values; expected ", kMinDim, " to ",
+                                                     kMaxDim));
+    }
+    if (v.type.empty()) {
+      return absl::InvalidArgumentError(
+          "--type (uint8, uint16 or float32) is required with --dims");
+    }
+  }
+  if (!v.type.empty()) {
+    std::optional<SampleType> type = ParseSampleType(v.type);
+    if (!type) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("--type '", v.type, "': expected uint8, uint16 or float32"));
+    }
+    spec.type = *type;
+  }
+  if (!v.endian.empty()) {
+    std::optional<Endian> endian = ParseEndian(v.endian);
+    if (!endian) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("--endian '", v.endian, "': expected little or big"));
+    }
+    spec.endian = *endian;
+  }
+  *description = std::string(SampleTypeName(spec.type));
+  if (spec.type != SampleType::kUint8) {
+    absl::StrAppend(description, spec.endian == Endian::kLittle ? " little" : " big",
+                    "-endian");
+  }
+  return ReadRawVolume(in, v.path, spec);
 }
 
 absl::StatusOr<SimplexMesh> ReadSimplicesFile(const std::string& path) {

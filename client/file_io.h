@@ -12,6 +12,7 @@
 #include "absl/status/statusor.h"
 #include "core/cube_mesh.h"
 #include "core/diamond_file.h"
+#include "core/scalar_field.h"
 #include "core/simplex_mesh.h"
 
 namespace diamesh::cli {
@@ -31,6 +32,25 @@ bool IsDiamondsPath(const std::string& path);
 // [in] path: a .diamonds file. Errors: "cannot open 'PATH': reason", or
 // "PATH: reason" (ReadDiamonds's message: bad magic, truncated, checksum...).
 absl::StatusOr<DiamondFile> ReadDiamondsFile(const std::string& path);
+
+// How to read a volume file: a raw volume (.raw, .raw.gz) or NRRD (.nrrd
+// with data, .nhdr with a detached data file). The flags are the CLI's
+// --dims X,Y,Z (or XxYxZ), --type and --endian; empty when not given.
+struct VolumeFileSpec {
+  std::string path;
+  std::string dims;
+  std::string type;    // uint8, uint16 or float32 (already checked by CLI11)
+  std::string endian;  // little or big
+};
+
+// A raw volume's shape and type come from the flags or, without --dims, from
+// a file name NAME_XxYxZ_TYPE.raw[.gz] (--type then overrides the name's).
+// The flags are refused for NRRD, whose header gives them.
+// [out] description (optional): "NRRD", "uint8", "uint16 big-endian", ...
+// Errors name the file or the flag: a directory, a missing file, bad
+// --dims, a missing --type, and ReadRawVolume's and ReadNrrd's errors.
+absl::StatusOr<ScalarField> ReadVolumeFile(const VolumeFileSpec& spec,
+                                           std::string* description = nullptr);
 
 // An output file written as PATH.tmp and renamed over PATH by Commit(), so
 // that a failed run leaves no half-written PATH. The temporary is removed

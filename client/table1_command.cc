@@ -54,8 +54,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
-#include <filesystem>
-#include <fstream>
 #include <limits>
 #include <memory>
 #include <optional>
@@ -77,6 +75,7 @@
 #include "core/diamond_file.h"
 #include "core/diamond_hierarchy.h"
 #include "core/error_refinement.h"
+#include "core/field_interpolation.h"
 #include "core/grid_sampling.h"
 #include "core/interpolation_error.h"
 #include "core/isosurface.h"
@@ -118,122 +117,6 @@ struct Table1Flags {
   std::string surface_prefix;
 };
 
-// ---------------------------------------------------------------- input
-
-absl::StatusOr<ScalarField> ReadVolumeFile(const Table1Flags& o, std::string* description) {
-  namespace fs = std::filesystem;
-  std::error_code ec;
-  if (fs::is_directory(o.volume, ec)) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("cannot read '", o.volume, "': it is a directory"));
-  }
-  std::ifstream in(o.volume, std::ios::binary);
-  if (!in) return absl::NotFoundError(absl::StrCat("cannot open '", o.volume, "'"));
-  if (o.volume.ends_with(".nrrd") || o.volume.ends_with(".nhdr")) {
-    if (!o.dims.empty() || !o.type.empty() || !o.endian.empty()) {
-      return absl::InvalidArgumentError(
-          "--dims, --type and --endian are for raw volumes; a NRRD header gives them");
-    }
-    *description = "NRRD";
-    const fs::path dir = fs::path(o.volume).parent_path();
-    return ReadNrrd(in, o.volume,
-                    [dir](std::string name) -> absl::StatusOr<std::unique_ptr<std::istream>> {
-                      fs::path p(name);
-                      if (p.is_relative()) p = dir / p;
-                      auto s = std::make_unique<std::ifstream>(p, std::ios::binary);
-                      if (!*s) {
-                        return absl::NotFoundError(
-                            absl::StrCat("cannot open '", p.string(), "'"));
-                      }
-                      return std::unique_ptr<std::istream>(std::move(s));
-                    });
-  }
-  RawVolumeSpec spec;
-  if (o.dims.empty()) {
-    std::optional<RawVolumeSpec> named = RawVolumeSpecFromName(o.volume);
-    if (!named) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "--dims and --type are required: '", o.volume,
-          "' is not named NAME_XxYxZ_TYPE.raw[.gz]"));
-    }
-    spec = *named;
-  } else {
-    std::string text = o.dims;
-    for (char& ch : text) {
-      if (ch == 'x') ch = ',';
-    }
-    for (absl::string_view part : absl::StrSplit(text, ',')) {
-      int64_t v = 0;
-      if (!absl::SimpleAtoi(part, &v) || v < 1) {
-        return absl::InvalidArgumentError(absl::StrCat(
-            "--dims '", o.dims, "': '", part, "' is not a positive integer"));
-      }
-      spec.dims.push_back(v);
-    }
-    if (spec.dims.size() < kMinDim || spec.dims.size() > kMaxDim) {
-      return absl::InvalidArgumentError(absl::StrCat("--dims '", o.dims, "': ", spec.dims.size(),
-                                                     " values; expected ", kMinDim, " to ",
-                                                     kMaxDim));
-    }
-    if (o.type.empty()) {
-      return absl::InvalidArgumentError(
-          "--type (uint8, uint16 or float32) is required with --dims");
-    }
-  }
-  if (!o.type.empty()) spec.type = *ParseSampleType(o.type);
-  if (!o.endian.empty()) spec.endian = *ParseEndian(o.endian);
-  *description = std::string(SampleTypeName(spec.type));
-  if (spec.type != SampleType::kUint8) {
-    absl::StrAppend(description, spec.endian == Endian::kLittle ? " little" : " big",
-                    "-endian");
-  }
-  return ReadRawVolume(in, o.volume, spec);
-}
-
-// --------------------------------------------------------- field values
-
-// The multilinear interpolation of the vertex-grid field at x in [0,1]^d:
-// exact at the samples; at the half-way points of grid N+1 the average of the
-// 2^k samples around them.
-double FieldAtUnit(const ScalarField& field, int N, const double* x) {
-  const int d = field.dim;
-  const int64_t side = int64_t{1} << N;
-  int64_t base[kMaxDim];
-  double t[kMaxDim];
-  unsigned active = 0;
-  for (int k = 0; k < d; ++k) {
-    const double u = std::clamp(std::ldexp(x[k], N), 0.0, double(side));
-    int64_t i = static_cast<int64_t>(std::floor(u));
-    if (i >= side) i = side;
-    base[k] = i;
-    t[k] = u - double(i);
-    if (t[k] > 0) active |= 1u << k;
-  }
-  double sum = 0;
-  // Only the corners along the axes with a fractional part.
-  for (unsigned j = active;; j = (j - 1) & active) {
-    double w = 1;
-    int64_t index = 0;
-    for (int k = d - 1; k >= 0; --k) {
-      const bool up = (j >> k) & 1u;
-      if ((active >> k) & 1u) w *= up ? t[k] : 1 - t[k];
-      index = index * field.size[k] + base[k] + (up ? 1 : 0);
-    }
-    sum += w * field.values[index];
-    if (j == 0) break;
-  }
-  return sum;
-}
-
-std::vector<float> VertexValues(const ScalarField& field, int N, const SimplexMesh& mesh) {
-  std::vector<float> values(mesh.num_vertices());
-  double x[kMaxDim];
-  for (size_t v = 0; v < values.size(); ++v) {
-    for (int k = 0; k < mesh.dim; ++k) x[k] = std::ldexp(double(mesh.coords[v * mesh.dim + k]), -mesh.grid);
-    values[v] = static_cast<float>(FieldAtUnit(field, N, x));
-  }
-  return values;
-}
 
 // The level of each simplex of a diamond mesh, as Triangulate gives it: the
 // level of the cube of side 2^(scale+1) that holds it (Diamond::cube_level),
@@ -523,7 +406,7 @@ int RunTable1(const Table1Flags& o) {
     volume_shape = ShapeToString(field);
     volume_samples = field.SampleCount();
   } else {
-    absl::StatusOr<ScalarField> volume = ReadVolumeFile(o, &type_desc);
+    absl::StatusOr<ScalarField> volume = ReadVolumeFile({o.volume, o.dims, o.type, o.endian}, &type_desc);
     if (!volume.ok()) return ReportError(volume.status());
     volume_shape = ShapeToString(*volume);
     volume_samples = volume->SampleCount();
@@ -756,7 +639,7 @@ int RunTable1(const Table1Flags& o) {
             static_cast<int64_t>(hierarchy->num_refined()) + (int64_t{1} << d));
 
   // Vertex values, VTU files and isosurfaces.
-  const auto f_unit = [&](const double* x) { return FieldAtUnit(field, N, x); };
+  const auto f_unit = [&](const double* x) { return InterpolateField(field, N, x); };
   struct Named {
     std::string key;
     std::string label;
@@ -768,7 +651,7 @@ int RunTable1(const Table1Flags& o) {
   meshes.push_back({"sigma_d", "Sigma_d", &sigma_d});
   std::vector<std::vector<float>> values;
   if (wants_3d_output) {
-    for (const Named& m : meshes) values.push_back(VertexValues(field, N, *m.mesh));
+    for (const Named& m : meshes) values.push_back(FieldAtVertices(field, N, *m.mesh));
   }
   if (!o.vtu_prefix.empty()) {
     if (absl::Status st = WriteCubesVtu(cubes, output("vtu:C")->stream(), f_unit); !st.ok()) {

@@ -7,8 +7,6 @@
 // A raw volume's dims and type come from the flags or, without --dims, from
 // a file name NAME_XxYxZ_TYPE.raw (as in /work/shared/data). Progress on
 // stderr when it is a terminal.
-#include <filesystem>
-#include <fstream>
 #include <memory>
 #include <string>
 
@@ -16,7 +14,6 @@
 #include "client/file_io.h"
 #include "client/progress.h"
 #include "client/server_commands.h"
-#include "core/volume_reader.h"
 #include "fmt/core.h"
 
 namespace diamesh::cli {
@@ -33,65 +30,6 @@ struct UploadFlags {
   std::string padding = "clamp";
   size_t chunk = 0;
 };
-
-absl::StatusOr<ScalarField> ReadVolume(const UploadFlags& o) {
-  namespace fs = std::filesystem;
-  std::error_code ec;
-  if (fs::is_directory(o.volume, ec)) {
-    return absl::InvalidArgumentError(absl::StrCat("cannot read '", o.volume,
-                                                   "': it is a directory"));
-  }
-  std::ifstream in(o.volume, std::ios::binary);
-  if (!in) return absl::NotFoundError(absl::StrCat("cannot open '", o.volume, "'"));
-  const bool nrrd = o.volume.ends_with(".nrrd") || o.volume.ends_with(".nhdr");
-  if (nrrd) {
-    if (!o.dims.empty() || !o.type.empty() || !o.endian.empty()) {
-      return absl::InvalidArgumentError(
-          "--dims, --type and --endian are for raw volumes; a NRRD header gives them");
-    }
-    const fs::path dir = fs::path(o.volume).parent_path();
-    return ReadNrrd(in, o.volume,
-                    [dir](std::string name) -> absl::StatusOr<std::unique_ptr<std::istream>> {
-                      fs::path p(name);
-                      if (p.is_relative()) p = dir / p;
-                      auto s = std::make_unique<std::ifstream>(p, std::ios::binary);
-                      if (!*s) {
-                        return absl::NotFoundError(
-                            absl::StrCat("cannot open '", p.string(), "'"));
-                      }
-                      return std::unique_ptr<std::istream>(std::move(s));
-                    });
-  }
-  RawVolumeSpec spec;
-  if (o.dims.empty()) {
-    std::optional<RawVolumeSpec> named = RawVolumeSpecFromName(o.volume);
-    if (!named) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "--dims is required: '", o.volume, "' is not named NAME_XxYxZ_TYPE.raw"));
-    }
-    spec = *named;
-    if (!o.type.empty()) spec.type = *ParseSampleType(o.type);
-  } else {
-    std::string text = o.dims;
-    for (char& ch : text) {
-      if (ch == 'x') ch = ',';
-    }
-    absl::StatusOr<std::vector<uint32_t>> dims = ParseUintList(text, "--dims");
-    if (!dims.ok()) return dims.status();
-    if (dims->size() < kMinDim || dims->size() > kMaxDim) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "--dims '", o.dims, "': ", dims->size(), " values; expected ", kMinDim, " to ",
-          kMaxDim));
-    }
-    spec.dims.assign(dims->begin(), dims->end());
-    if (o.type.empty()) {
-      return absl::InvalidArgumentError("--type (uint8, uint16 or float32) is required with --dims");
-    }
-    spec.type = *ParseSampleType(o.type);
-  }
-  if (!o.endian.empty()) spec.endian = *ParseEndian(o.endian);
-  return ReadRawVolume(in, o.volume, spec);
-}
 
 int RunUpload(const UploadFlags& o) {
   if (o.cubes.empty() == o.volume.empty()) {
@@ -116,7 +54,7 @@ int RunUpload(const UploadFlags& o) {
                DescribeMesh(r->mesh()));
     return kExitOk;
   }
-  absl::StatusOr<ScalarField> field = ReadVolume(o);
+  absl::StatusOr<ScalarField> field = ReadVolumeFile({o.volume, o.dims, o.type, o.endian});
   if (!field.ok()) return ReportLocalError(field.status());
   std::vector<int64_t> dims(field->size.begin(), field->size.begin() + field->dim);
   const client::v1::Padding padding = o.padding == "zero" ? client::v1::PADDING_ZERO

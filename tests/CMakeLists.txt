@@ -10,6 +10,7 @@ diamesh_test(diamond_test)
 diamesh_test(triangulate_test)
 diamesh_test(balance_test)
 diamesh_test(diamond_encoding_test)
+diamesh_test(field_interpolation_test)
 # I/O and CLI tests: named "<binary>.<Suite>.<Test>" so that
 # `ctest -R 'format|vtu|cli'` selects them.
 foreach(t cubes_format_test simplices_format_test vtu_writer_test)
@@ -71,3 +72,8 @@ foreach(t mesh_store_test mesh_state_test mesh_service_test)
   target_link_libraries(${t} PRIVATE diamesh_server GTest::gtest_main)
   gtest_discover_tests(${t} TEST_PREFIX "${t}." DISCOVERY_TIMEOUT 60)
 endforeach()
+
+# The CLI's file access (client/file_io).
+add_executable(file_io_test file_io_test.cc)
+target_link_libraries(file_io_test PRIVATE diamesh_file_io GTest::gtest_main GTest::gmock)
+gtest_discover_tests(file_io_test TEST_PREFIX "file_io_test." DISCOVERY_TIMEOUT 60)

@@ -1,6 +1,10 @@
 #!/usr/bin/env bash
 # The main job: installs what is missing, builds a Release, and runs the
-# product end to end on inputs it generates itself.
+# product end to end on inputs it generates itself: the offline pipeline
+# (generate, balance, triangulate, check, encode), then a server session
+# (diameshd on ./data, meshes from synthetic fields, streamed refinements,
+# extraction to .vtu, stats with diamond bytes against explicit bytes).
+# DIAMESH_DEMO_PORT picks the loopback port (default 50051).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/install-deps.sh
@@ -9,7 +13,8 @@ cmake --build build -j "$(nproc)"
 out=demo-out
 mkdir -p "$out"
 bin=build/bin/diamesh
-echo "== an adaptive 3D octree refined around a sphere"
+
+echo "== offline: an adaptive 3D octree refined around a sphere"
 $bin generate --dim 3 --kind sphere --level 7 --out "$out/sphere.cubes"
 echo "== balance (edge)"
 $bin balance --in "$out/sphere.cubes" --out "$out/sphere-balanced.cubes"
@@ -17,11 +22,38 @@ echo "== triangulate (Algorithm 2); counts next to Theorem 5.1's bounds"
 $bin triangulate --in "$out/sphere-balanced.cubes" --no-balance --out "$out/sphere.simplices" --vtu "$out/sphere.vtu"
 echo "== check the triangulation"
 $bin check --mesh "$out/sphere.simplices" --cubes "$out/sphere-balanced.cubes"
-echo "== encode as diamonds, and decode"
+echo "== encode as diamonds, and check the decoded mesh"
 $bin encode --in "$out/sphere-balanced.cubes" --no-balance --out "$out/sphere.diamonds"
 $bin check --mesh "$out/sphere.diamonds"
 echo "== the same in 4D, refined towards a point"
 $bin generate --dim 4 --kind point --level 6 --out "$out/point4.cubes"
 $bin triangulate --in "$out/point4.cubes" --out "$out/point4.simplices"
 $bin check --mesh "$out/point4.simplices"
-echo "outputs in $out/ (open sphere.vtu in ParaView)"
+
+port=${DIAMESH_DEMO_PORT:-50051}
+server=127.0.0.1:$port
+echo "== server: diameshd on ./data, listening on $server (log: $out/diameshd.log)"
+build/bin/diameshd --listen "$server" --data_dir ./data 2>"$out/diameshd.log" &
+pid=$!
+stop_server() {
+  if kill -0 "$pid" 2>/dev/null; then
+    kill -TERM "$pid"
+    wait "$pid" || true
+  fi
+}
+trap stop_server EXIT
+for _ in $(seq 1 100); do
+  if $bin health --server "$server" >/dev/null 2>&1; then break; fi
+  if ! kill -0 "$pid" 2>/dev/null; then
+    echo "diameshd exited; its log:" >&2
+    cat "$out/diameshd.log" >&2
+    exit 1
+  fi
+  sleep 0.1
+done
+DIAMESH=$bin SERVER=$server OUT=$out scripts/demo-session.sh
+echo "== stop the server (SIGTERM)"
+kill -TERM "$pid"
+wait "$pid"
+trap - EXIT
+echo "outputs in $out/ (open sphere.vtu, octree.vtu and diamonds.vtu in ParaView)"

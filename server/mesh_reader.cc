@@ -114,6 +114,59 @@ std::vector<std::pair<std::string, std::string>> ScanRanges(uint32_t id, int d,
 
 constexpr size_t kRecordBlock = 4096;
 
+// The scan every reader of records shares: the entries of mesh id in cf,
+// in key order, over the ranges of box (then only the keys whose centre is
+// in box) or the whole mesh. Checks each key's size (DATA_LOSS naming
+// `what`); visit(key, centre key, value) returns OK to go on.
+template <typename Visit>
+absl::Status ScanMesh(const MeshStore& store, rocksdb::ColumnFamilyHandle* cf,
+                      const rocksdb::Snapshot* snap, uint32_t id, int d, size_t key_size,
+                      const char* what, const std::optional<GridBox>& box, Visit&& visit) {
+  for (const auto& [lo, hi] : ScanRanges(id, d, box)) {
+    RangeIterator it(store.db(), cf, snap, lo, hi);
+    for (; it.Valid(); it.Next()) {
+      const rocksdb::Slice k = it.key();
+      if (k.size() != key_size) {
+        return absl::DataLossError(absl::StrCat("corrupt record: ", what, " key size"));
+      }
+      const uint64_t centre = DiamondKeyCentre(k.data());
+      if (box && !box->Contains(d, FastCentreOfKey(d, centre))) continue;
+      const rocksdb::Slice v = it.value();
+      if (absl::Status st = visit(std::string_view(k.data(), k.size()), centre,
+                                  std::string_view(v.data(), v.size()));
+          !st.ok()) {
+        return st;
+      }
+    }
+    if (absl::Status st = it.status(); !st.ok()) return st;
+  }
+  return absl::OkStatus();
+}
+
+// ScanMesh in batches, for the extractions: add(centre, value) puts an
+// entry in the caller's batch; after every `batch` entries, and at the end,
+// flush() passes the batch on, then interrupt (if any) may stop the scan.
+template <typename Add, typename Flush>
+absl::Status ScanInBatches(const MeshStore& store, rocksdb::ColumnFamilyHandle* cf,
+                           const rocksdb::Snapshot* snap, uint32_t id, int d, size_t key_size,
+                           const char* what, const std::optional<GridBox>& box, size_t batch,
+                           const InterruptCheck& interrupt, Add&& add, Flush&& flush) {
+  auto pass_on = [&]() -> absl::Status {
+    if (absl::Status st = flush(); !st.ok()) return st;
+    return interrupt ? interrupt() : absl::OkStatus();
+  };
+  size_t n = 0;
+  absl::Status st = ScanMesh(store, cf, snap, id, d, key_size, what, box,
+                             [&](std::string_view, uint64_t centre, std::string_view value) {
+                               if (absl::Status a = add(centre, value); !a.ok()) return a;
+                               if (++n < batch) return absl::OkStatus();
+                               n = 0;
+                               return pass_on();
+                             });
+  if (!st.ok()) return st;
+  return pass_on();
+}
+
 }  // namespace
 
 absl::Status LoadCubes(const MeshStore& store, const rocksdb::Snapshot* snap, uint32_t id,
@@ -138,43 +191,33 @@ absl::Status LoadCubes(const MeshStore& store, const rocksdb::Snapshot* snap, ui
 absl::Status LoadRecords(const MeshStore& store, const rocksdb::Snapshot* snap, uint32_t id,
                          int d, int grid, RecordMap* records) {
   records->clear();
-  RangeIterator it(store.db(), store.diamonds(), snap, MeshPrefix(id), MeshEnd(id));
-  for (; it.Valid(); it.Next()) {
-    const rocksdb::Slice k = it.key();
-    if (k.size() != kDiamondKeySize) return absl::DataLossError("corrupt record: diamond key size");
-    const uint64_t key = DiamondKeyCentre(k.data());
-    Mask m{};
-    const rocksdb::Slice v = it.value();
-    if (absl::Status st = DecodeDiamondValue(d, grid, key, std::string_view(v.data(), v.size()),
-                                             m.data());
-        !st.ok()) {
-      return st;
-    }
-    records->emplace_hint(records->end(), key, m);
-  }
-  return it.status();
+  return ScanMesh(store, store.diamonds(), snap, id, d, kDiamondKeySize, "diamond", std::nullopt,
+                  [&](std::string_view, uint64_t key, std::string_view value) {
+                    Mask m{};
+                    if (absl::Status st = DecodeDiamondValue(d, grid, key, value, m.data());
+                        !st.ok()) {
+                      return st;
+                    }
+                    records->emplace_hint(records->end(), key, m);
+                    return absl::OkStatus();
+                  });
 }
 
 absl::Status LoadRecordsFromExplicit(const MeshStore& store, const rocksdb::Snapshot* snap,
                                      uint32_t id, int d, int grid, RecordMap* records) {
   records->clear();
-  RangeIterator it(store.db(), store.simplices(), snap, MeshPrefix(id), MeshEnd(id));
   uint64_t packed[kMaxDim + 1];
-  for (; it.Valid(); it.Next()) {
-    const rocksdb::Slice k = it.key();
-    if (k.size() != kSimplexKeySize) return absl::DataLossError("corrupt record: simplex key size");
-    const rocksdb::Slice v = it.value();
-    if (absl::Status st = DecodeSimplexValue(d, std::string_view(v.data(), v.size()), packed);
-        !st.ok()) {
-      return st;
-    }
-    const uint64_t key = DiamondKeyCentre(k.data());
-    const int bit = static_cast<uint8_t>(k[12]);
-    if (bit >= MaskBits(d)) return absl::DataLossError("corrupt record: simplex key mask bit");
-    Mask& m = (*records)[key];
-    m[bit >> 3] |= static_cast<uint8_t>(1u << (bit & 7));
-  }
-  if (absl::Status st = it.status(); !st.ok()) return st;
+  absl::Status st = ScanMesh(
+      store, store.simplices(), snap, id, d, kSimplexKeySize, "simplex", std::nullopt,
+      [&](std::string_view k, uint64_t key, std::string_view value) {
+        if (absl::Status st = DecodeSimplexValue(d, value, packed); !st.ok()) return st;
+        const int bit = static_cast<uint8_t>(k[12]);
+        if (bit >= MaskBits(d)) return absl::DataLossError("corrupt record: simplex key mask bit");
+        Mask& m = (*records)[key];
+        m[bit >> 3] |= static_cast<uint8_t>(1u << (bit & 7));
+        return absl::OkStatus();
+      });
+  if (!st.ok()) return st;
   for (const auto& [key, m] : *records) {
     if (absl::Status st = CheckDiamondMask(d, grid, key, m.data()); !st.ok()) return st;
   }
@@ -190,25 +233,15 @@ absl::Status LoadRecordsInBox(const MeshStore& store, const rocksdb::Snapshot* s
   records->masks.clear();
   const int mask_bytes = MaskBytes(d);
   uint8_t mask[20];
-  for (const auto& [lo, hi] : ScanRanges(id, d, box)) {
-    RangeIterator it(store.db(), store.diamonds(), snap, lo, hi);
-    for (; it.Valid(); it.Next()) {
-      const rocksdb::Slice k = it.key();
-      if (k.size() != kDiamondKeySize) return absl::DataLossError("corrupt record: diamond key size");
-      const uint64_t key = DiamondKeyCentre(k.data());
-      if (box && !box->Contains(d, FastCentreOfKey(d, key))) continue;
-      const rocksdb::Slice v = it.value();
-      if (absl::Status st =
-              DecodeDiamondValue(d, grid, key, std::string_view(v.data(), v.size()), mask);
-          !st.ok()) {
-        return st;
-      }
-      records->keys.push_back(key);
-      records->masks.insert(records->masks.end(), mask, mask + mask_bytes);
-    }
-    if (absl::Status st = it.status(); !st.ok()) return st;
-  }
-  return absl::OkStatus();
+  return ScanMesh(store, store.diamonds(), snap, id, d, kDiamondKeySize, "diamond", box,
+                  [&](std::string_view, uint64_t key, std::string_view value) {
+                    if (absl::Status st = DecodeDiamondValue(d, grid, key, value, mask); !st.ok()) {
+                      return st;
+                    }
+                    records->keys.push_back(key);
+                    records->masks.insert(records->masks.end(), mask, mask + mask_bytes);
+                    return absl::OkStatus();
+                  });
 }
 
 absl::Status LoadField(const MeshStore& store, const rocksdb::Snapshot* snap, uint32_t id,
@@ -290,34 +323,22 @@ absl::Status ExtractFromRecords(const MeshStore& store, const rocksdb::Snapshot*
   block.keys.reserve(kRecordBlock);
   block.masks.reserve(kRecordBlock * mask_bytes);
   uint8_t mask[20];
-  auto flush = [&]() -> absl::Status {
-    if (absl::Status st = DecodeBlock(block, buf, cap, out); !st.ok()) return st;
-    block.keys.clear();
-    block.masks.clear();
-    return interrupt ? interrupt() : absl::OkStatus();
-  };
-  for (const auto& [lo, hi] : ScanRanges(id, d, box)) {
-    RangeIterator it(store.db(), store.diamonds(), snap, lo, hi);
-    for (; it.Valid(); it.Next()) {
-      const rocksdb::Slice k = it.key();
-      if (k.size() != kDiamondKeySize) return absl::DataLossError("corrupt record: diamond key size");
-      const uint64_t key = DiamondKeyCentre(k.data());
-      if (box && !box->Contains(d, FastCentreOfKey(d, key))) continue;
-      const rocksdb::Slice v = it.value();
-      if (absl::Status st =
-              DecodeDiamondValue(d, grid, key, std::string_view(v.data(), v.size()), mask);
-          !st.ok()) {
+  absl::Status st = ScanInBatches(
+      store, store.diamonds(), snap, id, d, kDiamondKeySize, "diamond", box, kRecordBlock,
+      interrupt,
+      [&](uint64_t key, std::string_view value) {
+        if (absl::Status st = DecodeDiamondValue(d, grid, key, value, mask); !st.ok()) return st;
+        block.keys.push_back(key);
+        block.masks.insert(block.masks.end(), mask, mask + mask_bytes);
+        return absl::OkStatus();
+      },
+      [&] {
+        absl::Status st = DecodeBlock(block, buf, cap, out);
+        block.keys.clear();
+        block.masks.clear();
         return st;
-      }
-      block.keys.push_back(key);
-      block.masks.insert(block.masks.end(), mask, mask + mask_bytes);
-      if (block.keys.size() == kRecordBlock) {
-        if (absl::Status st = flush(); !st.ok()) return st;
-      }
-    }
-    if (absl::Status st = it.status(); !st.ok()) return st;
-  }
-  if (absl::Status st = flush(); !st.ok()) return st;
+      });
+  if (!st.ok()) return st;
   return out.Finish();
 }
 
@@ -331,37 +352,28 @@ absl::Status ExtractFromExplicit(const MeshStore& store, const rocksdb::Snapshot
   const uint32_t top = uint32_t{1} << grid;
   const int bits = PointKeyBits(d);
   const uint64_t field = (uint64_t{1} << bits) - 1;
-  for (const auto& [lo, hi] : ScanRanges(id, d, box)) {
-    RangeIterator it(store.db(), store.simplices(), snap, lo, hi);
-    for (; it.Valid(); it.Next()) {
-      const rocksdb::Slice k = it.key();
-      if (k.size() != kSimplexKeySize) return absl::DataLossError("corrupt record: simplex key size");
-      if (box && !box->Contains(d, FastCentreOfKey(d, DiamondKeyCentre(k.data())))) continue;
-      const rocksdb::Slice v = it.value();
-      uint64_t* dst = &buf[n * (d + 1)];
-      if (absl::Status st = DecodeSimplexValue(d, std::string_view(v.data(), v.size()), dst);
-          !st.ok()) {
-        return st;
-      }
-      for (int j = 0; j <= d; ++j) {
-        uint64_t key = dst[j];
-        for (int a = 0; a < d; ++a, key >>= bits) {
-          if ((key & field) > top) {
-            return absl::DataLossError("corrupt record: explicit simplex vertex off the grid");
+  absl::Status st = ScanInBatches(
+      store, store.simplices(), snap, id, d, kSimplexKeySize, "simplex", box, cap, interrupt,
+      [&](uint64_t, std::string_view value) {
+        uint64_t* dst = &buf[n * (d + 1)];
+        if (absl::Status st = DecodeSimplexValue(d, value, dst); !st.ok()) return st;
+        for (int j = 0; j <= d; ++j) {
+          uint64_t key = dst[j];
+          for (int a = 0; a < d; ++a, key >>= bits) {
+            if ((key & field) > top) {
+              return absl::DataLossError("corrupt record: explicit simplex vertex off the grid");
+            }
           }
         }
-      }
-      if (++n == cap) {
-        if (absl::Status st = out.Add(buf.data(), n); !st.ok()) return st;
+        ++n;
+        return absl::OkStatus();
+      },
+      [&] {
+        absl::Status st = out.Add(buf.data(), n);
         n = 0;
-        if (interrupt) {
-          if (absl::Status st = interrupt(); !st.ok()) return st;
-        }
-      }
-    }
-    if (absl::Status st = it.status(); !st.ok()) return st;
-  }
-  if (absl::Status st = out.Add(buf.data(), n); !st.ok()) return st;
+        return st;
+      });
+  if (!st.ok()) return st;
   return out.Finish();
 }
 

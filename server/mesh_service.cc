@@ -99,11 +99,21 @@ absl::StatusOr<std::shared_ptr<MeshState>> MeshServiceImpl::Find(const std::stri
   return it->second;
 }
 
+template <typename Body, typename Fields>
+grpc::Status MeshServiceImpl::Serve(const char* method, grpc::ServerContext* context, Body&& body,
+                                    Fields&& fields) {
+  const auto start = Clock::now();
+  grpc::Status status = auth_.Check(*context);
+  if (status.ok()) status = body();
+  // After body: the fields may name what it read (a streamed mesh name).
+  const LogFields f = fields();
+  log_.Rpc(method, f.mesh, status, MillisSince(start), f.extra);
+  return status;
+}
+
 grpc::Status MeshServiceImpl::CreateMesh(grpc::ServerContext* context,
                                          const v1::CreateMeshRequest* request, v1::Mesh* response) {
-  const auto start = Clock::now();
-  grpc::Status status = [&]() -> grpc::Status {
-    if (grpc::Status a = auth_.Check(*context); !a.ok()) return a;
+  return Serve("CreateMesh", context, [&]() -> grpc::Status {
     if (absl::Status st = MeshState::ValidateCreate(*request); !st.ok()) return ToGrpc(st);
     uint32_t id;
     {
@@ -123,32 +133,24 @@ grpc::Status MeshServiceImpl::CreateMesh(grpc::ServerContext* context,
     *response = *(*m)->ListEntry();
     meshes_[request->name()] = std::shared_ptr<MeshState>(std::move(*m));
     return grpc::Status::OK;
-  }();
-  log_.Rpc("CreateMesh", request->name(), status, MillisSince(start));
-  return status;
+  }, [&] { return LogFields{request->name(), ""}; });
 }
 
 grpc::Status MeshServiceImpl::GetMesh(grpc::ServerContext* context, const v1::GetMeshRequest* request,
                                       v1::Mesh* response) {
-  const auto start = Clock::now();
-  grpc::Status status = [&]() -> grpc::Status {
-    if (grpc::Status a = auth_.Check(*context); !a.ok()) return a;
+  return Serve("GetMesh", context, [&]() -> grpc::Status {
     absl::StatusOr<std::shared_ptr<MeshState>> m = Find(request->name());
     if (!m.ok()) return ToGrpc(m.status());
     absl::StatusOr<v1::Mesh> d = (*m)->Descriptor();
     if (!d.ok()) return ToGrpc(d.status());
     *response = *std::move(d);
     return grpc::Status::OK;
-  }();
-  log_.Rpc("GetMesh", request->name(), status, MillisSince(start));
-  return status;
+  }, [&] { return LogFields{request->name(), ""}; });
 }
 
 grpc::Status MeshServiceImpl::ListMeshes(grpc::ServerContext* context, const v1::ListMeshesRequest*,
                                          v1::ListMeshesResponse* response) {
-  const auto start = Clock::now();
-  grpc::Status status = [&]() -> grpc::Status {
-    if (grpc::Status a = auth_.Check(*context); !a.ok()) return a;
+  return Serve("ListMeshes", context, [&]() -> grpc::Status {
     std::vector<std::shared_ptr<MeshState>> all;
     {
       std::lock_guard<std::mutex> lock(mu_);
@@ -158,18 +160,13 @@ grpc::Status MeshServiceImpl::ListMeshes(grpc::ServerContext* context, const v1:
       if (std::optional<v1::Mesh> d = m->ListEntry()) *response->add_meshes() = *std::move(d);
     }
     return grpc::Status::OK;
-  }();
-  log_.Rpc("ListMeshes", "", status, MillisSince(start),
-           absl::StrCat("meshes=", response->meshes_size()));
-  return status;
+  }, [&] { return LogFields{"", absl::StrCat("meshes=", response->meshes_size())}; });
 }
 
 grpc::Status MeshServiceImpl::DeleteMesh(grpc::ServerContext* context,
                                          const v1::DeleteMeshRequest* request,
                                          v1::DeleteMeshResponse*) {
-  const auto start = Clock::now();
-  grpc::Status status = [&]() -> grpc::Status {
-    if (grpc::Status a = auth_.Check(*context); !a.ok()) return a;
+  return Serve("DeleteMesh", context, [&]() -> grpc::Status {
     absl::StatusOr<std::shared_ptr<MeshState>> m = Find(request->name());
     if (!m.ok()) return ToGrpc(m.status());
     if (absl::Status st = (*m)->Delete(); !st.ok()) return ToGrpc(st);
@@ -177,19 +174,15 @@ grpc::Status MeshServiceImpl::DeleteMesh(grpc::ServerContext* context,
     auto it = meshes_.find(request->name());
     if (it != meshes_.end() && it->second == *m) meshes_.erase(it);
     return grpc::Status::OK;
-  }();
-  log_.Rpc("DeleteMesh", request->name(), status, MillisSince(start));
-  return status;
+  }, [&] { return LogFields{request->name(), ""}; });
 }
 
 grpc::Status MeshServiceImpl::UploadCubes(grpc::ServerContext* context,
                                           grpc::ServerReader<v1::UploadCubesRequest>* reader,
                                           v1::UploadCubesResponse* response) {
-  const auto start = Clock::now();
   std::string name;
   uint64_t received = 0;
-  grpc::Status status = [&]() -> grpc::Status {
-    if (grpc::Status a = auth_.Check(*context); !a.ok()) return a;
+  return Serve("UploadCubes", context, [&]() -> grpc::Status {
     v1::UploadCubesRequest req;
     std::shared_ptr<MeshState> mesh;
     CubeMesh cubes;
@@ -254,19 +247,15 @@ grpc::Status MeshServiceImpl::UploadCubes(grpc::ServerContext* context,
     *response->mutable_mesh() = *std::move(done);
     response->set_cubes_received(received);
     return grpc::Status::OK;
-  }();
-  log_.Rpc("UploadCubes", name, status, MillisSince(start), absl::StrCat("cubes=", received));
-  return status;
+  }, [&] { return LogFields{name, absl::StrCat("cubes=", received)}; });
 }
 
 grpc::Status MeshServiceImpl::UploadVolume(grpc::ServerContext* context,
                                            grpc::ServerReader<v1::UploadVolumeRequest>* reader,
                                            v1::UploadVolumeResponse* response) {
-  const auto start = Clock::now();
   std::string name;
   uint64_t received = 0;
-  grpc::Status status = [&]() -> grpc::Status {
-    if (grpc::Status a = auth_.Check(*context); !a.ok()) return a;
+  return Serve("UploadVolume", context, [&]() -> grpc::Status {
     v1::UploadVolumeRequest req;
     std::shared_ptr<MeshState> mesh;
     ScalarField volume;
@@ -356,71 +345,66 @@ grpc::Status MeshServiceImpl::UploadVolume(grpc::ServerContext* context,
     *response->mutable_mesh() = *std::move(done);
     response->set_samples_received(received);
     return grpc::Status::OK;
-  }();
-  log_.Rpc("UploadVolume", name, status, MillisSince(start), absl::StrCat("samples=", received));
-  return status;
+  }, [&] { return LogFields{name, absl::StrCat("samples=", received)}; });
 }
 
 grpc::Status MeshServiceImpl::Refine(
     grpc::ServerContext* context,
     grpc::ServerReaderWriter<v1::RefineResponse, v1::RefineRequest>* stream) {
-  const auto stream_start = Clock::now();
-  if (grpc::Status a = auth_.Check(*context); !a.ok()) {
-    log_.Rpc("Refine", "", a, MillisSince(stream_start));
-    return a;
-  }
-  const InterruptCheck interrupt = ContextCheck(context);
-  v1::RefineRequest req;
   uint64_t requests = 0, failed = 0;
   std::string last_name;
-  while (stream->Read(&req)) {
-    const auto start = Clock::now();
-    ++requests;
-    v1::RefineResponse resp;
-    std::shared_ptr<MeshState> mesh;
-    absl::Status st;
-    if (absl::StatusOr<std::shared_ptr<MeshState>> m = Find(req.name()); m.ok()) {
-      mesh = *m;
-      st = mesh->Refine(req, interrupt, &resp);
-    } else {
-      st = m.status();
-    }
-    last_name = req.name();
-    resp.set_request_id(req.request_id());
-    resp.mutable_status()->set_code(static_cast<int>(st.code()));
-    if (!st.ok()) {
-      ++failed;
-      resp.mutable_status()->set_message(std::string(st.message()));
-      if (mesh) {
-        if (absl::StatusOr<v1::Mesh> d = mesh->Descriptor(); d.ok()) {
-          resp.set_version(d->version());
-          *resp.mutable_counts() = d->counts();
+  bool served = false;  // the token was good: the line gets the counts
+  return Serve("Refine", context, [&]() -> grpc::Status {
+    served = true;
+    const InterruptCheck interrupt = ContextCheck(context);
+    v1::RefineRequest req;
+    while (stream->Read(&req)) {
+      const auto start = Clock::now();
+      ++requests;
+      v1::RefineResponse resp;
+      std::shared_ptr<MeshState> mesh;
+      absl::Status st;
+      if (absl::StatusOr<std::shared_ptr<MeshState>> m = Find(req.name()); m.ok()) {
+        mesh = *m;
+        st = mesh->Refine(req, interrupt, &resp);
+      } else {
+        st = m.status();
+      }
+      last_name = req.name();
+      resp.set_request_id(req.request_id());
+      resp.mutable_status()->set_code(static_cast<int>(st.code()));
+      if (!st.ok()) {
+        ++failed;
+        resp.mutable_status()->set_message(std::string(st.message()));
+        if (mesh) {
+          if (absl::StatusOr<v1::Mesh> d = mesh->Descriptor(); d.ok()) {
+            resp.set_version(d->version());
+            *resp.mutable_counts() = d->counts();
+          }
         }
       }
+      const double ms = MillisSince(start);
+      log_.Rpc("Refine.request", req.name(), ToGrpc(st), ms,
+               absl::StrCat("request_id=", req.request_id(), " op=", OperationName(req),
+                            " version=", resp.version(), " removed=",
+                            resp.removed().coords_size() / std::max(1, resp.removed().dim() * (resp.removed().dim() + 1)),
+                            " added=",
+                            resp.added().coords_size() / std::max(1, resp.added().dim() * (resp.added().dim() + 1))));
+      if (!stream->Write(resp)) break;
     }
-    const double ms = MillisSince(start);
-    log_.Rpc("Refine.request", req.name(), ToGrpc(st), ms,
-             absl::StrCat("request_id=", req.request_id(), " op=", OperationName(req),
-                          " version=", resp.version(), " removed=",
-                          resp.removed().coords_size() / std::max(1, resp.removed().dim() * (resp.removed().dim() + 1)),
-                          " added=",
-                          resp.added().coords_size() / std::max(1, resp.added().dim() * (resp.added().dim() + 1))));
-    if (!stream->Write(resp)) break;
-  }
-  grpc::Status status = grpc::Status::OK;
-  if (context->IsCancelled()) status = grpc::Status(grpc::StatusCode::CANCELLED, "the stream was cancelled");
-  log_.Rpc("Refine", last_name, status, MillisSince(stream_start),
-           absl::StrCat("requests=", requests, " failed=", failed));
-  return status;
+    if (context->IsCancelled()) return grpc::Status(grpc::StatusCode::CANCELLED, "the stream was cancelled");
+    return grpc::Status::OK;
+  }, [&] {
+    return served ? LogFields{last_name, absl::StrCat("requests=", requests, " failed=", failed)}
+                  : LogFields{"", ""};
+  });
 }
 
 grpc::Status MeshServiceImpl::Extract(grpc::ServerContext* context, const v1::ExtractRequest* request,
                                       grpc::ServerWriter<v1::ExtractResponse>* writer) {
-  const auto start = Clock::now();
   uint64_t total = 0;
   uint64_t version = 0;
-  grpc::Status status = [&]() -> grpc::Status {
-    if (grpc::Status a = auth_.Check(*context); !a.ok()) return a;
+  return Serve("Extract", context, [&]() -> grpc::Status {
     absl::StatusOr<std::shared_ptr<MeshState>> m = Find(request->name());
     if (!m.ok()) return ToGrpc(m.status());
     const MeshState& mesh = **m;
@@ -521,18 +505,16 @@ grpc::Status MeshServiceImpl::Extract(grpc::ServerContext* context, const v1::Ex
       if (!writer->Write(resp)) return grpc::Status(grpc::StatusCode::CANCELLED, "the client went away");
     }
     return grpc::Status::OK;
-  }();
-  log_.Rpc("Extract", request->name(), status, MillisSince(start),
-           absl::StrCat("version=", version, " simplices=", total,
-                        " source=", request->source() == v1::EXTRACT_SOURCE_EXPLICIT ? "explicit" : "diamond"));
-  return status;
+  }, [&] {
+    return LogFields{request->name(),
+                     absl::StrCat("version=", version, " simplices=", total, " source=",
+                                  request->source() == v1::EXTRACT_SOURCE_EXPLICIT ? "explicit" : "diamond")};
+  });
 }
 
 grpc::Status MeshServiceImpl::Stats(grpc::ServerContext* context, const v1::StatsRequest* request,
                                     v1::StatsResponse* response) {
-  const auto start = Clock::now();
-  grpc::Status status = [&]() -> grpc::Status {
-    if (grpc::Status a = auth_.Check(*context); !a.ok()) return a;
+  return Serve("Stats", context, [&]() -> grpc::Status {
     absl::StatusOr<std::shared_ptr<MeshState>> m = Find(request->name());
     if (!m.ok()) return ToGrpc(m.status());
     const MeshState& mesh = **m;
@@ -566,9 +548,7 @@ grpc::Status MeshServiceImpl::Stats(grpc::ServerContext* context, const v1::Stat
     }
     *response->mutable_mesh() = *std::move(desc);
     return grpc::Status::OK;
-  }();
-  log_.Rpc("Stats", request->name(), status, MillisSince(start));
-  return status;
+  }, [&] { return LogFields{request->name(), ""}; });
 }
 
 }  // namespace diamesh::server

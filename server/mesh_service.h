@@ -83,6 +83,16 @@ class MeshServiceImpl final : public diamesh::v1::MeshService::Service {
       : store_(store), options_(options), auth_(options.auth_token), log_(options.log) {}
   absl::StatusOr<std::shared_ptr<MeshState>> Find(const std::string& name) const;
 
+  // The mesh and extra fields of an RPC's log line.
+  struct LogFields {
+    std::string mesh;
+    std::string extra;
+  };
+  // What every handler shares: checks the token, runs body (returning the
+  // status) if it is good, and logs one line with fields() (called last).
+  template <typename Body, typename Fields>
+  grpc::Status Serve(const char* method, grpc::ServerContext* context, Body&& body, Fields&& fields);
+
   MeshStore* store_;
   Options options_;
   BearerAuth auth_;

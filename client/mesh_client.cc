@@ -404,9 +404,13 @@ absl::StatusOr<ExtractedMesh> MeshClient::ExtractToMesh(const v1::ExtractRequest
 }
 
 absl::StatusOr<v1::StatsResponse> MeshClient::Stats(const std::string& name) const {
-  auto ctx = NewContext();
   v1::StatsRequest request;
   request.set_name(name);
+  return Stats(request);
+}
+
+absl::StatusOr<v1::StatsResponse> MeshClient::Stats(const v1::StatsRequest& request) const {
+  auto ctx = NewContext();
   v1::StatsResponse response;
   if (grpc::Status st = stub_->Stats(ctx.get(), request, &response); !st.ok()) {
     return GrpcToAbsl(st);

@@ -157,6 +157,7 @@ class MeshClient {
                                               uint64_t total_hint = 0) const;
 
   absl::StatusOr<v1::StatsResponse> Stats(const std::string& name) const;
+  absl::StatusOr<v1::StatsResponse> Stats(const v1::StatsRequest& request) const;
 
   // grpc.health.v1.Health/Check of service ("" : the server as a whole).
   absl::StatusOr<grpc::health::v1::HealthCheckResponse::ServingStatus> Health(

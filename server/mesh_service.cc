@@ -518,6 +518,9 @@ grpc::Status MeshServiceImpl::Stats(grpc::ServerContext* context, const v1::Stat
     absl::StatusOr<std::shared_ptr<MeshState>> m = Find(request->name());
     if (!m.ok()) return ToGrpc(m.status());
     const MeshState& mesh = **m;
+    if (request->compact()) {
+      if (absl::Status st = store_->CompactMesh(mesh.id()); !st.ok()) return ToGrpc(st);
+    }
     absl::StatusOr<v1::Mesh> desc = mesh.Descriptor();
     if (!desc.ok()) return ToGrpc(desc.status());
     const uint64_t simplices = desc->counts().simplices();

@@ -22,7 +22,9 @@
 //                field samples (the field of the latest UploadVolume).
 //   Stats        bytes per storage form, from RocksDB's approximations for
 //                the mesh's key ranges: DIAMOND = "diamonds" CF (+ "cubes"
-//                for CUBES meshes), EXPLICIT = "simplices" CF.
+//                for CUBES meshes), EXPLICIT = "simplices" CF. With
+//                compact, the memtables are flushed and the mesh's ranges
+//                compacted first (MeshStore::CompactMesh).
 #ifndef DIAMESH_SERVER_MESH_SERVICE_H_
 #define DIAMESH_SERVER_MESH_SERVICE_H_
 

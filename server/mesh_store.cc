@@ -140,4 +140,19 @@ absl::Status MeshStore::Flush() {
   return FromRocks(db_->Flush(fo, cfs_), "flush");
 }
 
+absl::Status MeshStore::CompactMesh(uint32_t id) {
+  if (absl::Status st = Flush(); !st.ok()) return st;
+  const std::string lo = MeshPrefix(id), hi = MeshEnd(id);
+  const rocksdb::Slice lo_s(lo), hi_s(hi);
+  rocksdb::CompactRangeOptions co;
+  // Rewrite the last level too, so overwritten and deleted keys are gone.
+  co.bottommost_level_compaction = rocksdb::BottommostLevelCompaction::kForce;
+  for (size_t i = 1; i < cfs_.size(); ++i) {
+    if (rocksdb::Status st = db_->CompactRange(co, cfs_[i], &lo_s, &hi_s); !st.ok()) {
+      return FromRocks(st, "compact");
+    }
+  }
+  return absl::OkStatus();
+}
+
 }  // namespace diamesh::server

@@ -92,6 +92,9 @@ class MeshStore {
 
   // Flushes the memtables of every CF to SST files (for measurements).
   absl::Status Flush();
+  // Flush(), then compacts mesh id's key range in every data CF: what is
+  // left is its live data in compressed SST files (for measurements).
+  absl::Status CompactMesh(uint32_t id);
 
  private:
   MeshStore() = default;

@@ -86,11 +86,17 @@ bridges() { ip -o link show type bridge 2>/dev/null | awk -F': ' '{print $2}' | 
 ipam() { ls /var/lib/cni/networks 2>/dev/null || true; }
 chains() { iptables -t "$1" -S 2>/dev/null | awk '$1 == "-N" && $2 ~ /^CNI-/ {print $2}' || true; }
 before_bridges=$(bridges) before_ipam=$(ipam) before_filter=$(chains filter) before_nat=$(chains nat)
+# State directories podman keeps outside its storage (CNI results, the
+# blob-info cache): removed if this run made them.
+state_dirs=(/var/lib/cni /var/lib/containers)
+new_state_dirs=()
+for d in "${state_dirs[@]}"; do [[ -e $d ]] || new_state_dirs+=("$d"); done
 new() { grep -vxF -f <(printf '%s\n' "$1") <<<"$2" | grep . || true; }
 remove_new_network_state() {
   local b c t
   for b in $(new "$before_bridges" "$(bridges)"); do ip link delete "$b" 2>/dev/null || true; done
   for b in $(new "$before_ipam" "$(ipam)"); do rm -rf "/var/lib/cni/networks/$b"; done
+  for b in "${new_state_dirs[@]}"; do rm -rf "$b"; done
   for t in filter nat; do
     local before=before_$t
     for c in $(new "${!before}" "$(chains $t)"); do
@@ -191,7 +197,7 @@ check_image() {
   [[ $user == 10001:10001 ]] || { echo "the image runs as '$user', not the diamesh user"; return 1; }
   [[ $health == *'"health"'* ]] || { echo "no HEALTHCHECK with diamesh health"; return 1; }
   # Only the two binaries under /usr/local/bin, and no compiler.
-  podman run --rm --no-healthcheck --entrypoint /bin/sh "$image" -c \
+  podman run --rm --no-healthcheck --network none --entrypoint /bin/sh "$image" -c \
     'ls /usr/local/bin; ! command -v g++ && ! command -v cmake && echo "no build tools"'
 }
 

@@ -87,6 +87,7 @@ auto Timed(int reps, double* cold, double* warm, F&& f) {
   decltype(f()) result;
   *warm = 1e300;
   for (int r = 0; r < reps; ++r) {
+    result = {};  // free the previous run's result outside the timing
     const double t0 = CpuSeconds();
     result = f();
     const double t = CpuSeconds() - t0;
@@ -223,10 +224,10 @@ void PrintTable(const char* title, const std::vector<Row>& rows, StageTimes time
 
 int main(int argc, char** argv) {
   const bool quick = bench::HasFlag(argc, argv, "--quick");
-  // Keep freed memory in the heap (no munmap, no trim), so that a repeated
+  // Keep freed memory in the heap (no mmap, no trim), so that a repeated
   // stage reuses its pages: the warm figures then measure the algorithms,
   // not this VM's page faults, which cost about 11 us per 4 KiB page.
-  mallopt(M_MMAP_THRESHOLD, 1 << 30);
+  mallopt(M_MMAP_MAX, 0);
   mallopt(M_TRIM_THRESHOLD, -1);
   SyntheticKind kind = SyntheticKind::kMarschnerLobb;
   double eps_factor = 0.02;

@@ -339,8 +339,14 @@ absl::StatusOr<ExtractedMesh> MeshClient::ExtractToMesh(const v1::ExtractRequest
   auto malformed = [](auto&&... parts) {
     return absl::InternalError(absl::StrCat("malformed Extract response: ", parts...));
   };
-  absl::StatusOr<uint64_t> version = Extract(request, [&](const v1::ExtractResponse& r)
-                                                           -> absl::Status {
+  // Packed vertices unless the caller chose: no per-coordinate work. A
+  // server that predates them answers with coords, read as well.
+  v1::ExtractRequest req = request;
+  if (req.vertex_encoding() == v1::VERTEX_ENCODING_UNSPECIFIED) {
+    req.set_vertex_encoding(v1::VERTEX_ENCODING_PACKED);
+  }
+  absl::StatusOr<uint64_t> version = Extract(req, [&](const v1::ExtractResponse& r)
+                                                       -> absl::Status {
     const v1::Simplices& s = r.simplices();
     if (have_version && r.version() != out.version) {
       return malformed("version ", r.version(), " after ", out.version);
@@ -348,7 +354,10 @@ absl::StatusOr<ExtractedMesh> MeshClient::ExtractToMesh(const v1::ExtractRequest
     out.version = r.version();
     have_version = true;
     ++out.chunks;
-    if (s.coords_size() == 0 && s.values_size() == 0 && s.dim() == 0) return absl::OkStatus();
+    if (s.coords_size() == 0 && s.packed_vertices_size() == 0 && s.values_size() == 0 &&
+        s.dim() == 0) {
+      return absl::OkStatus();
+    }
     const int d = s.dim();
     if (!IsSupportedDim(d)) return malformed("dim ", d);
     if (s.grid() < 1 || s.grid() > MaxGridLevel(d)) return malformed("grid ", s.grid());
@@ -358,11 +367,15 @@ absl::StatusOr<ExtractedMesh> MeshClient::ExtractToMesh(const v1::ExtractRequest
     } else if (m.dim != d || m.grid != s.grid()) {
       return malformed("dim ", d, " grid ", s.grid(), " after dim ", m.dim, " grid ", m.grid);
     }
-    const int per = (d + 1) * d;
-    if (s.coords_size() % per != 0) {
-      return malformed(s.coords_size(), " coordinates is not a multiple of ", per);
+    const bool packed = s.packed_vertices_size() > 0;
+    if (packed && s.coords_size() > 0) return malformed("both coords and packed_vertices");
+    const int per = packed ? d + 1 : (d + 1) * d;
+    const int have = packed ? s.packed_vertices_size() : s.coords_size();
+    if (have % per != 0) {
+      return malformed(have, packed ? " packed vertices" : " coordinates",
+                       " is not a multiple of ", per);
     }
-    const size_t n = s.coords_size() / per;
+    const size_t n = have / per;
     if (s.values_size() != 0 && s.values_size() != static_cast<int>(n * (d + 1))) {
       return malformed(s.values_size(), " values for ", n, " simplices");
     }
@@ -370,22 +383,32 @@ absl::StatusOr<ExtractedMesh> MeshClient::ExtractToMesh(const v1::ExtractRequest
       return malformed("chunks with and without values");
     }
     const uint32_t side = uint32_t{1} << m.grid;
-    for (size_t t = 0; t < n; ++t) {
-      for (int j = 0; j <= d; ++j) {
-        Point p{};
-        for (int k = 0; k < d; ++k) {
-          const uint32_t c = s.coords((t * (d + 1) + j) * d + k);
-          if (c > side) return malformed("coordinate ", c, " beyond 2^grid");
-          p[k] = c;
+    const int bits = PointKeyBits(d);
+    const uint64_t field = (uint64_t{1} << bits) - 1;
+    const size_t verts = n * (d + 1);
+    m.simplices.reserve(m.simplices.size() + verts);
+    for (size_t v = 0; v < verts; ++v) {
+      Point p{};
+      uint64_t key = 0;
+      if (packed) {
+        key = s.packed_vertices(static_cast<int>(v));
+        if (d * bits < 64 && (key >> (d * bits)) != 0) {
+          return malformed("packed vertex ", key, " with bits above its coordinates");
         }
-        auto [it, inserted] =
-            index.try_emplace(PackPoint(d, p), static_cast<uint32_t>(index.size()));
-        if (inserted) {
-          for (int k = 0; k < d; ++k) m.coords.push_back(p[k]);
-          if (s.values_size()) out.vertex_values.push_back(s.values(t * (d + 1) + j));
-        }
-        m.simplices.push_back(it->second);
+        for (int k = 0; k < d; ++k) p[k] = static_cast<uint32_t>((key >> (k * bits)) & field);
+      } else {
+        for (int k = 0; k < d; ++k) p[k] = s.coords(static_cast<int>(v * d + k));
       }
+      for (int k = 0; k < d; ++k) {
+        if (p[k] > side) return malformed("coordinate ", p[k], " beyond 2^grid");
+      }
+      if (!packed) key = PackPoint(d, p);
+      auto [it, inserted] = index.try_emplace(key, static_cast<uint32_t>(index.size()));
+      if (inserted) {
+        for (int k = 0; k < d; ++k) m.coords.push_back(p[k]);
+        if (s.values_size()) out.vertex_values.push_back(s.values(static_cast<int>(v)));
+      }
+      m.simplices.push_back(it->second);
     }
     if (n > 0) {
       const bool with_values = s.values_size() != 0;

@@ -152,6 +152,7 @@ class MeshClient {
   // Extract into an indexed mesh. progress: simplices so far, total
   // (total_hint, 0 when unknown). INTERNAL for a malformed response
   // (inconsistent dim or grid, coordinates out of range, wrong lengths).
+  // An unspecified vertex_encoding is sent as PACKED; either is read.
   absl::StatusOr<ExtractedMesh> ExtractToMesh(const v1::ExtractRequest& request,
                                               const ProgressFn& progress = {},
                                               uint64_t total_hint = 0) const;

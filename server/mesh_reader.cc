@@ -32,21 +32,46 @@ float FieldSampler::At(uint64_t packed) const {
   return static_cast<float>(sum / (1u << m));
 }
 
-void AppendSimplices(int d, const uint64_t* packed, size_t n, const FieldSampler* sampler,
-                     diamesh::v1::Simplices* out) {
-  const size_t verts = n * (d + 1);
+namespace {
+
+// The D coordinates of each of the verts packed points (D fixed: the
+// compiler unrolls the inner loop).
+template <int D>
+void UnpackCoords(const uint64_t* packed, size_t verts, uint32_t* c) {
+  constexpr int kBits = PointKeyBits(D);
+  constexpr uint64_t kField = (uint64_t{1} << kBits) - 1;
+  for (size_t v = 0; v < verts; ++v) {
+    const uint64_t key = packed[v];
+    for (int k = 0; k < D; ++k) c[k] = static_cast<uint32_t>((key >> (k * kBits)) & kField);
+    c += D;
+  }
+}
+
+void AppendCoords(int d, const uint64_t* packed, size_t verts, diamesh::v1::Simplices* out) {
   auto* coords = out->mutable_coords();
   const int add = static_cast<int>(verts * d);
   coords->Reserve(coords->size() + add);
   uint32_t* c = coords->AddNAlreadyReserved(add);  // no zero fill
-  const int bits = PointKeyBits(d);
-  const uint64_t field = (uint64_t{1} << bits) - 1;
-  for (size_t v = 0; v < verts; ++v) {
-    uint64_t key = packed[v];
-    for (int k = 0; k < d; ++k) {
-      *c++ = static_cast<uint32_t>(key & field);
-      key >>= bits;
-    }
+  switch (d) {
+    case 2: return UnpackCoords<2>(packed, verts, c);
+    case 3: return UnpackCoords<3>(packed, verts, c);
+    case 4: return UnpackCoords<4>(packed, verts, c);
+    case 5: return UnpackCoords<5>(packed, verts, c);
+    default: return UnpackCoords<6>(packed, verts, c);
+  }
+}
+
+}  // namespace
+
+void AppendSimplices(int d, const uint64_t* packed, size_t n, const FieldSampler* sampler,
+                     diamesh::v1::Simplices* out, VertexForm form) {
+  const size_t verts = n * (d + 1);
+  if (form == VertexForm::kPacked) {
+    auto* pv = out->mutable_packed_vertices();
+    pv->Reserve(pv->size() + static_cast<int>(verts));
+    std::memcpy(pv->AddNAlreadyReserved(static_cast<int>(verts)), packed, verts * 8);
+  } else {
+    AppendCoords(d, packed, verts, out);
   }
   if (sampler) {
     auto* values = out->mutable_values();
@@ -57,18 +82,24 @@ void AppendSimplices(int d, const uint64_t* packed, size_t n, const FieldSampler
 }
 
 SimplexChunker::SimplexChunker(int d, int grid, size_t chunk, const FieldSampler* sampler,
-                               Emit emit)
-    : d_(d), grid_(grid), chunk_(std::max<size_t>(chunk, 1)), sampler_(sampler),
+                               VertexForm form, Emit emit)
+    : d_(d), grid_(grid), chunk_(std::max<size_t>(chunk, 1)), sampler_(sampler), form_(form),
       emit_(std::move(emit)) {
   msg_.set_dim(d_);
   msg_.set_grid(grid_);
-  msg_.mutable_coords()->Reserve(static_cast<int>(chunk_ * (d_ + 1) * d_));
-  if (sampler_) msg_.mutable_values()->Reserve(static_cast<int>(chunk_ * (d_ + 1)));
+  const int verts = static_cast<int>(chunk_ * (d_ + 1));
+  if (form_ == VertexForm::kPacked) {
+    msg_.mutable_packed_vertices()->Reserve(verts);
+  } else {
+    msg_.mutable_coords()->Reserve(verts * d_);
+  }
+  if (sampler_) msg_.mutable_values()->Reserve(verts);
 }
 
 absl::Status SimplexChunker::Flush() {
   if (!emit_(msg_)) return absl::CancelledError("the client went away");
   msg_.mutable_coords()->Clear();
+  msg_.mutable_packed_vertices()->Clear();
   msg_.mutable_values()->Clear();
   in_msg_ = 0;
   return absl::OkStatus();
@@ -77,7 +108,7 @@ absl::Status SimplexChunker::Flush() {
 absl::Status SimplexChunker::Add(const uint64_t* packed, size_t n) {
   while (n > 0) {
     const size_t m = std::min(n, chunk_ - in_msg_);
-    AppendSimplices(d_, packed, m, sampler_, &msg_);
+    AppendSimplices(d_, packed, m, sampler_, &msg_, form_);
     in_msg_ += m;
     total_ += m;
     packed += m * (d_ + 1);
@@ -363,6 +394,10 @@ absl::Status ExtractFromExplicit(const MeshStore& store, const rocksdb::Snapshot
             if ((key & field) > top) {
               return absl::DataLossError("corrupt record: explicit simplex vertex off the grid");
             }
+          }
+          // Sent as is in packed_vertices, which promise zeros there.
+          if (d * bits < 64 && key != 0) {
+            return absl::DataLossError("corrupt record: explicit simplex vertex with stray bits");
           }
         }
         ++n;

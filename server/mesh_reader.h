@@ -59,10 +59,14 @@ class FieldSampler {
   int shift_;
 };
 
-// Appends n expanded simplices (d+1 packed points each) to out: coords, and
-// values when sampler is not null.
+// How a Simplices message carries vertices: coords (d uint32 each) or
+// packed_vertices (the PackPoint values themselves).
+enum class VertexForm { kCoords, kPacked };
+
+// Appends n expanded simplices (d+1 packed points each) to out: coords (or
+// packed_vertices), and values when sampler is not null.
 void AppendSimplices(int d, const uint64_t* packed, size_t n, const FieldSampler* sampler,
-                     diamesh::v1::Simplices* out);
+                     diamesh::v1::Simplices* out, VertexForm form = VertexForm::kCoords);
 
 // Cuts a stream of expanded simplices into messages of exactly `chunk`
 // simplices (the last one shorter) and hands each to emit, which returns
@@ -70,7 +74,10 @@ void AppendSimplices(int d, const uint64_t* packed, size_t n, const FieldSampler
 class SimplexChunker {
  public:
   using Emit = std::function<bool(diamesh::v1::Simplices&)>;
-  SimplexChunker(int d, int grid, size_t chunk, const FieldSampler* sampler, Emit emit);
+  SimplexChunker(int d, int grid, size_t chunk, const FieldSampler* sampler, Emit emit)
+      : SimplexChunker(d, grid, chunk, sampler, VertexForm::kCoords, std::move(emit)) {}
+  SimplexChunker(int d, int grid, size_t chunk, const FieldSampler* sampler, VertexForm form,
+                 Emit emit);
   absl::Status Add(const uint64_t* packed, size_t n);
   absl::Status Finish();
   uint64_t total() const { return total_; }
@@ -81,6 +88,7 @@ class SimplexChunker {
   int grid_;
   size_t chunk_;
   const FieldSampler* sampler_;
+  VertexForm form_;
   Emit emit_;
   diamesh::v1::Simplices msg_;
   size_t in_msg_ = 0;

@@ -417,6 +417,14 @@ grpc::Status MeshServiceImpl::Extract(grpc::ServerContext* context, const v1::Ex
       case v1::EXTRACT_SOURCE_EXPLICIT: from_explicit = true; break;
       default: return Invalid(absl::StrCat("source: unknown value ", request->source()));
     }
+    VertexForm form = VertexForm::kCoords;
+    switch (request->vertex_encoding()) {
+      case v1::VERTEX_ENCODING_UNSPECIFIED:
+      case v1::VERTEX_ENCODING_COORDS: break;
+      case v1::VERTEX_ENCODING_PACKED: form = VertexForm::kPacked; break;
+      default:
+        return Invalid(absl::StrCat("vertex_encoding: unknown value ", request->vertex_encoding()));
+    }
     if (!std::isfinite(request->lod_error()) || request->lod_error() < 0) {
       return Invalid(absl::StrCat("lod_error: ", request->lod_error(), " is not a finite number >= 0"));
     }
@@ -471,8 +479,10 @@ grpc::Status MeshServiceImpl::Extract(grpc::ServerContext* context, const v1::Ex
                           absl::StrCat("mesh '", mesh.name(), "' has no field samples; lod_error needs them"));
     }
     const bool values = request->with_values() && view->field;
-    // Bound a message's size: coords are varints of at most 5 bytes.
-    const size_t per_simplex = (d + 1) * d * 5 + (values ? (d + 1) * 4 : 0) + 1;
+    // Bound a message's size: coords are varints of at most 5 bytes, packed
+    // vertices 8 bytes.
+    const size_t per_vertex = form == VertexForm::kPacked ? 8 : d * 5;
+    const size_t per_simplex = (d + 1) * per_vertex + (values ? (d + 1) * 4 : 0) + 1;
     const size_t room = options_.limits.max_message_bytes > 4096 ? options_.limits.max_message_bytes - 4096 : 1;
     size_t chunk = request->chunk_simplices() == 0 ? 65536 : request->chunk_simplices();
     chunk = std::max<size_t>(1, std::min(chunk, room / per_simplex));
@@ -481,7 +491,7 @@ grpc::Status MeshServiceImpl::Extract(grpc::ServerContext* context, const v1::Ex
     v1::ExtractResponse resp;
     resp.set_version(version);
     grpc::WriteOptions wo;
-    SimplexChunker chunker(d, grid, chunk, sampler ? &*sampler : nullptr, [&](v1::Simplices& s) {
+    SimplexChunker chunker(d, grid, chunk, sampler ? &*sampler : nullptr, form, [&](v1::Simplices& s) {
       resp.mutable_simplices()->Swap(&s);
       const bool ok = writer->Write(resp, wo);
       resp.mutable_simplices()->Swap(&s);

@@ -20,6 +20,7 @@
 //                version). chunk_simplices is clamped so that a message fits
 //                max_message_bytes. Values only when asked and the mesh has
 //                field samples (the field of the latest UploadVolume).
+//                Vertices in coords, or packed_vertices when asked.
 //   Stats        bytes per storage form, from RocksDB's approximations for
 //                the mesh's key ranges: DIAMOND = "diamonds" CF (+ "cubes"
 //                for CUBES meshes), EXPLICIT = "simplices" CF. With

@@ -61,6 +61,14 @@ target_link_libraries(encoding_bench PRIVATE diamesh_core ${DIAMESH_ZSTD_LIBRARY
 add_test(NAME bench_smoke_encoding_bench COMMAND encoding_bench --quick)
 set_tests_properties(bench_smoke_encoding_bench PROPERTIES TIMEOUT 120 LABELS bench)
 
+# --- service_bench: diameshd on loopback (bytes on disk, Extract, Refine) ----
+add_executable(service_bench service_bench.cc)
+target_include_directories(service_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(service_bench PRIVATE diamesh_client diamesh_core absl::flat_hash_set)
+add_dependencies(service_bench diameshd)  # it runs the diameshd next to it
+add_test(NAME bench_smoke_service_bench COMMAND service_bench --quick)
+set_tests_properties(bench_smoke_service_bench PROPERTIES TIMEOUT 120 LABELS bench)
+
 # --- pipeline_bench: the stages of Section 6 on synthetic volumes ------------
 add_executable(pipeline_bench pipeline_bench.cc)
 target_link_libraries(pipeline_bench PRIVATE diamesh_core)

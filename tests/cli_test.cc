@@ -535,4 +535,99 @@ TEST_F(CliTest, MalformedDiamondsFiles) {
   EXPECT_FALSE(fs::exists(P("o.simplices")));
 }
 
+
+// ------------------------------------------------------------------ table1
+
+// The integer after "KEY": in the JSON row of MESH ({"mesh": "MESH", ...}).
+int64_t RowField(const std::string& json, const std::string& mesh, const std::string& key) {
+  const size_t row = json.find("{\"mesh\": \"" + mesh + "\"");
+  if (row == std::string::npos) return -1;
+  const size_t end = json.find('}', row);
+  const std::string text = json.substr(row, end - row);
+  std::smatch m;
+  if (!std::regex_search(text, m, std::regex("\"" + key + "\": (\\d+)"))) return -1;
+  return std::stoll(m[1]);
+}
+
+TEST_F(CliTest, Table1SyntheticRowsAreConsistent) {
+  const Result r = Run(
+      "table1 --synthetic hydrogen --level 5 --error 0.02 --relative --json --iso 0.1 "
+      "--surface-prefix s");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_THAT(r.out, AllOf(HasSubstr("\"pass\": true}"), Not(HasSubstr("\"pass\": false"))));
+  const int64_t cubes = RowField(r.out, "C", "primitives");
+  const int64_t tets_h = RowField(r.out, "sigma_h", "simplices");
+  const int64_t tets_hv = RowField(r.out, "sigma_h_centres", "simplices");
+  const int64_t tets_p = RowField(r.out, "sigma_p", "simplices");
+  const int64_t tets_d = RowField(r.out, "sigma_d", "simplices");
+  ASSERT_GT(cubes, 0);
+  // Theorem 5.1: |C| d! <= |Sigma_h| <= |C| 2^d d!; the variant refines at
+  // least every cube's centre (12 per cube).
+  EXPECT_GE(tets_h, cubes * 6);
+  EXPECT_LE(tets_h, cubes * 48);
+  EXPECT_GE(tets_hv, cubes * 12);
+  EXPECT_GT(tets_hv, tets_h);
+  EXPECT_GT(tets_p, 0);
+  EXPECT_GT(tets_d, 0);
+  // Sigma_h's and Sigma_d's primitives are their .diamonds records, which
+  // cannot outnumber the simplices.
+  EXPECT_LE(RowField(r.out, "sigma_h", "primitives"), tets_h);
+  EXPECT_LE(RowField(r.out, "sigma_d", "primitives"), tets_d);
+  // Conforming meshes give watertight surfaces; the octree cell by cell
+  // does not.
+  EXPECT_THAT(r.out, HasSubstr("{\"mesh\": \"Sigma_h\", \"triangles\""));
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(
+      r.out, m, std::regex("\\{\"mesh\": \"C\", \"triangles\": \\d+, \"vertices\": \\d+, "
+                           "\"watertight\": false, \"open_interior_facets\": (\\d+)")))
+      << r.out;
+  EXPECT_GT(std::stoll(m[1]), 0);
+  for (const char* mesh : {"Sigma_h", "Sigma_h'", "Sigma_p", "Sigma_d"}) {
+    EXPECT_TRUE(std::regex_search(r.out, std::regex(std::string("\\{\"mesh\": \"") + mesh +
+                                                    "\", \"triangles\": \\d+, \"vertices\": "
+                                                    "\\d+, \"watertight\": true")))
+        << mesh;
+  }
+  EXPECT_TRUE(fs::exists(P("s_sigma_h.ply")));
+}
+
+TEST_F(CliTest, Table1TargetCubesAndFourDimensions) {
+  // A 4D time-varying field: no Sigma_p row, everything else checked.
+  Result r = Run("table1 --synthetic sphere --dim 4 --level 3 --error 0.05 --relative --json");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_THAT(r.out, AllOf(HasSubstr("\"pass\": true}"), Not(HasSubstr("\"mesh\": \"sigma_p\""))));
+  // --target-cubes: |C| within 1% of the target, or a note saying why not.
+  r = Run("table1 --synthetic marschner-lobb --level 5 --target-cubes 3000 --json");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const int64_t cubes = RowField(r.out, "C", "primitives");
+  EXPECT_GE(cubes, 2970);
+  EXPECT_LE(cubes, 3030);
+}
+
+TEST_F(CliTest, Table1BadInput) {
+  ExpectBadInput("table1 --synthetic hydrogen --level 5", {"exactly one of --error"});
+  ExpectBadInput("table1 --level 5 --error 1", {"exactly one of --volume FILE and --synthetic"});
+  ExpectBadInput("table1 --volume nowhere.raw --dims 4,4,4 --type uint8 --error 1",
+                 {"cannot open 'nowhere.raw'"});
+  Write("v.raw", std::string(60, 'x'));
+  ExpectBadInput("table1 --volume v.raw --dims 4,4,4 --type uint8 --error 1",
+                 {"v.raw", "expected 64 bytes"});
+  ExpectBadInput("table1 --volume v.raw --dims 4,4,4 --error 1", {"--type"});
+  ExpectBadInput("table1 --synthetic nothing --level 5 --error 1", {"nothing"});
+}
+
+TEST_F(CliTest, Table1FuelRow) {
+  const std::string fuel =
+      std::string(DIAMESH_DATA_DIR) + "/fuel_64x64x64_uint8.raw";
+  if (!fs::exists(fuel)) GTEST_SKIP() << "skipped: " << fuel << " is absent";
+  const Result r = Run("table1 --volume '" + fuel + "' --target-cubes 15300 --json");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("\"pass\": true}"));
+  // The paper's |C| = 15.3K; Sigma_h' (every cube's centre refined) matches
+  // its 218K tetrahedra within 1%, Sigma_p its 206K within 3%.
+  EXPECT_NEAR(RowField(r.out, "C", "primitives"), 15300, 153);
+  EXPECT_NEAR(RowField(r.out, "sigma_h_centres", "simplices"), 218000, 2180);
+  EXPECT_NEAR(RowField(r.out, "sigma_p", "simplices"), 206000, 6180);
+}
+
 }  // namespace

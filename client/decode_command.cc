@@ -11,8 +11,6 @@
 #include "client/file_io.h"
 #include "core/diamond_encoding.h"
 #include "core/diamond_file.h"
-#include "core/simplices_format.h"
-#include "core/vtu_writer.h"
 #include "fmt/core.h"
 
 namespace diamesh::cli {
@@ -39,26 +37,13 @@ int RunDecode(const DecodeFlags& o) {
     return ReportError(absl::InvalidArgumentError(absl::StrCat(
         "--vtu needs dim 2 or 3, but '", o.in, "' has dim ", d)));
   }
-  absl::StatusOr<std::unique_ptr<OutputFile>> out = OutputFile::Create(o.out);
-  if (!out.ok()) return ReportError(out.status());
-  std::unique_ptr<OutputFile> vtu;
-  if (!o.vtu.empty()) {
-    absl::StatusOr<std::unique_ptr<OutputFile>> v = OutputFile::Create(o.vtu);
-    if (!v.ok()) return ReportError(v.status());
-    vtu = std::move(*v);
-  }
+  absl::StatusOr<MeshOutputFiles> outputs = CreateMeshOutputFiles(o.out, o.vtu);
+  if (!outputs.ok()) return ReportError(outputs.status());
   const Clock::time_point start = Clock::now();
   const SimplexMesh mesh = DecodeToMesh(records);  // records are valid (ParseDiamonds)
   const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
 
-  WriteSimplices(mesh, (*out)->stream());
-  if (vtu) {
-    if (absl::Status st = WriteVtu(mesh, vtu->stream()); !st.ok()) return ReportError(st);
-  }
-  if (absl::Status st = (*out)->Commit(); !st.ok()) return ReportError(st);
-  if (vtu) {
-    if (absl::Status st = vtu->Commit(); !st.ok()) return ReportError(st);
-  }
+  if (absl::Status st = WriteMeshOutputFiles(mesh, *outputs); !st.ok()) return ReportError(st);
 
   if (o.json) {
     fmt::print(

@@ -14,6 +14,7 @@
 #include "core/cubes_format.h"
 #include "core/simplices_format.h"
 #include "core/volume_reader.h"
+#include "core/vtu_writer.h"
 
 namespace diamesh::cli {
 namespace {
@@ -208,6 +209,30 @@ OutputFile::~OutputFile() {
     out_.close();
     std::remove(tmp_.c_str());
   }
+}
+
+absl::StatusOr<MeshOutputFiles> CreateMeshOutputFiles(const std::string& simplices_path,
+                                                      const std::string& vtu_path) {
+  MeshOutputFiles files;
+  absl::StatusOr<std::unique_ptr<OutputFile>> out = OutputFile::Create(simplices_path);
+  if (!out.ok()) return out.status();
+  files.simplices = std::move(*out);
+  if (!vtu_path.empty()) {
+    absl::StatusOr<std::unique_ptr<OutputFile>> vtu = OutputFile::Create(vtu_path);
+    if (!vtu.ok()) return vtu.status();
+    files.vtu = std::move(*vtu);
+  }
+  return files;
+}
+
+absl::Status WriteMeshOutputFiles(const SimplexMesh& mesh, MeshOutputFiles& files) {
+  WriteSimplices(mesh, files.simplices->stream());
+  if (files.vtu) {
+    if (absl::Status st = WriteVtu(mesh, files.vtu->stream()); !st.ok()) return st;
+  }
+  if (absl::Status st = files.simplices->Commit(); !st.ok()) return st;
+  if (files.vtu) return files.vtu->Commit();
+  return absl::OkStatus();
 }
 
 }  // namespace diamesh::cli

@@ -75,6 +75,22 @@ class OutputFile {
   bool committed_ = false;
 };
 
+// A mesh's outputs: a .simplices file and, optionally, a .vtu beside it.
+// Created before the work, so that a bad path fails early; written and
+// committed together afterwards.
+struct MeshOutputFiles {
+  std::unique_ptr<OutputFile> simplices;
+  std::unique_ptr<OutputFile> vtu;  // null without a .vtu path
+};
+
+// [in] vtu_path: empty for none. Errors as OutputFile::Create.
+absl::StatusOr<MeshOutputFiles> CreateMeshOutputFiles(const std::string& simplices_path,
+                                                      const std::string& vtu_path);
+
+// Writes mesh to every file of files and commits them. Errors: WriteVtu's,
+// or OutputFile::Commit's.
+absl::Status WriteMeshOutputFiles(const SimplexMesh& mesh, MeshOutputFiles& files);
+
 }  // namespace diamesh::cli
 
 #endif  // DIAMESH_CLIENT_FILE_IO_H_

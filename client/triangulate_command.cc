@@ -13,10 +13,8 @@
 #include "client/commands.h"
 #include "client/file_io.h"
 #include "core/balance.h"
-#include "core/simplices_format.h"
 #include "core/triangulate.h"
 #include "core/validate.h"
-#include "core/vtu_writer.h"
 #include "fmt/core.h"
 
 namespace diamesh::cli {
@@ -80,14 +78,8 @@ int RunTriangulate(const TriangulateFlags& o) {
         "--vtu needs dim 2 or 3, but '", o.in, "' has dim ", d)));
   }
   // Create the outputs first: a bad output path fails before the work.
-  absl::StatusOr<std::unique_ptr<OutputFile>> out = OutputFile::Create(o.out);
-  if (!out.ok()) return ReportError(out.status());
-  std::unique_ptr<OutputFile> vtu;
-  if (!o.vtu.empty()) {
-    absl::StatusOr<std::unique_ptr<OutputFile>> v = OutputFile::Create(o.vtu);
-    if (!v.ok()) return ReportError(v.status());
-    vtu = std::move(*v);
-  }
+  absl::StatusOr<MeshOutputFiles> outputs = CreateMeshOutputFiles(o.out, o.vtu);
+  if (!outputs.ok()) return ReportError(outputs.status());
   const Clock::time_point start = Clock::now();
   absl::StatusOr<CubeMesh> balanced_mesh =
       EdgeBalancedCubes(std::move(*in), lines, o.in, o.no_balance);
@@ -102,16 +94,7 @@ int RunTriangulate(const TriangulateFlags& o) {
   const Clock::time_point done = Clock::now();
   const int64_t diamonds = CountDiamonds(*mesh);
 
-  WriteSimplices(*mesh, (*out)->stream());
-  if (vtu) {
-    if (absl::Status st = WriteVtu(*mesh, vtu->stream()); !st.ok()) {
-      return ReportError(st);
-    }
-  }
-  if (absl::Status st = (*out)->Commit(); !st.ok()) return ReportError(st);
-  if (vtu) {
-    if (absl::Status st = vtu->Commit(); !st.ok()) return ReportError(st);
-  }
+  if (absl::Status st = WriteMeshOutputFiles(*mesh, *outputs); !st.ok()) return ReportError(st);
 
   const int64_t lower = static_cast<int64_t>(cubes.cubes.size()) * Factorial(d);
   const int64_t upper = lower << d;

@@ -127,16 +127,31 @@ absl::Status SimplexChunker::Finish() {
 
 namespace {
 
-// The key ranges [lower, upper) of a mesh's records in a CF whose keys are
+// The key ranges [lower, upper) of a mesh's entries in a CF whose keys are
 // mesh id | CentreKey | ...: the whole mesh, or the Morton blocks of box.
+// page_shift > 0: the keys are pages (CentreKeys with that many low bits
+// zero) and the ranges are widened to whole pages, and merged.
 std::vector<std::pair<std::string, std::string>> ScanRanges(uint32_t id, int d,
-                                                            const std::optional<GridBox>& box) {
+                                                            const std::optional<GridBox>& box,
+                                                            int page_shift) {
   std::vector<std::pair<std::string, std::string>> out;
   if (!box) {
     out.emplace_back(MeshPrefix(id), MeshEnd(id));
     return out;
   }
-  for (const auto& [first, last] : MortonRangesForBox(d, box->lo, box->hi)) {
+  const uint64_t low = (uint64_t{1} << page_shift) - 1;
+  std::vector<std::pair<uint64_t, uint64_t>> ranges;
+  for (auto [first, last] : MortonRangesForBox(d, box->lo, box->hi)) {
+    first &= ~low;
+    last |= low;
+    if (!ranges.empty() &&
+        (ranges.back().second == UINT64_MAX || first <= ranges.back().second + 1)) {
+      ranges.back().second = std::max(ranges.back().second, last);
+    } else {
+      ranges.emplace_back(first, last);
+    }
+  }
+  for (const auto& [first, last] : ranges) {
     out.emplace_back(DiamondKey(id, first),
                      last == UINT64_MAX ? MeshEnd(id) : DiamondKey(id, last + 1));
   }
@@ -145,15 +160,17 @@ std::vector<std::pair<std::string, std::string>> ScanRanges(uint32_t id, int d,
 
 constexpr size_t kRecordBlock = 4096;
 
-// The scan every reader of records shares: the entries of mesh id in cf,
-// in key order, over the ranges of box (then only the keys whose centre is
-// in box) or the whole mesh. Checks each key's size (DATA_LOSS naming
-// `what`); visit(key, centre key, value) returns OK to go on.
+// The scan every reader shares: the entries of mesh id in cf, in key
+// order, over the ranges of box or the whole mesh (page_shift as for
+// ScanRanges; without pages, only the keys whose centre is in box). Checks
+// each key's size (DATA_LOSS naming `what`); visit(key, centre key or page,
+// value) returns OK to go on.
 template <typename Visit>
 absl::Status ScanMesh(const MeshStore& store, rocksdb::ColumnFamilyHandle* cf,
                       const rocksdb::Snapshot* snap, uint32_t id, int d, size_t key_size,
-                      const char* what, const std::optional<GridBox>& box, Visit&& visit) {
-  for (const auto& [lo, hi] : ScanRanges(id, d, box)) {
+                      const char* what, const std::optional<GridBox>& box, int page_shift,
+                      Visit&& visit) {
+  for (const auto& [lo, hi] : ScanRanges(id, d, box, page_shift)) {
     RangeIterator it(store.db(), cf, snap, lo, hi);
     for (; it.Valid(); it.Next()) {
       const rocksdb::Slice k = it.key();
@@ -161,7 +178,7 @@ absl::Status ScanMesh(const MeshStore& store, rocksdb::ColumnFamilyHandle* cf,
         return absl::DataLossError(absl::StrCat("corrupt record: ", what, " key size"));
       }
       const uint64_t centre = DiamondKeyCentre(k.data());
-      if (box && !box->Contains(d, FastCentreOfKey(d, centre))) continue;
+      if (box && page_shift == 0 && !box->Contains(d, FastCentreOfKey(d, centre))) continue;
       const rocksdb::Slice v = it.value();
       if (absl::Status st = visit(std::string_view(k.data(), k.size()), centre,
                                   std::string_view(v.data(), v.size()));
@@ -174,28 +191,51 @@ absl::Status ScanMesh(const MeshStore& store, rocksdb::ColumnFamilyHandle* cf,
   return absl::OkStatus();
 }
 
-// ScanMesh in batches, for the extractions: add(centre, value) puts an
-// entry in the caller's batch; after every `batch` entries, and at the end,
-// flush() passes the batch on, then interrupt (if any) may stop the scan.
-template <typename Add, typename Flush>
+// ScanMesh for the extractions: add(centre or page, value) puts an entry in
+// the caller's batch; whenever full() says so, and at the end, flush()
+// passes the batch on, then interrupt (if any) may stop the scan.
+template <typename Add, typename Full, typename Flush>
 absl::Status ScanInBatches(const MeshStore& store, rocksdb::ColumnFamilyHandle* cf,
                            const rocksdb::Snapshot* snap, uint32_t id, int d, size_t key_size,
-                           const char* what, const std::optional<GridBox>& box, size_t batch,
-                           const InterruptCheck& interrupt, Add&& add, Flush&& flush) {
+                           const char* what, const std::optional<GridBox>& box, int page_shift,
+                           const InterruptCheck& interrupt, Add&& add, Full&& full,
+                           Flush&& flush) {
   auto pass_on = [&]() -> absl::Status {
     if (absl::Status st = flush(); !st.ok()) return st;
     return interrupt ? interrupt() : absl::OkStatus();
   };
-  size_t n = 0;
-  absl::Status st = ScanMesh(store, cf, snap, id, d, key_size, what, box,
-                             [&](std::string_view, uint64_t centre, std::string_view value) {
-                               if (absl::Status a = add(centre, value); !a.ok()) return a;
-                               if (++n < batch) return absl::OkStatus();
-                               n = 0;
-                               return pass_on();
+  absl::Status st = ScanMesh(store, cf, snap, id, d, key_size, what, box, page_shift,
+                             [&](std::string_view, uint64_t key, std::string_view value) {
+                               if (absl::Status a = add(key, value); !a.ok()) return a;
+                               return full() ? pass_on() : absl::OkStatus();
                              });
   if (!st.ok()) return st;
   return pass_on();
+}
+
+// Decodes a page of diamond records and appends those centred in box (all
+// without a box) to keys and masks.
+absl::Status AppendPage(int d, int grid, uint64_t page, std::string_view value,
+                        const std::optional<GridBox>& box, std::vector<uint64_t>& keys,
+                        std::vector<uint8_t>& masks) {
+  const size_t first = keys.size();
+  if (absl::Status st = DecodeDiamondPage(d, grid, page, value, keys, masks); !st.ok()) {
+    return st;
+  }
+  if (!box) return absl::OkStatus();
+  const int mb = MaskBytes(d);
+  size_t kept = first;
+  for (size_t i = first; i < keys.size(); ++i) {
+    if (!box->Contains(d, FastCentreOfKey(d, keys[i]))) continue;
+    if (kept != i) {
+      keys[kept] = keys[i];
+      std::memmove(masks.data() + kept * mb, masks.data() + i * mb, mb);
+    }
+    ++kept;
+  }
+  keys.resize(kept);
+  masks.resize(kept * mb);
+  return absl::OkStatus();
 }
 
 }  // namespace
@@ -222,14 +262,23 @@ absl::Status LoadCubes(const MeshStore& store, const rocksdb::Snapshot* snap, ui
 absl::Status LoadRecords(const MeshStore& store, const rocksdb::Snapshot* snap, uint32_t id,
                          int d, int grid, RecordMap* records) {
   records->clear();
+  const int mb = MaskBytes(d);
+  std::vector<uint64_t> keys;
+  std::vector<uint8_t> masks;
   return ScanMesh(store, store.diamonds(), snap, id, d, kDiamondKeySize, "diamond", std::nullopt,
-                  [&](std::string_view, uint64_t key, std::string_view value) {
-                    Mask m{};
-                    if (absl::Status st = DecodeDiamondValue(d, grid, key, value, m.data());
+                  DiamondPageShift(d),
+                  [&](std::string_view, uint64_t page, std::string_view value) {
+                    keys.clear();
+                    masks.clear();
+                    if (absl::Status st = DecodeDiamondPage(d, grid, page, value, keys, masks);
                         !st.ok()) {
                       return st;
                     }
-                    records->emplace_hint(records->end(), key, m);
+                    for (size_t i = 0; i < keys.size(); ++i) {
+                      Mask m{};
+                      std::memcpy(m.data(), masks.data() + i * mb, mb);
+                      records->emplace_hint(records->end(), keys[i], m);
+                    }
                     return absl::OkStatus();
                   });
 }
@@ -239,7 +288,7 @@ absl::Status LoadRecordsFromExplicit(const MeshStore& store, const rocksdb::Snap
   records->clear();
   uint64_t packed[kMaxDim + 1];
   absl::Status st = ScanMesh(
-      store, store.simplices(), snap, id, d, kSimplexKeySize, "simplex", std::nullopt,
+      store, store.simplices(), snap, id, d, kSimplexKeySize, "simplex", std::nullopt, 0,
       [&](std::string_view k, uint64_t key, std::string_view value) {
         if (absl::Status st = DecodeSimplexValue(d, value, packed); !st.ok()) return st;
         const int bit = static_cast<uint8_t>(k[12]);
@@ -262,16 +311,10 @@ absl::Status LoadRecordsInBox(const MeshStore& store, const rocksdb::Snapshot* s
   records->grid = grid;
   records->keys.clear();
   records->masks.clear();
-  const int mask_bytes = MaskBytes(d);
-  uint8_t mask[20];
   return ScanMesh(store, store.diamonds(), snap, id, d, kDiamondKeySize, "diamond", box,
-                  [&](std::string_view, uint64_t key, std::string_view value) {
-                    if (absl::Status st = DecodeDiamondValue(d, grid, key, value, mask); !st.ok()) {
-                      return st;
-                    }
-                    records->keys.push_back(key);
-                    records->masks.insert(records->masks.end(), mask, mask + mask_bytes);
-                    return absl::OkStatus();
+                  DiamondPageShift(d),
+                  [&](std::string_view, uint64_t page, std::string_view value) {
+                    return AppendPage(d, grid, page, value, box, records->keys, records->masks);
                   });
 }
 
@@ -351,18 +394,16 @@ absl::Status ExtractFromRecords(const MeshStore& store, const rocksdb::Snapshot*
   DiamondRecords block;
   block.dim = d;
   block.grid = grid;
-  block.keys.reserve(kRecordBlock);
-  block.masks.reserve(kRecordBlock * mask_bytes);
-  uint8_t mask[20];
+  const size_t most = kRecordBlock + (size_t{1} << DiamondPageShift(d));
+  block.keys.reserve(most);
+  block.masks.reserve(most * mask_bytes);
   absl::Status st = ScanInBatches(
-      store, store.diamonds(), snap, id, d, kDiamondKeySize, "diamond", box, kRecordBlock,
+      store, store.diamonds(), snap, id, d, kDiamondKeySize, "diamond", box, DiamondPageShift(d),
       interrupt,
-      [&](uint64_t key, std::string_view value) {
-        if (absl::Status st = DecodeDiamondValue(d, grid, key, value, mask); !st.ok()) return st;
-        block.keys.push_back(key);
-        block.masks.insert(block.masks.end(), mask, mask + mask_bytes);
-        return absl::OkStatus();
+      [&](uint64_t page, std::string_view value) {
+        return AppendPage(d, grid, page, value, box, block.keys, block.masks);
       },
+      [&] { return block.keys.size() >= kRecordBlock; },
       [&] {
         absl::Status st = DecodeBlock(block, buf, cap, out);
         block.keys.clear();
@@ -384,7 +425,7 @@ absl::Status ExtractFromExplicit(const MeshStore& store, const rocksdb::Snapshot
   const int bits = PointKeyBits(d);
   const uint64_t field = (uint64_t{1} << bits) - 1;
   absl::Status st = ScanInBatches(
-      store, store.simplices(), snap, id, d, kSimplexKeySize, "simplex", box, cap, interrupt,
+      store, store.simplices(), snap, id, d, kSimplexKeySize, "simplex", box, 0, interrupt,
       [&](uint64_t, std::string_view value) {
         uint64_t* dst = &buf[n * (d + 1)];
         if (absl::Status st = DecodeSimplexValue(d, value, dst); !st.ok()) return st;
@@ -403,6 +444,7 @@ absl::Status ExtractFromExplicit(const MeshStore& store, const rocksdb::Snapshot
         ++n;
         return absl::OkStatus();
       },
+      [&] { return n == cap; },
       [&] {
         absl::Status st = out.Add(buf.data(), n);
         n = 0;

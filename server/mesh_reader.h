@@ -5,8 +5,9 @@
 //
 // Box queries: the box (integer, closed, on the mesh's vertex grid) is
 // decomposed into aligned Morton blocks (MortonRangesForBox), each a key
-// range of the mesh's diamond (or explicit) records; only those ranges are
-// scanned, and each key is then tested exactly (its centre in the box).
+// range of the mesh's explicit simplices, or (widened to whole pages) of
+// its pages of diamond records; only those ranges are scanned, and each
+// record's centre is then tested exactly.
 #ifndef DIAMESH_SERVER_MESH_READER_H_
 #define DIAMESH_SERVER_MESH_READER_H_
 

@@ -268,11 +268,27 @@ void MeshState::FillCounts(v1::MeshCounts* counts) const {
 }
 
 void MeshState::PutRecordsAndExplicit(rocksdb::WriteBatch& batch, const RecordMap& records) const {
-  const int mb = MaskBytes(d_);
+  if (stores_diamonds()) {
+    const int mb = MaskBytes(d_);
+    std::vector<uint64_t> keys;
+    std::vector<uint8_t> masks;
+    auto put_page = [&] {
+      if (keys.empty()) return;
+      batch.Put(store_->diamonds(), DiamondKey(id_, DiamondPageOf(d_, keys[0])),
+                DiamondPageValue(d_, keys.data(), masks.data(), keys.size()));
+      keys.clear();
+      masks.clear();
+    };
+    for (const auto& [key, mask] : records) {
+      if (!keys.empty() && DiamondPageOf(d_, key) != DiamondPageOf(d_, keys[0])) put_page();
+      keys.push_back(key);
+      masks.insert(masks.end(), mask.begin(), mask.begin() + mb);
+    }
+    put_page();
+  }
+  if (!stores_explicit()) return;
   std::vector<uint64_t> pts;
   for (const auto& [key, mask] : records) {
-    if (stores_diamonds()) batch.Put(store_->diamonds(), DiamondKey(id_, key), DiamondValue(mask.data(), mb));
-    if (!stores_explicit()) continue;
     for (int bit = 0; bit < MaskBits(d_); ++bit) {
       if (!TestBit(mask, bit)) continue;
       pts.clear();
@@ -1061,11 +1077,32 @@ absl::Status MeshState::Commit(Delta& delta, const InterruptCheck& interrupt,
 
   rocksdb::WriteBatch batch;
   if (stores_diamonds()) {
-    for (const RecordChange& rc : changes) {
-      if (IsEmpty(rc.new_mask)) {
-        batch.Delete(store_->diamonds(), DiamondKey(id_, rc.key));
+    // Each page that holds a change, rewritten whole: its records merged
+    // with the changes (sorted by key), or deleted when none is left.
+    std::vector<uint64_t> keys;
+    std::vector<uint8_t> masks;
+    auto keep = [&](uint64_t key, const Mask& m) {
+      if (IsEmpty(m)) return;
+      keys.push_back(key);
+      masks.insert(masks.end(), m.begin(), m.begin() + mb);
+    };
+    for (size_t i = 0; i < changes.size();) {
+      const uint64_t page = DiamondPageOf(d, changes[i].key);
+      const uint64_t last = page | ((uint64_t{1} << DiamondPageShift(d)) - 1);
+      keys.clear();
+      masks.clear();
+      auto r = records_.lower_bound(page);
+      for (; i < changes.size() && changes[i].key <= last; ++i) {
+        for (; r != records_.end() && r->first < changes[i].key; ++r) keep(r->first, r->second);
+        if (r != records_.end() && r->first == changes[i].key) ++r;
+        keep(changes[i].key, changes[i].new_mask);
+      }
+      for (; r != records_.end() && r->first <= last; ++r) keep(r->first, r->second);
+      const std::string k = DiamondKey(id_, page);
+      if (keys.empty()) {
+        batch.Delete(store_->diamonds(), k);
       } else {
-        batch.Put(store_->diamonds(), DiamondKey(id_, rc.key), DiamondValue(rc.new_mask.data(), mb));
+        batch.Put(store_->diamonds(), k, DiamondPageValue(d, keys.data(), masks.data(), keys.size()));
       }
     }
   }

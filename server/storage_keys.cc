@@ -179,23 +179,80 @@ std::string DiamondKey(uint32_t id, uint64_t centre_key) {
   return s;
 }
 
-std::string DiamondValue(const uint8_t* mask, int mask_bytes) {
+namespace {
+
+void AppendLeb128(std::string& s, uint64_t v) {
+  while (v >= 0x80) {
+    s.push_back(static_cast<char>((v & 0x7f) | 0x80));
+    v >>= 7;
+  }
+  s.push_back(static_cast<char>(v));
+}
+
+// False when the bytes end first or the number takes more than 64 bits.
+bool ReadLeb128(const uint8_t*& p, const uint8_t* end, uint64_t& v) {
+  v = 0;
+  for (int shift = 0; shift < 64; shift += 7) {
+    if (p == end) return false;
+    const uint8_t b = *p++;
+    v |= uint64_t{b & 0x7fu} << shift;
+    if (b < 0x80) return shift < 63 || b <= 1;
+  }
+  return false;
+}
+
+}  // namespace
+
+std::string DiamondPageValue(int d, const uint64_t* keys, const uint8_t* masks, size_t n) {
+  const int mb = MaskBytes(d);
   std::string s;
-  s.reserve(1 + mask_bytes);
-  s.push_back(static_cast<char>(kFormatV1));
-  s.append(reinterpret_cast<const char*>(mask), mask_bytes);
+  s.reserve(1 + 10 + n * (2 + mb));
+  s.push_back(static_cast<char>(kDiamondPageFormat));
+  AppendLeb128(s, n);
+  uint64_t prev = n ? DiamondPageOf(d, keys[0]) : 0;
+  for (size_t i = 0; i < n; ++i) {
+    AppendLeb128(s, keys[i] - prev);
+    prev = keys[i];
+  }
+  s.append(reinterpret_cast<const char*>(masks), n * mb);
   return s;
 }
 
-absl::Status DecodeDiamondValue(int d, int grid, uint64_t centre_key, std::string_view value,
-                                uint8_t* mask) {
-  const int mask_bytes = MaskBytes(d);
-  if (value.size() != static_cast<size_t>(1 + mask_bytes) ||
-      static_cast<uint8_t>(value[0]) != kFormatV1) {
-    return Loss(absl::StrCat("diamond record ", centre_key, ": bad format or size"));
+absl::Status DecodeDiamondPage(int d, int grid, uint64_t page, std::string_view value,
+                               std::vector<uint64_t>& keys, std::vector<uint8_t>& masks) {
+  auto bad = [&](std::string_view why) {
+    return Loss(absl::StrCat("diamond page ", page, ": ", std::string(why)));
+  };
+  const uint64_t span = uint64_t{1} << DiamondPageShift(d);
+  if (DiamondPageOf(d, page) != page) return bad("key not aligned");
+  const auto* p = reinterpret_cast<const uint8_t*>(value.data());
+  const uint8_t* end = p + value.size();
+  if (p == end || *p++ != kDiamondPageFormat) return bad("bad format");
+  uint64_t n = 0;
+  if (!ReadLeb128(p, end, n) || n == 0 || n > span) return bad("bad record count");
+  const int mb = MaskBytes(d);
+  const size_t first = keys.size();
+  uint64_t key = page;
+  for (uint64_t i = 0; i < n; ++i) {
+    uint64_t step = 0;
+    if (!ReadLeb128(p, end, step)) return bad("truncated keys");
+    // Each step stays in the page, and only the first may be 0.
+    if ((i > 0 && step == 0) || step >= span || key - page + step >= span) {
+      return bad("keys out of order or outside the page");
+    }
+    key += step;
+    keys.push_back(key);
   }
-  std::memcpy(mask, value.data() + 1, mask_bytes);
-  return CheckDiamondMask(d, grid, centre_key, mask);
+  if (static_cast<size_t>(end - p) != n * mb) return bad("bad size");
+  const size_t at = masks.size();
+  masks.insert(masks.end(), p, end);
+  for (uint64_t i = 0; i < n; ++i) {
+    if (absl::Status st = CheckDiamondMask(d, grid, keys[first + i], masks.data() + at + i * mb);
+        !st.ok()) {
+      return st;
+    }
+  }
+  return absl::OkStatus();
 }
 
 absl::Status CheckDiamondMask(int d, int grid, uint64_t centre_key, const uint8_t* mask) {

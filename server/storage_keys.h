@@ -1,9 +1,10 @@
 // The key and value formats of diameshd's RocksDB database: one DB, five
 // column families. Every integer in a key is big-endian, so the byte order
 // of keys is the numeric order of their fields; every integer in a value is
-// little-endian. Every value starts with a format byte (kFormatV1 = 1 for
-// all of them today); a reader that meets another format, a wrong size, a
-// bad CRC or an impossible field reports DATA_LOSS.
+// little-endian. Every value starts with a format byte (kFormatV1 = 1, but
+// kDiamondPageFormat = 2 for the pages of diamond records); a reader that
+// meets another format, a wrong size, a bad CRC or an impossible field
+// reports DATA_LOSS.
 //
 //   CF "meshes"     key:   the mesh name (1..128 bytes of [A-Za-z0-9_.-])
 //                   value: u8 format | u32 BE mesh id | serialized
@@ -13,12 +14,20 @@
 //                   value: u8 format
 //                   (CUBES meshes only: the leaves of the nested mesh; the
 //                   keys sort in Morton (depth-first) order)
-//   CF "diamonds"   key:   u32 mesh id | u64 CentreKey(d, centre)
-//                   value: u8 format | MaskBytes(d) mask bytes
-//                   (the O(d)-per-diamond records of diamond_encoding.h; a
-//                   Morton range of centres is a key range; the mask is never
-//                   empty, has no bit >= MaskBits(d), and the key is a
-//                   diamond centre of the mesh's grid)
+//   CF "diamonds"   key:   u32 mesh id | u64 page: a CentreKey with its low
+//                          DiamondPageShift(d) bits zero
+//                   value: u8 format (2) | LEB128 n >= 1 | n LEB128 steps:
+//                          the first record's key minus the page, then each
+//                          key minus the one before (> 0) | n masks of
+//                          MaskBytes(d) bytes, in key order
+//                   (the O(d)-per-diamond records of diamond_encoding.h,
+//                   grouped in pages, one per aligned Morton block of
+//                   2^DiamondPageShift(d) centre keys that holds a record:
+//                   a Morton range of centres is a key range, and RocksDB's
+//                   cost per entry, which would dwarf a record of a few
+//                   bytes, is paid once per page. Every key is in its page
+//                   and a diamond centre of the mesh's grid; no mask is
+//                   empty or has a bit >= MaskBits(d))
 //   CF "fields"     key:   u32 mesh id | u32 chunk index
 //                   value: u8 format | n float32 LE samples | u32 LE CRC-32
 //                          (zlib) of the format byte and the samples
@@ -88,15 +97,24 @@ absl::Status CheckCubeValue(std::string_view value);
 std::string DiamondKey(uint32_t id, uint64_t centre_key);
 inline constexpr size_t kDiamondKeySize = 12;
 inline uint64_t DiamondKeyCentre(const char* key) { return ReadU64BE(key + 4); }
-std::string DiamondValue(const uint8_t* mask, int mask_bytes);
+inline constexpr uint8_t kDiamondPageFormat = 2;
+// 12 bits of key (4096 centres, 16^3 in 3D) or the nearest multiple of d.
+inline constexpr int DiamondPageShift(int d) { return d * (12 / d > 0 ? 12 / d : 1); }
+inline constexpr uint64_t DiamondPageOf(int d, uint64_t centre_key) {
+  return centre_key & ~((uint64_t{1} << DiamondPageShift(d)) - 1);
+}
+// [in] n >= 1 records of one page, keys increasing, masks MaskBytes(d) each.
+std::string DiamondPageValue(int d, const uint64_t* keys, const uint8_t* masks, size_t n);
+// Checks a page (format, size, steps, each record as CheckDiamondMask
+// does) and appends its records to keys and masks. DATA_LOSS naming the
+// page otherwise; then keys and masks may have been appended to.
+absl::Status DecodeDiamondPage(int d, int grid, uint64_t page, std::string_view value,
+                               std::vector<uint64_t>& keys, std::vector<uint8_t>& masks);
 // CentreOfKey, by bit compaction for d = 2 and 3 (the hot path of reads).
 Point FastCentreOfKey(int d, uint64_t centre_key);
-// Checks a record of a mesh of dimension d on vertex grid `grid`: format,
-// size, a valid centre, a non-empty mask with no bit past MaskBits(d).
-// [out] mask: MaskBytes(d) bytes. DATA_LOSS naming the key otherwise.
-absl::Status DecodeDiamondValue(int d, int grid, uint64_t centre_key, std::string_view value,
-                                uint8_t* mask);
-// The checks of DecodeDiamondValue on a mask alone.
+// Checks a record of a mesh of dimension d on vertex grid `grid`: a valid
+// centre, a non-empty mask with no bit past MaskBits(d). DATA_LOSS naming
+// the key otherwise.
 absl::Status CheckDiamondMask(int d, int grid, uint64_t centre_key, const uint8_t* mask);
 
 // --- fields ---

@@ -8,6 +8,7 @@
 
 #include <filesystem>
 #include <map>
+#include <set>
 #include <random>
 #include <thread>
 
@@ -459,6 +460,72 @@ TEST(MeshState, RefineToErrorMeetsEpsilon) {
   }
 }
 
+// Records live in pages of 2^DiamondPageShift(d) keys: on a grid of many
+// pages, refinements and coarsenings rewrite exactly the pages they touch,
+// boxes read whole pages and keep the records inside, and a reload agrees.
+TEST(MeshState, DiamondPagesFollowRefinementsAndBoxes) {
+  TempStore ts;
+  const int d = 3, N = 6;  // 65^3 vertices: keys of 21 bits, 512 pages
+  absl::StatusOr<std::unique_ptr<MeshState>> made = MeshState::Create(
+      ts.get(), 1, MakeCreate("p", d, N, v1::MESH_KIND_DIAMONDS, v1::STORAGE_FORM_BOTH), {});
+  ASSERT_TRUE(made.ok()) << made.status();
+  MeshState& m = **made;
+  DiamondHierarchy replay = *DiamondHierarchy::Create(d, N);
+  std::mt19937 rng(11);
+  for (int step = 0; step < 60; ++step) {
+    const DiamondRecords now = replay.Encode();
+    std::vector<Point> refined = replay.RefinedCentres();
+    std::sort(refined.begin(), refined.end());
+    const bool coarsen = step % 3 == 2 && !refined.empty();
+    const Point c = coarsen ? refined[rng() % refined.size()]
+                            : CentreOfKey(d, now.keys[rng() % now.size()]);
+    const auto dm = Diamond::FromCentre(d, N, c);
+    if (!coarsen && dm->scale() == 0 && dm->cls() == d - 1) continue;
+    v1::RefineResponse resp;
+    const absl::Status st = m.Refine(CentreRequest(d, c, !coarsen), nullptr, &resp);
+    if (coarsen) {
+      EXPECT_EQ(st.ok(), replay.Coarsen(c).ok()) << st;
+    } else {
+      ASSERT_TRUE(st.ok()) << st;
+      ASSERT_TRUE(replay.Refine(c).ok());
+    }
+    const Stored s = ReadStored(*ts.get(), m);
+    ASSERT_EQ(s.records, ToMap(replay.Encode())) << "step " << step;
+    EXPECT_EQ(s.diamond_simplices, s.explicit_simplices);
+  }
+  const Stored s = ReadStored(*ts.get(), m);
+  std::set<uint64_t> pages;
+  for (const auto& [k, mk] : s.records) pages.insert(DiamondPageOf(d, k));
+  EXPECT_GT(pages.size(), 3u);
+  for (int b = 0; b < 8; ++b) {
+    GridBox box;
+    for (int k = 0; k < d; ++k) {
+      box.lo[k] = rng() % 65;
+      box.hi[k] = std::min<uint32_t>(64, box.lo[k] + rng() % 40);
+    }
+    DiamondRecords inside;
+    inside.dim = d;
+    inside.grid = N;
+    for (const auto& [k, mk] : s.records) {
+      if (!box.Contains(d, CentreOfKey(d, k))) continue;
+      inside.keys.push_back(k);
+      inside.masks.insert(inside.masks.end(), mk.begin(), mk.begin() + MaskBytes(d));
+    }
+    std::vector<uint64_t> packed;
+    DecodeRecords(inside, 0, inside.size(), packed);
+    v1::Simplices expect;
+    AppendSimplices(d, packed.data(), packed.size() / (d + 1), nullptr, &expect);
+    EXPECT_EQ(ExtractAll(*ts.get(), m, false, box), Collect({expect}, d)) << "box " << b;
+    EXPECT_EQ(ExtractAll(*ts.get(), m, true, box), Collect({expect}, d)) << "box " << b;
+  }
+  const v1::Mesh desc = *m.Descriptor();
+  made->reset();
+  absl::StatusOr<std::unique_ptr<MeshState>> again = MeshState::Load(ts.get(), 1, desc, {});
+  ASSERT_TRUE(again.ok()) << again.status();
+  EXPECT_EQ(ReadStored(*ts.get(), **again).records, s.records);
+  EXPECT_EQ((*again)->Descriptor()->counts().SerializeAsString(), desc.counts().SerializeAsString());
+}
+
 TEST(MeshState, ExtractBoxesVersionsAndLevelsOfDetail) {
   TempStore ts;
   const int d = 3, N = 4;
@@ -629,13 +696,16 @@ TEST(MeshState, CorruptStoreIsDataLoss) {
   const v1::Mesh desc = *(*made)->Descriptor();
   made->reset();
   ASSERT_TRUE(MeshState::Load(ts.get(), 1, desc, {}).ok());
-  const std::string root = DiamondKey(1, CentreKey(2, Point{4, 4}));
+  // The mesh is its root diamond, alone in its page.
+  const uint64_t root_key = CentreKey(2, Point{4, 4});
+  const std::string root = DiamondKey(1, DiamondPageOf(2, root_key));
+  const uint8_t mask[1] = {0x03};
   for (int what = 0; what < 2; ++what) {
     rocksdb::WriteBatch batch;
     if (what == 0) {
-      batch.Put(ts.get()->diamonds(), root, std::string("\x07\x03", 2));  // unknown format
+      batch.Put(ts.get()->diamonds(), root, std::string("\x07\x01\x00\x03", 4));  // unknown format
     } else {
-      batch.Put(ts.get()->diamonds(), root, std::string("\x01\x03", 2));  // repaired
+      batch.Put(ts.get()->diamonds(), root, DiamondPageValue(2, &root_key, mask, 1));  // repaired
       batch.Put(ts.get()->fields(), FieldKey(1, 0), "\x01garbage");
     }
     ASSERT_TRUE(ts.get()->Write(&batch, true).ok());

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <stdlib.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <random>
 
@@ -120,29 +121,55 @@ TEST(StorageKeys, MortonRangesCoverTheBox) {
   EXPECT_EQ(all[0].second, UINT64_MAX);
 }
 
-TEST(StorageKeys, DiamondValuesAreChecked) {
+TEST(StorageKeys, DiamondPagesAreChecked) {
   const int d = 3, grid = 4;
-  Point c{8, 8, 8};  // the root
-  const uint64_t key = CentreKey(d, c);
-  uint8_t mask[1] = {0x07};
-  uint8_t out[1];
-  const std::string v = DiamondValue(mask, 1);
-  EXPECT_TRUE(DecodeDiamondValue(d, grid, key, v, out).ok());
-  EXPECT_EQ(out[0], 0x07);
+  // The root and two more centres of the grid, in key order, one page.
+  std::vector<uint64_t> keys = {CentreKey(d, Point{8, 8, 8}), CentreKey(d, Point{8, 8, 12}),
+                                CentreKey(d, Point{12, 12, 12})};
+  std::sort(keys.begin(), keys.end());
+  const uint64_t page = DiamondPageOf(d, keys[0]);
+  ASSERT_EQ(DiamondPageOf(d, keys[2]), page);
+  const uint8_t masks[3] = {0x07, 0x01, 0x3f};
+  const std::string v = DiamondPageValue(d, keys.data(), masks, 3);
+  std::vector<uint64_t> k;
+  std::vector<uint8_t> m;
+  ASSERT_TRUE(DecodeDiamondPage(d, grid, page, v, k, m).ok());
+  EXPECT_EQ(k, keys);
+  EXPECT_EQ(m, std::vector<uint8_t>(masks, masks + 3));
+  auto code = [&](uint64_t at, const std::string& value) {
+    std::vector<uint64_t> k2;
+    std::vector<uint8_t> m2;
+    return DecodeDiamondPage(d, grid, at, value, k2, m2).code();
+  };
+  const auto loss = absl::StatusCode::kDataLoss;
   std::string bad = v;
-  bad[0] = 2;  // unknown format
-  EXPECT_EQ(DecodeDiamondValue(d, grid, key, bad, out).code(), absl::StatusCode::kDataLoss);
-  EXPECT_EQ(DecodeDiamondValue(d, grid, key, v + "x", out).code(), absl::StatusCode::kDataLoss);
-  uint8_t zero[1] = {0};
-  EXPECT_EQ(DecodeDiamondValue(d, grid, key, DiamondValue(zero, 1), out).code(),
-            absl::StatusCode::kDataLoss);
+  bad[0] = 1;  // the format of single records, before pages
+  EXPECT_EQ(code(page, bad), loss);
+  EXPECT_EQ(code(page, v + "x"), loss);
+  EXPECT_EQ(code(page, v.substr(0, v.size() - 1)), loss);
+  EXPECT_EQ(code(page, v.substr(0, 1)), loss);
+  EXPECT_EQ(code(page, ""), loss);
+  EXPECT_EQ(code(page + 1, v), loss);  // not a page key
+  // The records belong to another page.
+  EXPECT_EQ(code(page + (uint64_t{1} << DiamondPageShift(d)), v), loss);
+  bad = v;
+  bad[1] = 0;  // no records
+  EXPECT_EQ(code(page, bad), loss);
+  const uint8_t zero[3] = {0x07, 0x00, 0x3f};
+  EXPECT_EQ(code(page, DiamondPageValue(d, keys.data(), zero, 3)), loss);
+  const std::vector<uint64_t> twice = {keys[0], keys[0]};
+  EXPECT_EQ(code(page, DiamondPageValue(d, twice.data(), masks, 2)), loss);
   // Not a diamond centre: the origin is a corner of the domain.
-  EXPECT_EQ(DecodeDiamondValue(d, grid, CentreKey(d, Point{}), v, out).code(),
-            absl::StatusCode::kDataLoss);
+  const uint64_t origin = CentreKey(d, Point{});
+  EXPECT_EQ(code(DiamondPageOf(d, origin), DiamondPageValue(d, &origin, masks, 1)), loss);
   // d = 2 has 2 mask bits: bit 2 is impossible.
-  uint8_t wide[1] = {0x04};
-  EXPECT_EQ(DecodeDiamondValue(2, grid, CentreKey(2, Point{8, 8}), DiamondValue(wide, 1), out).code(),
-            absl::StatusCode::kDataLoss);
+  const uint64_t c2 = CentreKey(2, Point{8, 8});
+  const uint8_t wide[1] = {0x04};
+  std::vector<uint64_t> k2;
+  std::vector<uint8_t> m2;
+  EXPECT_EQ(DecodeDiamondPage(2, grid, DiamondPageOf(2, c2), DiamondPageValue(2, &c2, wide, 1), k2, m2)
+                .code(),
+            loss);
 }
 
 TEST(StorageKeys, FieldAndSimplexValuesAreChecked) {
@@ -190,8 +217,9 @@ TEST(MeshStore, WritesSnapshotsAndRanges) {
     uint8_t mask[1] = {0x07};
     const int d = 3, grid = 4;
     const uint64_t root = CentreKey(d, Point{8, 8, 8});
-    batch.Put(s.diamonds(), DiamondKey(1, root), DiamondValue(mask, 1));
-    batch.Put(s.diamonds(), DiamondKey(2, root), DiamondValue(mask, 1));
+    const std::string page = DiamondKey(1, DiamondPageOf(d, root));
+    batch.Put(s.diamonds(), page, DiamondPageValue(d, &root, mask, 1));
+    batch.Put(s.diamonds(), DiamondKey(2, DiamondPageOf(d, root)), DiamondPageValue(d, &root, mask, 1));
     ASSERT_TRUE(s.Write(&batch, true).ok());
     auto snap = s.Snapshot();
     rocksdb::WriteBatch del;
@@ -206,7 +234,7 @@ TEST(MeshStore, WritesSnapshotsAndRanges) {
     EXPECT_EQ(other.size(), 1u);
     // A corrupt value is DATA_LOSS for every reader.
     rocksdb::WriteBatch bad;
-    bad.Put(s.diamonds(), DiamondKey(2, root), std::string("\x01\x00", 2));
+    bad.Put(s.diamonds(), DiamondKey(2, DiamondPageOf(d, root)), std::string("\x02\x01\x00\x00", 4));
     ASSERT_TRUE(s.Write(&bad, false).ok());
     EXPECT_EQ(LoadRecords(s, nullptr, 2, d, grid, &other).code(), absl::StatusCode::kDataLoss);
     SimplexChunker chunker(d, grid, 10, nullptr, [](diamesh::v1::Simplices&) { return true; });

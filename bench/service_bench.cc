@@ -3,26 +3,31 @@
 // latency of single-diamond refinements with --sync on and off. Ratios are
 // of figures measured in the same run.
 //
-//   service_bench [--quick] [--level L] [--diamond-level L] [--reps R]
+//   service_bench [--quick] [--level L] [--grid N] [--reps R]
 //                 [--refines K] [--rounds R] [--keep]
 //
 // It starts the diameshd next to itself (same directory) on a free
 // 127.0.0.1 port with a fresh data directory, --quiet, and:
 //   1. creates two 3D meshes with storage BOTH: "sphere", a CUBES mesh of
-//      the sphere octree of level L (default 7; max_level L+1 so that every
-//      leaf can split) uploaded as cubes, and "uniform", a DIAMONDS mesh of
-//      grid L'+1 refined to diamond level L' (default 6) box by box;
-//   2. bytes on disk as Stats reports them, before and after Stats' compact
-//      (memtables flushed, the mesh's ranges compacted: what remains is
-//      compressed SST files, both forms with the same RocksDB options);
-//   3. Extract, whole mesh, default chunks, alternating diamond and explicit
-//      R times (default 5): wall time from the call to the last message,
-//      the client parsing every message and reading every coordinate (a
-//      checksum, compared between the two sources), and the CPU seconds of
-//      the server process and of this one;
+//      the sphere octree of level L (default 7, 1.34M tetrahedra; max_level
+//      L+1 so that every leaf can split) uploaded as cubes, and "torus", a
+//      DIAMONDS mesh of grid N (default 8) on the synthetic torus field,
+//      refined to a relative error of 0.0007 (1.16M tetrahedra);
+//   2. bytes on disk as Stats reports them (DIAMOND: the diamond pages,
+//      plus the cubes of a CUBES mesh; EXPLICIT: the simplices), before and
+//      after Stats' compact (memtables flushed, the mesh's ranges compacted:
+//      what remains is compressed SST files, both forms with the same
+//      RocksDB options);
+//   3. Extract, whole mesh, default chunks (65536 simplices), for each
+//      vertex encoding (packed_vertices, what the client library asks for,
+//      and coords, the wire default), diamond and explicit alternating, R
+//      times (default 5) after one untimed run each: wall time from the
+//      call to the last message, the client parsing every message and
+//      reading every coordinate (a checksum, compared between the two
+//      sources), and the CPU seconds of the server process and of this one;
 //   4. Refine: K (default 500) refine_diamond requests per mesh, one in
 //      flight on one stream, each a random diamond of the current front
-//      (DIAMONDS: a record of the extracted mesh; CUBES: a leaf cube's
+//      (DIAMONDS: the diamond of an extracted simplex; CUBES: a leaf cube's
 //      centre); latency = Send to Read. Then the server is restarted on the
 //      same data with the other --sync, R times (default 2 rounds of
 //      sync=true and sync=false). Requests that changed nothing (their
@@ -402,7 +407,8 @@ int main(int argc, char** argv) {
   const bool quick = bench::HasFlag(argc, argv, "--quick");
   const bool keep = bench::HasFlag(argc, argv, "--keep");
   const int level = IntFlag(argc, argv, "--level", quick ? 4 : 7);
-  const int dlevel = IntFlag(argc, argv, "--diamond-level", quick ? 3 : 6);
+  const int grid = IntFlag(argc, argv, "--grid", quick ? 5 : 8);
+  const double epsilon = quick ? 0.01 : 0.0007;
   const int reps = IntFlag(argc, argv, "--reps", quick ? 1 : 5);
   const int refines = IntFlag(argc, argv, "--refines", quick ? 20 : 500);
   const int rounds = IntFlag(argc, argv, "--rounds", quick ? 1 : 2);
@@ -436,36 +442,26 @@ int main(int argc, char** argv) {
   }
   {
     v1::CreateMeshRequest req;
-    req.set_name("uniform");
+    req.set_name("torus");
     req.set_dim(d);
-    req.set_max_level(dlevel + 1);
+    req.set_max_level(grid);
     req.set_kind(v1::MESH_KIND_DIAMONDS);
     req.set_storage(v1::STORAGE_FORM_BOTH);
-    Must(c.CreateMesh(req), "CreateMesh uniform");
-    // Octant by octant: one answer carries every added simplex.
-    std::vector<v1::RefineRequest> box;
-    for (int o = 0; o < 8; ++o) {
-      v1::RefineRequest r;
-      r.set_name("uniform");
-      r.set_request_id(o);
-      v1::RefineBox* b = r.mutable_refine_box();
-      b->set_level(dlevel);
-      for (int k = 0; k < d; ++k) {
-        const double lo = ((o >> k) & 1) ? 0.5 : 0.0;
-        b->mutable_box()->add_lo(lo);
-        b->mutable_box()->add_hi(lo + 0.5);
-      }
-      box.push_back(r);
-    }
+    req.mutable_field()->mutable_synthetic()->set_kind("torus");
+    Must(c.CreateMesh(req), "CreateMesh torus");
+    v1::RefineRequest r;
+    r.set_name("torus");
+    r.mutable_refine_to_error()->set_epsilon(epsilon);
+    r.mutable_refine_to_error()->set_relative(true);
     const auto t0 = Clock::now();
-    for (const v1::RefineResponse& r : Must(c.RefineAll(box), "refine_box")) {
-      Must(client::RequestStatusToAbsl(r.status()), "refine_box");
+    for (const v1::RefineResponse& x : Must(c.RefineAll({r}), "refine_to_error")) {
+      Must(client::RequestStatusToAbsl(x.status()), "refine_to_error");
     }
-    std::printf("uniform: DIAMONDS, grid %d refined to diamond level %d in 8 refine_box requests: "
-                "%.2f s\n", dlevel + 1, dlevel, SecondsSince(t0));
+    std::printf("torus: DIAMONDS, grid %d, synthetic torus field, refine_to_error %g relative: "
+                "%.2f s\n", grid, epsilon, SecondsSince(t0));
   }
 
-  const std::vector<std::string> names = {"sphere", "uniform"};
+  const std::vector<std::string> names = {"sphere", "torus"};
   // As committed, before any compaction (Stats' compact flushes every CF).
   std::vector<std::pair<FormBytes, FormBytes>> committed;
   for (const std::string& name : names) committed.push_back(Sizes(c, name, false));
@@ -547,7 +543,7 @@ int main(int argc, char** argv) {
 
   // 4. Refine: targets from the current fronts.
   std::mt19937_64 rng(20240501);
-  std::vector<Point> diamond_targets = FrontDiamonds(c, "uniform", rng);
+  std::vector<Point> diamond_targets = FrontDiamonds(c, "torus", rng);
   const CubeMesh balanced = Balance(sphere, Connectivity::kEdge);
   std::vector<Point> cube_targets = LeafCentres(balanced, level + 1, rng);
   const size_t per_round = static_cast<size_t>(refines);
@@ -556,7 +552,7 @@ int main(int argc, char** argv) {
     Die("not enough front diamonds for the refinements asked");
   }
   std::printf("\nRefine: single refine_diamond requests, one in flight, %zu per mesh and round; "
-              "targets: random front diamonds (uniform) and leaf-cube centres (sphere)\n",
+              "targets: random front diamonds (torus) and leaf-cube centres (sphere)\n",
               per_round);
   struct Pool {
     std::vector<double> ms;

@@ -101,7 +101,7 @@ remove_new_network_state() {
     local before=before_$t
     for c in $(new "${!before}" "$(chains $t)"); do
       # Drop the rules that jump to it, then the chain.
-      iptables -t "$t" -S | grep -- "-j $c\b" | sed 's/^-A/-D/' |
+      { iptables -t "$t" -S | grep -- "-j $c\b" || true; } | sed 's/^-A/-D/' |
         while read -r rule; do eval "iptables -t $t $rule" 2>/dev/null || true; done
     done
     for c in $(new "${!before}" "$(chains $t)"); do iptables -t "$t" -F "$c" 2>/dev/null || true; done
@@ -111,6 +111,9 @@ remove_new_network_state() {
 
 cleanup() {
   local rc=$?
+  # Best effort from here on: one thing that cannot be removed must not
+  # stop the rest (errexit and pipefail ended an earlier cleanup half-way).
+  set +e +o pipefail
   [[ $status -eq 0 || $rc -ne 0 ]] || rc=1
   if [[ $rc -ne 0 && "${DIAMESH_TEST_KEEP:-0}" == 1 ]]; then
     echo "test-image.sh: FAILED; kept $work (CONTAINERS_CONF=$work/containers.conf CONTAINERS_STORAGE_CONF=$work/storage.conf)"

@@ -4,7 +4,8 @@
 // of figures measured in the same run.
 //
 //   service_bench [--quick] [--level L] [--grid N] [--reps R]
-//                 [--refines K] [--rounds R] [--keep]
+//                 [--refines K] [--rounds R] [--encoding both|packed|coords]
+//                 [--keep]
 //
 // It starts the diameshd next to itself (same directory) on a free
 // 127.0.0.1 port with a fresh data directory, --quiet, and:
@@ -413,6 +414,13 @@ int main(int argc, char** argv) {
   const int refines = IntFlag(argc, argv, "--refines", quick ? 20 : 500);
   const int rounds = IntFlag(argc, argv, "--rounds", quick ? 1 : 2);
   const int d = 3;
+  std::string encoding = "both";
+  for (int i = 1; i + 1 < argc; ++i) {
+    if (std::string_view(argv[i]) == "--encoding") encoding = argv[i + 1];
+  }
+  std::vector<v1::VertexEncoding> encodings;
+  if (encoding != "coords") encodings.push_back(v1::VERTEX_ENCODING_PACKED);
+  if (encoding != "packed") encodings.push_back(v1::VERTEX_ENCODING_COORDS);
 
   const char* tmp = std::getenv("TMPDIR");
   std::string base = (std::filesystem::path(tmp && *tmp ? tmp : "/tmp") / "service_bench_XXXXXX").string();
@@ -495,7 +503,7 @@ int main(int argc, char** argv) {
 
     // 3. Extract: per vertex encoding, the two sources alternating, after
     // one untimed run each (warm caches; it also counts the wire bytes).
-    for (v1::VertexEncoding enc : {v1::VERTEX_ENCODING_PACKED, v1::VERTEX_ENCODING_COORDS}) {
+    for (v1::VertexEncoding enc : encodings) {
       const char* enc_name = enc == v1::VERTEX_ENCODING_PACKED ? "packed_vertices" : "coords";
       std::vector<double> wall[2];
       ExtractRun best[2], warm[2];
@@ -530,7 +538,7 @@ int main(int argc, char** argv) {
       const double rate = S / Median(wall[0]);
       const double speedup = Median(wall[1]) / Median(wall[0]);
       const bool fast = rate >= 10e6;
-      if (enc == v1::VERTEX_ENCODING_PACKED) {
+      if (enc == encodings.front()) {  // the goals are judged on the first
         extract_goal = extract_goal && fast;
         faster_goal = faster_goal && speedup >= 1;
       }
@@ -600,9 +608,11 @@ int main(int argc, char** argv) {
                   Quantile(p.ms, 0.99), p.ms.size());
     }
   }
-  std::printf("  goals: bytes explicit/diamond >= 8x: %s; Extract (packed_vertices) from "
-              "diamonds >= 10 M/s: %s, not slower than from explicit: %s\n",
-              bench::PassFail(size_goal), bench::PassFail(extract_goal), bench::PassFail(faster_goal));
+  std::printf("  goals: bytes explicit/diamond >= 8x: %s; Extract (%s) from diamonds >= 10 M/s: "
+              "%s, not slower than from explicit: %s\n",
+              bench::PassFail(size_goal),
+              encodings.front() == v1::VERTEX_ENCODING_PACKED ? "packed_vertices" : "coords",
+              bench::PassFail(extract_goal), bench::PassFail(faster_goal));
   server.reset();
   if (!keep) std::filesystem::remove_all(base);
   return 0;

@@ -1,4 +1,4 @@
-// diamesh stats --name N [--json] [server flags]
+// diamesh stats --name N [--json] [--compact] [server flags]
 //
 // The mesh's counts and, per storage form, the bytes on disk (SST files
 // plus memtables) and the bytes per simplex; for a BOTH mesh also the ratio
@@ -17,6 +17,7 @@ struct StatsFlags {
   ServerFlags server;
   std::string name;
   bool json = false;
+  bool compact = false;
 };
 
 std::string JsonString(const std::string& s) {
@@ -37,7 +38,10 @@ std::string JsonString(const std::string& s) {
 int RunStats(const StatsFlags& o) {
   absl::StatusOr<client::MeshClient> c = ConnectWithFlags(o.server);
   if (!c.ok()) return ReportLocalError(c.status());
-  absl::StatusOr<client::v1::StatsResponse> s = c->Stats(o.name);
+  client::v1::StatsRequest request;
+  request.set_name(o.name);
+  request.set_compact(o.compact);
+  absl::StatusOr<client::v1::StatsResponse> s = c->Stats(request);
   if (!s.ok()) return ReportRpcError(s.status());
   const client::v1::Mesh& m = s->mesh();
   const client::v1::MeshCounts& n = m.counts();
@@ -92,6 +96,9 @@ Command AddStatsCommand(CLI::App& app) {
       "stats", "A mesh's counts and bytes on disk per storage form (diamond vs explicit)");
   sub->add_option("--name", o->name, "the mesh")->required();
   sub->add_flag("--json", o->json, "print one JSON object");
+  sub->add_flag("--compact", o->compact,
+                "first flush the memtables and compact the mesh's key ranges, so that every "
+                "storage form is measured as compressed SST files");
   AddServerFlags(sub, o->server);
   return {sub, [o] { return RunStats(*o); }};
 }

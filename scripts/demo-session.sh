@@ -56,6 +56,6 @@ dm extract --name demo-moving --out "$OUT/moving.simplices"
 
 echo "== stats: diamond bytes against explicit bytes"
 for m in demo-octree demo-diamonds demo-moving; do
-  dm stats --name "$m"
+  dm stats --name "$m" --compact
 done
 dm list

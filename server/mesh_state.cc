@@ -670,6 +670,15 @@ absl::StatusOr<v1::Mesh> MeshState::ReplaceCubes(const CubeMesh& cubes) {
 
 // --- Refine ---
 
+absl::Status MeshState::CheckSimplexLimit(const Delta& delta) const {
+  if (static_cast<int64_t>(simplices_) + delta.simplices > static_cast<int64_t>(limits_.max_cells)) {
+    return absl::ResourceExhaustedError(absl::StrCat(
+        "the refinement would make more than the server's limit of ", limits_.max_cells,
+        " simplices"));
+  }
+  return absl::OkStatus();
+}
+
 absl::Status MeshState::SplitLeaf(const Cube& leaf, Delta& delta) {
   const uint64_t size = tree_->size();
   const size_t budget = limits_.max_cells > size ? limits_.max_cells - size : 0;
@@ -700,12 +709,7 @@ absl::Status MeshState::SplitLeaf(const Cube& leaf, Delta& delta) {
   for (const Cube& c : ch->removed) note(c, -1);
   for (const Cube& c : ch->added) note(c, +1);
   delta.changes.push_back(*std::move(ch));
-  if (static_cast<int64_t>(simplices_) + delta.simplices > static_cast<int64_t>(limits_.max_cells)) {
-    return absl::ResourceExhaustedError(absl::StrCat(
-        "the refinement would make more than the server's limit of ", limits_.max_cells,
-        " simplices"));
-  }
-  return absl::OkStatus();
+  return CheckSimplexLimit(delta);
 }
 
 absl::Status MeshState::MergeCube(const Cube& parent, Delta& delta) {
@@ -741,12 +745,7 @@ absl::Status MeshState::RefineDiamond(const Point& c, Delta& delta) {
     delta.ops.emplace_back(true, p);
     delta.simplices += SimplicesOfDiamond(d_, grid_, p);
   }
-  if (static_cast<int64_t>(simplices_) + delta.simplices > static_cast<int64_t>(limits_.max_cells)) {
-    return absl::ResourceExhaustedError(absl::StrCat(
-        "the refinement would make more than the server's limit of ", limits_.max_cells,
-        " simplices"));
-  }
-  return absl::OkStatus();
+  return CheckSimplexLimit(delta);
 }
 
 absl::Status MeshState::CoarsenDiamond(const Point& c, Delta& delta) {

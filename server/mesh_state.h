@@ -141,6 +141,8 @@ class MeshState {
   absl::Status Usable() const;  // write_mu_ held
   void Publish(std::shared_ptr<const rocksdb::Snapshot> snapshot);  // write_mu_ held
 
+  // RESOURCE_EXHAUSTED when applying delta would pass limits_.max_cells.
+  absl::Status CheckSimplexLimit(const Delta& delta) const;
   // Operations on the structures, recording what to undo in delta.
   absl::Status SplitLeaf(const Cube& leaf, Delta& delta);
   absl::Status MergeCube(const Cube& parent, Delta& delta);

@@ -1,42 +1,62 @@
 #include "core/triangulate.h"
 
 #include <algorithm>
+#include <array>
 #include <bit>
 
-#include "absl/container/flat_hash_set.h"
+#include "absl/container/flat_hash_map.h"
 #include "absl/strings/str_cat.h"
 #include "core/balance.h"
 #include "core/cube_template.h"
 #include "core/huge_page_vector.h"
 #include "core/radix_sort.h"
+#include "core/recent_keys.h"
 
 namespace diamesh {
 namespace {
+
+// ids[slot] of a repeated point: its first slot, flagged.
+constexpr uint32_t kAliasFlag = uint32_t{1} << 31;
 
 // Whether an edge's midpoint is a vertex of the mesh (Algorithm 2, line 7)
 // is answered from the split tree nodes instead of a hash of all corners:
 // the midpoint of an edge e of a level-l leaf is a corner of some leaf iff
 // one of the level-l cells around e is split (the leaves with that corner
 // are finer than l, inside those cells; a split cell's two children along
-// e have it as a corner). The split nodes are about n/(2^d - 1), so their
-// hash sets stay in cache where a set of all corners would not.
+// e have it as a corner). The split cells are kept per level as 64-bit
+// masks over aligned blocks of 64 Morton codes: a cube's neighbours mostly
+// share its block, so the tables are small (about n / (2^d - 1) bits plus
+// a key per block) and their lookups hit the cache at any mesh size.
 class SplitNodes {
  public:
-  SplitNodes(const CubeMesh& mesh, int max_level) : d_(mesh.dim), sets_(std::max(max_level, 1)) {
-    std::vector<size_t> leaves(max_level + 1, 0);
-    for (const Cube& c : mesh.cubes) ++leaves[c.level];
-    for (int l = 0; l < max_level; ++l) sets_[l].reserve(leaves[l + 1] / 2 + 16);
+  SplitNodes(const CubeMesh& mesh, int max_level)
+      : d_(mesh.dim), blocks_(std::max(max_level, 1)), memo_(blocks_.size()) {
     for (int l = 0; l < max_level; ++l) masks_.emplace_back(d_, l);
     for (const Cube& c : mesh.cubes) {
       uint64_t code = MortonEncode(d_, c.level, c.pos);
       for (int l = c.level; l > 0; --l) {
         code >>= d_;
-        if (!sets_[l - 1].insert(code).second) break;  // ancestors present
+        uint64_t& mask = blocks_[l - 1][code >> 6];
+        const uint64_t bit = uint64_t{1} << (code & 63);
+        if (mask & bit) break;  // ancestors present
+        mask |= bit;
       }
     }
   }
-  bool Empty(int level) const { return level >= static_cast<int>(sets_.size()) || sets_[level].empty(); }
-  bool Contains(int level, uint64_t code) const { return sets_[level].contains(code); }
+  bool Empty(int level) const {
+    return level >= static_cast<int>(blocks_.size()) || blocks_[level].empty();
+  }
+  // Goes through a small per-level memo of recent blocks, since the
+  // neighbours of consecutive cubes share a few blocks.
+  bool Contains(int level, uint64_t code) {
+    const uint64_t block = code >> 6;
+    Memo& m = memo_[level][block & (kMemo - 1)];
+    if (m.block != block) {
+      const auto it = blocks_[level].find(block);
+      m = {block, it == blocks_[level].end() ? 0 : it->second};
+    }
+    return (m.mask >> (code & 63)) & 1u;
+  }
   const uint64_t* AxisMasks(int level) const { return masks_[level].axis; }
 
  private:
@@ -48,8 +68,14 @@ class SplitNodes {
       }
     }
   };
+  struct Memo {
+    uint64_t block = ~uint64_t{0};  // no block has this code
+    uint64_t mask = 0;
+  };
+  static constexpr size_t kMemo = 16;
   int d_;
-  std::vector<absl::flat_hash_set<uint64_t>> sets_;
+  std::vector<absl::flat_hash_map<uint64_t, uint64_t>> blocks_;
+  std::vector<std::array<Memo, kMemo>> memo_;
   std::vector<Masks> masks_;
 };
 
@@ -88,7 +114,7 @@ EdgeNeighbourhood EdgeNeighbourhoodFor(const CubeTemplate& tpl) {
 }
 
 // The refined faces of a cube (a LocalSet, canonical orientation).
-void RefinedFaces(const CubeTemplate& tpl, const EdgeNeighbourhood& nb, const SplitNodes& split,
+void RefinedFaces(const CubeTemplate& tpl, const EdgeNeighbourhood& nb, SplitNodes& split,
                   const Cube& cube, uint64_t code, bool refine_centre, uint64_t* refined) {
   const int d = tpl.dim;
   const int words = tpl.words;
@@ -168,7 +194,7 @@ absl::Status Triangulator::Run(const CubeMesh& mesh, const TriangulateOptions& o
   }
   const CubeTemplate& tpl = CubeTemplateFor(d);
   const EdgeNeighbourhood nb = EdgeNeighbourhoodFor(tpl);
-  const SplitNodes split(mesh, max_level);
+  SplitNodes split(mesh, max_level);
   const size_t n = mesh.cubes.size();
   const int words = tpl.words;
   const int width = d + 1;
@@ -219,34 +245,53 @@ absl::Status Triangulator::Run(const CubeMesh& mesh, const TriangulateOptions& o
 
   // Vertex numbering by sorting the keys of every used local point: shared
   // points get one index, in key order. Cube centres follow, one per
-  // refined cube.
-  const size_t num_items = first_point[n];
-  items_.Grow(num_items);
+  // refined cube. A point's cubes are mostly near each other in Morton
+  // order, so a small cache of recent keys finds most repeats: a repeat
+  // only records its first slot (flagged) in ids, and the sort, whose
+  // passes miss the cache at large sizes, sees about a fifth of the slots
+  // (3D sphere meshes). Repeats the cache misses are merged by the sort.
+  const size_t num_slots = first_point[n];
+  if (num_slots >= kAliasFlag) {
+    return absl::ResourceExhaustedError(absl::StrCat(
+        "the mesh is too large to triangulate: ", num_slots, " cube points (limit 2^31)"));
+  }
+  items_.Grow(num_slots);
+  ids_.Grow(num_slots);
   KeyValue* const items = items_.data();
+  uint32_t* const ids = ids_.data();
+  recent_.Reset(num_slots, KeyValue{~uint64_t{0}, 0});
+  size_t num_items = 0;
   for (size_t i = 0; i < n; ++i) {
     const CubeFrame frame = CubeFrameOf(d, grid, mesh.cubes[i], bits);
     const uint64_t* refined = &refined_words[i * words];
-    size_t slot = first_point[i];
+    uint32_t slot = static_cast<uint32_t>(first_point[i]);
     for (int w = 0; w < words; ++w) {
       uint64_t set = refined[w] | corners.w[w];
       if (w == (tpl.centre >> 6)) set &= ~(uint64_t{1} << (tpl.centre & 63));
-      for (; set != 0; set &= set - 1) {
-        const int idx = w * 64 + std::countr_zero(set);
-        items[slot] = {frame.Key(tpl.rho[idx], d), static_cast<uint32_t>(slot)};
-        ++slot;
+      for (; set != 0; set &= set - 1, ++slot) {
+        const uint64_t key = frame.Key(tpl.rho[w * 64 + std::countr_zero(set)], d);
+        KeyValue& seen = recent_.Slot(key);
+        if (seen.key == key) {
+          ids[slot] = seen.value | kAliasFlag;
+        } else {
+          seen = {key, slot};
+          items[num_items++] = seen;
+        }
       }
     }
   }
   scratch_.Grow(num_items);
-  RadixSortByKey(items, scratch_.data(), num_items, d * bits);
-  ids_.Grow(num_items);
-  uint32_t* const ids = ids_.data();
   std::vector<uint64_t>& vertex_keys = vertex_keys_;
   vertex_keys.clear();
-  for (size_t r = 0; r < num_items; ++r) {
-    if (r == 0 || items[r].key != items[r - 1].key) vertex_keys.push_back(items[r].key);
-    ids[items[r].value] = static_cast<uint32_t>(vertex_keys.size() - 1);
-  }
+  RadixSortInRuns(items, scratch_.data(), num_items, d * bits,
+                  [&](const KeyValue* run, size_t m) {
+                    for (size_t r = 0; r < m; ++r) {
+                      if (vertex_keys.empty() || run[r].key != vertex_keys.back()) {
+                        vertex_keys.push_back(run[r].key);
+                      }
+                      ids[run[r].value] = static_cast<uint32_t>(vertex_keys.size() - 1);
+                    }
+                  });
   const size_t shared_vertices = vertex_keys.size();
 
   out.dim = d;
@@ -282,7 +327,10 @@ absl::Status Triangulator::Run(const CubeMesh& mesh, const TriangulateOptions& o
     for (int w = 0; w < words; ++w) {
       uint64_t set = refined[w] | corners.w[w];
       if (w == (tpl.centre >> 6)) set &= ~(uint64_t{1} << (tpl.centre & 63));
-      for (; set != 0; set &= set - 1) local[w * 64 + std::countr_zero(set)] = ids[slot++];
+      for (; set != 0; set &= set - 1, ++slot) {
+        const uint32_t id = ids[slot];
+        local[w * 64 + std::countr_zero(set)] = id & kAliasFlag ? ids[id & ~kAliasFlag] : id;
+      }
     }
     size_t cursor = first_simplex[i];
     auto emit = [&](const CubeTemplate::Group& g) {

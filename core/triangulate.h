@@ -21,6 +21,7 @@
 #include "core/cube_mesh.h"
 #include "core/huge_page_vector.h"
 #include "core/radix_sort.h"
+#include "core/recent_keys.h"
 #include "core/simplex_mesh.h"
 
 namespace diamesh {
@@ -42,7 +43,8 @@ struct TriangulateOptions {
 
 // [in] mesh: edge-balanced (checked when options.validate).
 // Returns INVALID_ARGUMENT for an invalid or unbalanced mesh, or a grid
-// option that is too small or too large. Vertices: the cube corners and
+// option that is too small or too large; RESOURCE_EXHAUSTED when the
+// cubes have 2^31 or more corner and face-centre slots in all. Vertices: the cube corners and
 // face centres sorted by (last axis, ..., first axis), then the cube
 // centres in cube order.
 absl::StatusOr<SimplexMesh> Triangulate(const CubeMesh& mesh,
@@ -63,6 +65,7 @@ class Triangulator {
   HugeBuffer<KeyValue> items_, scratch_;
   HugeBuffer<uint32_t> ids_;
   std::vector<uint64_t> vertex_keys_;
+  RecentKeys<KeyValue> recent_;  // point key -> its first slot
 };
 
 }  // namespace diamesh

@@ -5,6 +5,9 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "core/huge_page_vector.h"
+#include "core/radix_sort.h"
+#include "core/recent_keys.h"
 
 namespace diamesh {
 
@@ -114,20 +117,25 @@ std::vector<Level> AncestorSets(const CubeMesh& mesh, int max_level) {
   return split;
 }
 
-void EmitLeaves(int d, const std::vector<Level>& split,
-                std::vector<size_t>& cursor, int level, uint64_t code,
-                const Point& pos, std::vector<Cube>& out) {
-  if (level < static_cast<int>(split.size()) &&
-      cursor[level] < split[level].size() &&
-      split[level][cursor[level]] == code) {
-    ++cursor[level];
-    for (unsigned j = 0; j < (1u << d); ++j) {
-      Point child{};
-      for (int k = 0; k < d; ++k) child[k] = 2 * pos[k] + ((j >> k) & 1u);
-      EmitLeaves(d, split, cursor, level + 1, (code << d) | j, child, out);
+// Appends the leaves under the split node (level, code) at pos, in Morton
+// order. cursor[l]: the next split node of level l in that order.
+void EmitLeaves(int d, const std::vector<Level>& split, std::vector<size_t>& cursor,
+                int level, uint64_t code, const Point& pos, std::vector<Cube>& out) {
+  const int child_level = level + 1;
+  const Level* finer = child_level < static_cast<int>(split.size()) ? &split[child_level] : nullptr;
+  Point base{};
+  for (int k = 0; k < d; ++k) base[k] = 2 * pos[k];
+  for (unsigned j = 0; j < (1u << d); ++j) {
+    Cube child{child_level, base};
+    for (int k = 0; k < d; ++k) child.pos[k] += (j >> k) & 1u;
+    const uint64_t child_code = (code << d) | j;
+    if (finer != nullptr && cursor[child_level] < finer->size() &&
+        (*finer)[cursor[child_level]] == child_code) {
+      ++cursor[child_level];
+      EmitLeaves(d, split, cursor, child_level, child_code, child.pos, out);
+    } else {
+      out.push_back(child);
     }
-  } else {
-    out.push_back(Cube{level, pos});
   }
 }
 
@@ -137,27 +145,68 @@ CubeMesh Balance(const CubeMesh& mesh, Connectivity connect) {
   const int d = mesh.dim;
   const int max_level = MaxLevelOf(mesh);
   const int max_axes = MaxOffsetAxes(d, connect);
+  // split[l]: the level-l split nodes, first the leaves' parents (their
+  // repeats are consecutive in Morton order).
   std::vector<Level> split(std::max(max_level, 1));
   for (const Cube& c : mesh.cubes) {
     if (c.level > 0) {
-      split[c.level - 1].push_back(MortonEncode(d, c.level, c.pos) >> d);
+      const uint64_t parent = MortonEncode(d, c.level, c.pos) >> d;
+      Level& v = split[c.level - 1];
+      if (v.empty() || v.back() != parent) v.push_back(parent);
     }
   }
-  for (int l = max_level - 1; l >= 1; --l) {
-    SortUnique(split[l]);
+  // Level by level from the finest: each split node splits its parent and
+  // its coarser neighbours. Those arrive mostly near each other, so a
+  // cache of recent codes drops most repeats before the radix sort merges
+  // the rest.
+  RecentKeys<uint64_t> recent;
+  HugeBuffer<uint64_t> scratch;
+  Level sorted;
+  for (int l = max_level - 1; l >= 0; --l) {
+    Level& here = split[l];
+    // The finest level holds only leaf parents: sorted already when the
+    // leaves are in Morton order.
+    if (l < max_level - 1 || !std::is_sorted(here.begin(), here.end(), std::less_equal<>())) {
+      scratch.Grow(here.size());
+      sorted.clear();
+      sorted.reserve(here.size());
+      RadixSortInRuns(here.data(), scratch.data(), here.size(), d * l,
+                      [](uint64_t code) { return code; },
+                      [&](const uint64_t* run, size_t m) {
+                        for (size_t r = 0; r < m; ++r) {
+                          if (sorted.empty() || sorted.back() != run[r]) sorted.push_back(run[r]);
+                        }
+                      });
+      here.swap(sorted);
+    }
+    if (l == 0) break;
     Level& coarser = split[l - 1];
     const AxisMasks masks(d, l - 1);
-    for (uint64_t p : split[l]) {
-      coarser.push_back(p >> d);
-      ForEachCoarseNeighbour(d, max_axes, masks, p,
-                             [&](uint64_t q) { coarser.push_back(q); });
+    recent.Reset(here.size() * 2, ~uint64_t{0});
+    auto add = [&](uint64_t q) {
+      uint64_t& seen = recent.Slot(q);
+      if (seen != q) {
+        seen = q;
+        coarser.push_back(q);
+      }
+    };
+    for (uint64_t p : here) {
+      add(p >> d);
+      ForEachCoarseNeighbour(d, max_axes, masks, p, add);
     }
   }
-  SortUnique(split[0]);
+  // Each split node replaces one leaf by 2^d.
+  size_t leaves = 1;
+  for (const Level& v : split) leaves += v.size() * ((size_t{1} << d) - 1);
   CubeMesh out{d, {}};
-  out.cubes.reserve(mesh.cubes.size());
-  std::vector<size_t> cursor(split.size(), 0);
-  EmitLeaves(d, split, cursor, 0, 0, Point{}, out.cubes);
+  ReserveOnHugePages(out.cubes, leaves);
+  if (split[0].empty()) {
+    out.cubes.push_back(Cube{0, Point{}});
+  } else {
+    std::vector<size_t> cursor(split.size(), 0);
+    cursor[0] = 1;
+    EmitLeaves(d, split, cursor, 0, 0, Point{}, out.cubes);
+  }
   return out;
 }
 

@@ -6,10 +6,13 @@
 //     is timed, min of 3 runs each; the outputs are compared octant by octant.
 //     The figure is the throughput ratio diamesh/p4est, both measured in this
 //     run. Skipped, saying so, when the build did not find p4est.
-//  2. Scaling: time per output cube of Balance on sphere meshes from about
-//     10^4 to 10^7 output cubes; PASS when max/min <= 1.3.
+//  2. Scaling: time per output cube of Balance on meshes refined around two
+//     concentric spheres (ShellsMesh), 1.1e4 to 1.2e7 output cubes, all
+//     sizes measured round-robin, fastest run of each; PASS when
+//     max/min <= 1.3.
 //
-// Usage: balance_bench [--quick]   (--quick: small sizes, a few seconds)
+// Usage: balance_bench [--quick] [--scaling]
+//   --quick: small sizes, a few seconds; --scaling: section 2 only
 #include <cstdint>
 #include <cstdio>
 #include <tuple>
@@ -150,34 +153,44 @@ int Main(int argc, char** argv) {
   const int compare_level = quick ? 6 : 10;
   bool ok = true;
 
-  std::printf("== diamesh::Balance vs p8est_balance, 3D, connect edge, sphere level %d%s ==\n",
-              compare_level, quick ? " (--quick)" : "");
-  const CubeMesh input = ValueOrDie(
-      GenerateCubeMesh(kDim, GeneratorKind::kSphere, compare_level), "GenerateCubeMesh");
-#ifdef DIAMESH_HAVE_P4EST
-  sc_init(sc_MPI_COMM_WORLD, 0, 0, nullptr, SC_LP_SILENT);
-  p4est_init(nullptr, SC_LP_SILENT);
-  ok = CompareWithP4est(input, 3) && ok;
-  sc_finalize();
-#else
-  std::printf("p4est comparison SKIPPED: p4est was not found when this was built\n");
-  const double s = MinSeconds(3, [&] { DoNotOptimize(Balance(input, Connectivity::kEdge).cubes.size()); });
-  std::printf("octants in: %zu  diamesh Balance: %.6f s\n", input.cubes.size(), s);
-#endif
+  if (!HasFlag(argc, argv, "--scaling")) {
+    std::printf("== diamesh::Balance vs p8est_balance, 3D, connect edge, sphere level %d%s ==\n",
+                compare_level, quick ? " (--quick)" : "");
+    const CubeMesh input = ValueOrDie(
+        GenerateCubeMesh(kDim, GeneratorKind::kSphere, compare_level), "GenerateCubeMesh");
+  #ifdef DIAMESH_HAVE_P4EST
+    sc_init(sc_MPI_COMM_WORLD, 0, 0, nullptr, SC_LP_SILENT);
+    p4est_init(nullptr, SC_LP_SILENT);
+    ok = CompareWithP4est(input, 3) && ok;
+    sc_finalize();
+  #else
+    std::printf("p4est comparison SKIPPED: p4est was not found when this was built\n");
+    const double s = MinSeconds(3, [&] { DoNotOptimize(Balance(input, Connectivity::kEdge).cubes.size()); });
+    std::printf("octants in: %zu  diamesh Balance: %.6f s\n", input.cubes.size(), s);
+  #endif
+  }
 
   std::printf("\n== Balance scaling ==\n");
   std::printf("first touch of fresh 4 KiB pages on this machine: %.2f us/page\n",
               FirstTouchMicrosPerPage());
-  std::vector<ScalingRow> rows;
   const int lo = quick ? 3 : 5, hi = quick ? 6 : 10;
+  std::vector<CubeMesh> inputs;
   for (int level = lo; level <= hi; ++level) {
-    const CubeMesh m = ValueOrDie(GenerateCubeMesh(kDim, GeneratorKind::kSphere, level),
-                                  "GenerateCubeMesh");
-    CubeMesh b;
-    const RunStats best = Fastest([&] { b = Balance(m, Connectivity::kEdge); },
-                                  [&] { b = {}; });
-    rows.push_back({level, b.cubes.size(), best});
+    inputs.push_back(ShellsMesh(level, false));
   }
+  std::vector<CubeMesh> outs(inputs.size());
+  std::vector<TimedJob> jobs;
+  for (size_t i = 0; i < inputs.size(); ++i) {
+    jobs.push_back({[&, i] { outs[i] = Balance(inputs[i], Connectivity::kEdge); },
+                    [&, i] { outs[i] = {}; }});
+  }
+  const int rounds = quick ? 2 : 5;
+  const std::vector<RunStats> best = FastestInRounds(jobs, rounds);
+  std::vector<ScalingRow> rows;
+  for (size_t i = 0; i < inputs.size(); ++i) {
+    rows.push_back({lo + static_cast<int>(i), outs[i].cubes.size(), best[i]});
+  }
+  std::printf("%d rounds over all levels; fastest run of each\n", rounds);
   std::printf("(cubes = output cubes; input is the unbalanced sphere mesh)\n");
   PrintScaling("Balance", rows, 1.3);
   return ok ? 0 : 1;

@@ -15,6 +15,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <functional>
 #include <limits>
 #include <string>
 #include <string_view>
@@ -74,6 +75,17 @@ inline CubeMesh BalancedSphere(int d, int level) {
   return Balance(ValueOrDie(GenerateCubeMesh(d, GeneratorKind::kSphere, level),
                             "GenerateCubeMesh"),
                  Connectivity::kEdge);
+}
+
+// The scaling family: the 3D mesh refined to the level around two
+// concentric spheres (radii 3/8 and 1/4), edge-balanced when `balanced`.
+// Levels 5 to 10 give 1.1e4 to 1.2e7 balanced cubes, spanning the 10^4 to
+// 10^7 of the scaling goals.
+inline CubeMesh ShellsMesh(int level, bool balanced) {
+  CubeMesh m = ValueOrDie(RefineWhile(3, level, [](const Cube& c) {
+                            return CubeMeetsSphere(3, c, 0.375) || CubeMeetsSphere(3, c, 0.25);
+                          }), "RefineWhile");
+  return balanced ? Balance(m, Connectivity::kEdge) : m;
 }
 
 // A field of /proc/self/status in bytes ("VmRSS", "VmHWM"), or -1.
@@ -198,6 +210,35 @@ RunStats Fastest(F&& f, G&& untimed, int min_reps = 3, double min_total = 0.5) {
   return best;
 }
 
+// One size's measurement for FastestInRounds: run() is timed, untimed()
+// runs before it (e.g. to free the previous result).
+struct TimedJob {
+  std::function<void()> run;
+  std::function<void()> untimed = [] {};
+};
+
+// The fastest run of each job, measured round-robin: `rounds` times over
+// all jobs, each running for at least min_round seconds (and at least
+// once) per round. On a shared machine a burst of other load then slows
+// one round of every size rather than all runs of one size, so the minima
+// compare sizes fairly.
+inline std::vector<RunStats> FastestInRounds(const std::vector<TimedJob>& jobs, int rounds,
+                                             double min_round = 0.1) {
+  std::vector<RunStats> best(jobs.size());
+  for (int r = 0; r < rounds; ++r) {
+    for (size_t j = 0; j < jobs.size(); ++j) {
+      double total = 0;
+      do {
+        jobs[j].untimed();
+        const RunStats s = Measure(jobs[j].run);
+        total += s.wall;
+        if (s.wall < best[j].wall) best[j] = s;
+      } while (total < min_round);
+    }
+  }
+  return best;
+}
+
 // The cost of first touching fresh anonymous 4 KiB pages (no huge-page
 // advice), min of 3 runs over 64 MiB: page faults dominate large outputs on
 // some virtual machines.
@@ -227,7 +268,7 @@ struct ScalingRow {
 // whether it is within `limit`.
 inline bool PrintScaling(const char* what, const std::vector<ScalingRow>& rows,
                          double limit) {
-  std::printf("%s scaling (3D sphere, balanced for edges; fastest of >= 3 runs):\n", what);
+  std::printf("%s scaling (3D, two spheres, balanced for edges; fastest run):\n", what);
   std::printf("  %5s %10s %10s %9s %8s %8s %12s %12s\n", "level", "cubes", "seconds",
               "ns/cube", "user s", "sys s", "cpu ns/cube", "faults/cube");
   double lo = std::numeric_limits<double>::infinity(), hi = 0;

@@ -13,11 +13,14 @@
 //     output arrays (size and capacity) per simplex.
 //  2. Against CGAL's Delaunay_triangulation_3 (Epick, range insert, which
 //     sorts spatially) of the same vertex set: 3D sphere level 8.
-//  3. Scaling: time per cube on 3D sphere meshes from about 10^4 to 10^7
-//     cubes; PASS when max/min <= 1.3.
+//  3. Scaling: time per cube on 3D meshes refined around two concentric
+//     spheres (ShellsMesh), 1.1e4 to 1.2e7 cubes, cold (a fresh
+//     Triangulator and output per run) and warm (both reused); all sizes
+//     measured round-robin, fastest run of each. PASS when max/min <= 1.3.
 //
 // All timings are the min of several runs (at least 3).
-// Usage: triangulate_bench [--quick]   (--quick: small sizes, a few seconds)
+// Usage: triangulate_bench [--quick] [--scaling]
+//   --quick: small sizes, a few seconds; --scaling: section 3 only
 #include <malloc.h>
 
 #include <cstdint>
@@ -223,25 +226,47 @@ void CompareWithCgal(int level, int reps) {
 
 int Main(int argc, char** argv) {
   const bool quick = HasFlag(argc, argv, "--quick");
-  std::printf("== Triangulate throughput (one core, validate=false)%s ==\n",
-              quick ? " (--quick)" : "");
-  Throughput(3, quick ? 5 : 9, 20e6, 3);
-  Throughput(4, quick ? 3 : 6, 10e6, 3);
+  if (!HasFlag(argc, argv, "--scaling")) {
+    std::printf("== Triangulate throughput (one core, validate=false)%s ==\n",
+                quick ? " (--quick)" : "");
+    Throughput(3, quick ? 5 : 9, 20e6, 3);
+    Throughput(4, quick ? 3 : 6, 10e6, 3);
 
-  std::printf("\n== Triangulate vs CGAL Delaunay_triangulation_3 ==\n");
-  CompareWithCgal(quick ? 4 : 8, 3);
+    std::printf("\n== Triangulate vs CGAL Delaunay_triangulation_3 ==\n");
+    CompareWithCgal(quick ? 4 : 8, 3);
+  }
 
   std::printf("\n== Triangulate scaling (validate=false, cell_data=false) ==\n");
   std::printf("first touch of fresh 4 KiB pages on this machine: %.2f us/page\n",
               FirstTouchMicrosPerPage());
-  std::vector<ScalingRow> rows;
-  for (int level = quick ? 3 : 5; level <= (quick ? 6 : 10); ++level) {
-    const CubeMesh mesh = BalancedSphere(3, level);
-    SimplexMesh out;
-    const RunStats best = Fastest([&] { out = Run(mesh, false); }, [&] { out = {}; });
-    rows.push_back({level, mesh.cubes.size(), best});
+  // Meshes, outputs and Triangulators of every level first; then cold and
+  // warm runs of every level, round-robin.
+  const int lo = quick ? 3 : 5, hi = quick ? 6 : 10;
+  std::vector<CubeMesh> meshes;
+  for (int level = lo; level <= hi; ++level) meshes.push_back(ShellsMesh(level, true));
+  std::vector<SimplexMesh> outs(meshes.size()), warm_outs(meshes.size());
+  std::vector<Triangulator> warm_state(meshes.size());
+  std::vector<TimedJob> jobs;
+  for (size_t i = 0; i < meshes.size(); ++i) {
+    jobs.push_back({[&, i] { outs[i] = Run(meshes[i], false); }, [&, i] { outs[i] = {}; }});
   }
-  PrintScaling("Triangulate", rows, 1.3);
+  for (size_t i = 0; i < meshes.size(); ++i) {
+    jobs.push_back({[&, i] {
+      if (!warm_state[i].Run(meshes[i], Options(false), warm_outs[i]).ok()) std::exit(2);
+    }});
+  }
+  const std::vector<RunStats> best = FastestInRounds(jobs, quick ? 2 : 5);
+  std::vector<ScalingRow> cold, warm;
+  for (size_t i = 0; i < meshes.size(); ++i) {
+    cold.push_back({lo + static_cast<int>(i), meshes[i].cubes.size(), best[i]});
+    warm.push_back({lo + static_cast<int>(i), meshes[i].cubes.size(), best[meshes.size() + i]});
+  }
+  std::printf("%d rounds over all levels, cold then warm; fastest run of each\n",
+              quick ? 2 : 5);
+  std::printf("cold: a fresh Triangulator and output per run\n");
+  PrintScaling("Triangulate (cold)", cold, 1.3);
+  std::printf("warm: one Triangulator and output reused\n");
+  PrintScaling("Triangulate (warm)", warm, 1.3);
   return 0;
 }
 

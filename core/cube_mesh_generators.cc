@@ -19,27 +19,29 @@ uint64_t Mix64(uint64_t x) {
   return x ^ (x >> 31);
 }
 
+bool CubeMeetsSphere(int d, const Cube& c, double radius) {
+  // The cube meets the sphere iff the nearest point of the cube is inside
+  // it and the farthest is outside.
+  const double side = std::ldexp(1.0, -c.level);
+  double near = 0, far = 0;
+  for (int k = 0; k < d; ++k) {
+    const double lo = c.pos[k] * side - 0.5, hi = lo + side;
+    const double n = lo > 0 ? lo : (hi < 0 ? -hi : 0.0);
+    const double f = std::max(std::abs(lo), std::abs(hi));
+    near += n * n;
+    far += f * f;
+  }
+  const double r2 = radius * radius;
+  return near <= r2 && far >= r2;
+}
+
 absl::StatusOr<CubeMesh> GenerateCubeMesh(int d, GeneratorKind kind, int level,
                                           uint64_t seed) {
   switch (kind) {
     case GeneratorKind::kUniform:
       return RefineWhile(d, level, [](const Cube&) { return true; });
     case GeneratorKind::kSphere:
-      return RefineWhile(d, level, [d](const Cube& c) {
-        // The cube meets the sphere iff the nearest point of the cube is
-        // inside it and the farthest is outside.
-        const double side = std::ldexp(1.0, -c.level);
-        double near = 0, far = 0;
-        for (int k = 0; k < d; ++k) {
-          const double lo = c.pos[k] * side - 0.5, hi = lo + side;
-          const double n = lo > 0 ? lo : (hi < 0 ? -hi : 0.0);
-          const double f = std::max(std::abs(lo), std::abs(hi));
-          near += n * n;
-          far += f * f;
-        }
-        const double r2 = 0.375 * 0.375;
-        return near <= r2 && far >= r2;
-      });
+      return RefineWhile(d, level, [d](const Cube& c) { return CubeMeetsSphere(d, c, 0.375); });
     case GeneratorKind::kPoint: {
       // A point off every dyadic grid line, so the cascade is generic.
       double p[kMaxDim];

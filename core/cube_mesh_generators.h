@@ -26,6 +26,10 @@ std::optional<GeneratorKind> ParseGeneratorKind(std::string_view name);
 absl::StatusOr<CubeMesh> GenerateCubeMesh(int d, GeneratorKind kind, int level,
                                           uint64_t seed = 1);
 
+// Whether the closed cube meets the sphere of the radius about the
+// domain's centre (1/2, ..., 1/2).
+bool CubeMeetsSphere(int d, const Cube& c, double radius);
+
 // A mixing hash (splitmix64), stable across platforms.
 uint64_t Mix64(uint64_t x);
 

@@ -7,7 +7,7 @@
 //     The figure is the throughput ratio diamesh/p4est, both measured in this
 //     run. Skipped, saying so, when the build did not find p4est.
 //  2. Scaling: time per output cube of Balance on meshes refined around two
-//     concentric spheres (ShellsMesh), 1.1e4 to 1.2e7 output cubes, all
+//     concentric spheres (ShellsMesh), 1.0e4 to 1.17e7 output cubes, all
 //     sizes measured round-robin, fastest run of each; PASS when
 //     max/min <= 1.3.
 //
@@ -158,16 +158,16 @@ int Main(int argc, char** argv) {
                 compare_level, quick ? " (--quick)" : "");
     const CubeMesh input = ValueOrDie(
         GenerateCubeMesh(kDim, GeneratorKind::kSphere, compare_level), "GenerateCubeMesh");
-  #ifdef DIAMESH_HAVE_P4EST
+#ifdef DIAMESH_HAVE_P4EST
     sc_init(sc_MPI_COMM_WORLD, 0, 0, nullptr, SC_LP_SILENT);
     p4est_init(nullptr, SC_LP_SILENT);
     ok = CompareWithP4est(input, 3) && ok;
     sc_finalize();
-  #else
+#else
     std::printf("p4est comparison SKIPPED: p4est was not found when this was built\n");
     const double s = MinSeconds(3, [&] { DoNotOptimize(Balance(input, Connectivity::kEdge).cubes.size()); });
     std::printf("octants in: %zu  diamesh Balance: %.6f s\n", input.cubes.size(), s);
-  #endif
+#endif
   }
 
   std::printf("\n== Balance scaling ==\n");
@@ -191,7 +191,7 @@ int Main(int argc, char** argv) {
     rows.push_back({lo + static_cast<int>(i), outs[i].cubes.size(), best[i]});
   }
   std::printf("%d rounds over all levels; fastest run of each\n", rounds);
-  std::printf("(cubes = output cubes; input is the unbalanced sphere mesh)\n");
+  std::printf("(cubes = output cubes; input is the unbalanced two-sphere mesh)\n");
   PrintScaling("Balance", rows, 1.3);
   return ok ? 0 : 1;
 }

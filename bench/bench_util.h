@@ -79,7 +79,7 @@ inline CubeMesh BalancedSphere(int d, int level) {
 
 // The scaling family: the 3D mesh refined to the level around two
 // concentric spheres (radii 3/8 and 1/4), edge-balanced when `balanced`.
-// Levels 5 to 10 give 1.1e4 to 1.2e7 balanced cubes, spanning the 10^4 to
+// Levels 5 to 10 give 1.0e4 to 1.17e7 balanced cubes, spanning the 10^4 to
 // 10^7 of the scaling goals.
 inline CubeMesh ShellsMesh(int level, bool balanced) {
   CubeMesh m = ValueOrDie(RefineWhile(3, level, [](const Cube& c) {
@@ -192,22 +192,6 @@ RunStats Measure(F&& f) {
   s.sys = TvSeconds(r1.ru_stime) - TvSeconds(r0.ru_stime);
   s.minor_faults = r1.ru_minflt - r0.ru_minflt;
   return s;
-}
-
-// The fastest of at least min_reps runs of f, running more while the total
-// is under min_total seconds (for small sizes). untimed() runs before each
-// run, outside the timing (e.g. to free the previous result).
-template <typename F, typename G>
-RunStats Fastest(F&& f, G&& untimed, int min_reps = 3, double min_total = 0.5) {
-  RunStats best;
-  double total = 0;
-  for (int reps = 0; reps < min_reps || (total < min_total && reps < 1000); ++reps) {
-    untimed();
-    const RunStats s = Measure(f);
-    total += s.wall;
-    if (s.wall < best.wall) best = s;
-  }
-  return best;
 }
 
 // One size's measurement for FastestInRounds: run() is timed, untimed()

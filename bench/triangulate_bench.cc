@@ -14,7 +14,7 @@
 //  2. Against CGAL's Delaunay_triangulation_3 (Epick, range insert, which
 //     sorts spatially) of the same vertex set: 3D sphere level 8.
 //  3. Scaling: time per cube on 3D meshes refined around two concentric
-//     spheres (ShellsMesh), 1.1e4 to 1.2e7 cubes, cold (a fresh
+//     spheres (ShellsMesh), 1.0e4 to 1.17e7 cubes, cold (a fresh
 //     Triangulator and output per run) and warm (both reused); all sizes
 //     measured round-robin, fastest run of each. PASS when max/min <= 1.3.
 //

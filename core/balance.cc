@@ -47,9 +47,19 @@ namespace {
 
 using Level = std::vector<uint64_t>;
 
-void SortUnique(Level& v) {
-  std::sort(v.begin(), v.end());
-  v.erase(std::unique(v.begin(), v.end()), v.end());
+// Sorts the level-l codes v (below 2^key_bits) and drops repeats.
+// [in,out] scratch, spare: reused between calls.
+void SortUnique(int key_bits, Level& v, HugeBuffer<uint64_t>& scratch, Level& spare) {
+  scratch.Grow(v.size());
+  spare.clear();
+  spare.reserve(v.size());
+  RadixSortInRuns(v.data(), scratch.data(), v.size(), key_bits, [](uint64_t code) { return code; },
+                  [&](const uint64_t* run, size_t m) {
+                    for (size_t r = 0; r < m; ++r) {
+                      if (spare.empty() || spare.back() != run[r]) spare.push_back(run[r]);
+                    }
+                  });
+  v.swap(spare);
 }
 
 // Morton-code arithmetic at one level: the bits of axis k of a code.
@@ -109,8 +119,10 @@ std::vector<Level> AncestorSets(const CubeMesh& mesh, int max_level) {
     }
   }
   // Parents of split nodes are split.
+  HugeBuffer<uint64_t> scratch;
+  Level spare;
   for (int l = max_level - 1; l >= 0; --l) {
-    SortUnique(split[l]);
+    SortUnique(d * l, split[l], scratch, spare);
     if (l > 0) {
       for (uint64_t p : split[l]) split[l - 1].push_back(p >> d);
     }
@@ -162,23 +174,13 @@ CubeMesh Balance(const CubeMesh& mesh, Connectivity connect) {
   // the rest.
   RecentKeys<uint64_t> recent;
   HugeBuffer<uint64_t> scratch;
-  Level sorted;
+  Level spare;
   for (int l = max_level - 1; l >= 0; --l) {
     Level& here = split[l];
     // The finest level holds only leaf parents: sorted already when the
     // leaves are in Morton order.
     if (l < max_level - 1 || !std::is_sorted(here.begin(), here.end(), std::less_equal<>())) {
-      scratch.Grow(here.size());
-      sorted.clear();
-      sorted.reserve(here.size());
-      RadixSortInRuns(here.data(), scratch.data(), here.size(), d * l,
-                      [](uint64_t code) { return code; },
-                      [&](const uint64_t* run, size_t m) {
-                        for (size_t r = 0; r < m; ++r) {
-                          if (sorted.empty() || sorted.back() != run[r]) sorted.push_back(run[r]);
-                        }
-                      });
-      here.swap(sorted);
+      SortUnique(d * l, here, scratch, spare);
     }
     if (l == 0) break;
     Level& coarser = split[l - 1];

@@ -43,10 +43,10 @@ struct TriangulateOptions {
 
 // [in] mesh: edge-balanced (checked when options.validate).
 // Returns INVALID_ARGUMENT for an invalid or unbalanced mesh, or a grid
-// option that is too small or too large; RESOURCE_EXHAUSTED when the
-// cubes have 2^31 or more corner and face-centre slots in all. Vertices: the cube corners and
-// face centres sorted by (last axis, ..., first axis), then the cube
-// centres in cube order.
+// option that is too small or too large; RESOURCE_EXHAUSTED when the cubes
+// have 2^31 or more corner and face-centre slots in all. Vertices: the
+// cube corners and face centres sorted by (last axis, ..., first axis),
+// then the cube centres in cube order.
 absl::StatusOr<SimplexMesh> Triangulate(const CubeMesh& mesh,
                                         const TriangulateOptions& options = {});
 

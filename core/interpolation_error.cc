@@ -48,47 +48,59 @@ CubeFrame MakeFrame(const ScalarField& f, int N, const Cube& cube) {
 int64_t FloorDiv(int64_t a, int64_t b) { return a >= 0 ? a / b : -((-a + b - 1) / b); }
 int64_t CeilDiv(int64_t a, int64_t b) { return a >= 0 ? (a + b - 1) / b : -((-a) / b); }
 
-// Determinant of the n x n leading block of m (rows/cols given), Laplace.
-int64_t Det(const int64_t m[kMaxDim][kMaxDim], const int* rows, const int* cols, int n) {
-  if (n == 0) return 1;
-  if (n == 1) return m[rows[0]][cols[0]];
-  if (n == 2) {
+// Determinant of the n x n block of m on the given rows and columns
+// (Laplace expansion; n is a template parameter so that it unrolls).
+template <int n>
+int64_t Det(const int64_t m[kMaxDim][kMaxDim], const int* rows, const int* cols) {
+  if constexpr (n == 0) {
+    return 1;
+  } else if constexpr (n == 1) {
+    return m[rows[0]][cols[0]];
+  } else if constexpr (n == 2) {
     return m[rows[0]][cols[0]] * m[rows[1]][cols[1]] -
            m[rows[0]][cols[1]] * m[rows[1]][cols[0]];
-  }
-  int64_t det = 0;
-  int sub[kMaxDim];
-  for (int j = 0; j < n; ++j) {
-    const int64_t a = m[rows[0]][cols[j]];
-    if (a == 0) continue;
-    int t = 0;
-    for (int c = 0; c < n; ++c) {
-      if (c != j) sub[t++] = cols[c];
+  } else {
+    int64_t det = 0;
+    int sub[kMaxDim];
+    for (int j = 0; j < n; ++j) {
+      const int64_t a = m[rows[0]][cols[j]];
+      if (a == 0) continue;
+      int t = 0;
+      for (int c = 0; c < n; ++c) {
+        if (c != j) sub[t++] = cols[c];
+      }
+      const int64_t minor = Det<n - 1>(m, rows + 1, sub);
+      det += (j % 2 == 0 ? a : -a) * minor;
     }
-    const int64_t minor = Det(m, rows + 1, sub, n - 1);
-    det += (j % 2 == 0 ? a : -a) * minor;
+    return det;
   }
-  return det;
 }
+
+// Rows of at most this many samples are scanned point by point with exact
+// integer membership tests; longer rows find their interval inside the
+// simplex by division. Most simplices of a refined hierarchy are at the
+// finest scales, where rows span 1 to 5 samples and the d divisions per
+// row would cost more than the samples.
+constexpr int64_t kShortRow = 8;
 
 // The error over the lattice points of one simplex (vertices s[0..d]).
 // [in] unit: the diamond's half side 2^scale; the edge vectors are
 // multiples of it.
-double SimplexError(const ScalarField& f, const SimplexPoints& s, int64_t unit,
-                    double stop_above) {
-  const int d = f.dim;
+template <int d>
+double SimplexErrorD(const ScalarField& f, const SimplexPoints& s, int64_t unit,
+                     double stop_above) {
   // Edge matrix in units: M[k][j] = (s[j+1]_k - s[0]_k) / unit.
-  int64_t M[kMaxDim][kMaxDim] = {};
+  int64_t M[kMaxDim][kMaxDim];
   for (int k = 0; k < d; ++k) {
     for (int j = 0; j < d; ++j) {
       M[k][j] = (int64_t{s[j + 1][k]} - int64_t{s[0][k]}) / unit;
     }
   }
-  const int all[kMaxDim] = {0, 1, 2, 3, 4, 5};
-  int64_t D = Det(M, all, all, d);
+  constexpr int all[kMaxDim] = {0, 1, 2, 3, 4, 5};
+  int64_t D = Det<d>(M, all, all);
   if (D == 0) return 0;  // degenerate: no interior (cannot happen for RSB)
   // adj[j][k] = (-1)^(j+k) det(M without row k and column j).
-  int64_t adj[kMaxDim][kMaxDim] = {};
+  int64_t adj[kMaxDim][kMaxDim];
   for (int j = 0; j < d; ++j) {
     for (int k = 0; k < d; ++k) {
       int rows[kMaxDim], cols[kMaxDim];
@@ -99,7 +111,7 @@ double SimplexError(const ScalarField& f, const SimplexPoints& s, int64_t unit,
       for (int c = 0; c < d; ++c) {
         if (c != j) cols[nc++] = c;
       }
-      const int64_t minor = Det(M, rows, cols, d - 1);
+      const int64_t minor = Det<d - 1>(M, rows, cols);
       adj[j][k] = ((j + k) % 2 == 0) ? minor : -minor;
     }
   }
@@ -131,43 +143,59 @@ double SimplexError(const ScalarField& f, const SimplexPoints& s, int64_t unit,
   for (int k = 0; k < d; ++k) stride[k] = f.Stride(k);
   int64_t adj_sum0 = 0;  // slope of sum_j Lambda_j along x
   for (int j = 0; j < d; ++j) adj_sum0 += adj[j][0];
+  const int64_t len = hi[0] - lo[0];
   const float* values = f.values.data();
   double err = 0;
   int64_t p[kMaxDim];
   for (int k = 0; k < d; ++k) p[k] = lo[k];
+  // base[j]: Lambda_j at (lo_0, p_1, ..., p_{d-1}), updated as p moves.
+  int64_t base[kMaxDim];
+  for (int j = 0; j < d; ++j) {
+    base[j] = 0;
+    for (int k = 0; k < d; ++k) base[j] += adj[j][k] * (lo[k] - s0[k]);
+  }
   for (;;) {
-    // Lambda_j at x = lo_0 on this row, and the interval of x inside.
-    int64_t tmin = 0, tmax = hi[0] - lo[0];
     int64_t sum = 0;
+    for (int j = 0; j < d; ++j) sum += base[j];
     double g0 = F0;
     for (int k = 1; k < d; ++k) g0 += G[k] * (p[k] - s0[k]);
     g0 += G[0] * (lo[0] - s0[0]);
-    for (int j = 0; j < d && tmin <= tmax; ++j) {
-      int64_t base = 0;
-      for (int k = 0; k < d; ++k) base += adj[j][k] * ((k == 0 ? lo[0] : p[k]) - s0[k]);
-      sum += base;
-      const int64_t a = adj[j][0];  // base + a t >= 0
-      if (a > 0) {
-        tmin = std::max(tmin, CeilDiv(-base, a));
-      } else if (a < 0) {
-        tmax = std::min(tmax, FloorDiv(base, -a));
-      } else if (base < 0) {
+    int64_t row = lo[0] * stride[0];
+    for (int k = 1; k < d; ++k) row += p[k] * stride[k];
+    const float* v = values + row;
+    if (len <= kShortRow) {
+      for (int64_t t = 0; t <= len; ++t) {
+        bool inside = sum + adj_sum0 * t <= full;
+        for (int j = 0; j < d; ++j) inside = inside && base[j] + adj[j][0] * t >= 0;
+        if (!inside) continue;
+        const double e = std::abs(double{v[t]} - (g0 + G[0] * t));
+        if (e > err) {
+          err = e;
+          if (err > stop_above) return err;
+        }
+      }
+    } else {
+      // The interval of x inside: base_j + a_j t >= 0 and sum + adj_sum0 t <= full.
+      int64_t tmin = 0, tmax = len;
+      for (int j = 0; j < d && tmin <= tmax; ++j) {
+        const int64_t a = adj[j][0];
+        if (a > 0) {
+          tmin = std::max(tmin, CeilDiv(-base[j], a));
+        } else if (a < 0) {
+          tmax = std::min(tmax, FloorDiv(base[j], -a));
+        } else if (base[j] < 0) {
+          tmax = -1;
+        }
+      }
+      if (adj_sum0 > 0) {
+        tmax = std::min(tmax, FloorDiv(full - sum, adj_sum0));
+      } else if (adj_sum0 < 0) {
+        tmin = std::max(tmin, CeilDiv(sum - full, -adj_sum0));
+      } else if (sum > full) {
         tmax = -1;
       }
-    }
-    // sum + adj_sum0 t <= full
-    if (adj_sum0 > 0) {
-      tmax = std::min(tmax, FloorDiv(full - sum, adj_sum0));
-    } else if (adj_sum0 < 0) {
-      tmin = std::max(tmin, CeilDiv(sum - full, -adj_sum0));
-    } else if (sum > full) {
-      tmax = -1;
-    }
-    if (tmin <= tmax) {
-      int64_t row = lo[0] * stride[0];
-      for (int k = 1; k < d; ++k) row += p[k] * stride[k];
       for (int64_t t = tmin; t <= tmax; ++t) {
-        const double e = std::abs(double{values[row + t]} - (g0 + G[0] * t));
+        const double e = std::abs(double{v[t]} - (g0 + G[0] * t));
         if (e > err) {
           err = e;
           if (err > stop_above) return err;
@@ -175,13 +203,28 @@ double SimplexError(const ScalarField& f, const SimplexPoints& s, int64_t unit,
       }
     }
     int k = 1;
-    while (k < d && ++p[k] > hi[k]) {
+    while (k < d && p[k] == hi[k]) {
+      for (int j = 0; j < d; ++j) base[j] -= adj[j][k] * (hi[k] - lo[k]);
       p[k] = lo[k];
       ++k;
     }
     if (k == d) break;
+    ++p[k];
+    for (int j = 0; j < d; ++j) base[j] += adj[j][k];
   }
   return err;
+}
+
+double SimplexError(const ScalarField& f, const SimplexPoints& s, int64_t unit,
+                    double stop_above) {
+  switch (f.dim) {
+    case 2: return SimplexErrorD<2>(f, s, unit, stop_above);
+    case 3: return SimplexErrorD<3>(f, s, unit, stop_above);
+    case 4: return SimplexErrorD<4>(f, s, unit, stop_above);
+    case 5: return SimplexErrorD<5>(f, s, unit, stop_above);
+    case 6: return SimplexErrorD<6>(f, s, unit, stop_above);
+  }
+  return 0;
 }
 
 }  // namespace

@@ -266,6 +266,39 @@ TEST_P(BruteForceTest, DiamondsMatchTheReference) {
   EXPECT_GT(checked, 10);
 }
 
+// Diamonds of scale >= 3 have simplices whose rows span more than 8
+// samples, which take SimplexError's interval (division) path; the small
+// ones above take its point-by-point path.
+TEST_P(BruteForceTest, LargeDiamondsMatchTheReference) {
+  const int d = GetParam();
+  if (d > 4) GTEST_SKIP() << "the brute-force reference is too slow on 17^5 samples";
+  const int N = d == 4 ? 4 : 5;
+  const ScalarField f = RandomField(d, N, 29);
+  std::vector<Diamond> large;
+  for (const Diamond& dm : AllDiamonds(d, N)) {
+    if (dm.cls() > 0 && dm.scale() >= 3) large.push_back(dm);
+  }
+  ASSERT_FALSE(large.empty());
+  const size_t step = std::max<size_t>(1, large.size() / (d == 4 ? 4 : 40));
+  int long_rows = 0;
+  for (size_t j = 0; j < large.size(); j += step) {
+    const Diamond& dm = large[j];
+    const std::vector<SimplexPoints> simplices = dm.Simplices();
+    for (const SimplexPoints& s : simplices) {
+      uint32_t lo = s[0][0], hi = s[0][0];
+      for (int v = 1; v <= d; ++v) {
+        lo = std::min(lo, s[v][0]);
+        hi = std::max(hi, s[v][0]);
+      }
+      long_rows += hi - lo > 8;
+    }
+    const double ref = BruteForce(f, ToSimplices(d, simplices, 1.0));
+    ASSERT_NEAR(DiamondError(f, N, dm), ref, 1e-5)
+        << "centre " << PackPoint(d, dm.centre()) << " class " << dm.cls();
+  }
+  EXPECT_GT(long_rows, 0);
+}
+
 TEST_P(BruteForceTest, ClassZeroDiamondIsItsCube) {
   const int d = GetParam();
   const int N = DiamondGridLevel(d);

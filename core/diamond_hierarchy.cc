@@ -1,10 +1,11 @@
 #include "core/diamond_hierarchy.h"
 
 #include <algorithm>
+#include <optional>
 
-#include "absl/container/flat_hash_map.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
+#include "core/radix_sort.h"
 
 namespace diamesh {
 namespace {
@@ -16,10 +17,11 @@ std::string PointToString(int d, const Point& p) {
 void SetBit(uint8_t* mask, int bit) { mask[bit >> 3] |= static_cast<uint8_t>(1u << (bit & 7)); }
 
 // Sets the mask bits of every part of child made by parent (all sectors
-// inside the domain). Returns false if parent is not a parent of child.
-bool SetPartsOfParent(const Diamond& child, const Point& parent, uint8_t* mask) {
+// inside the domain). [in] parents: child.Parents(). Returns false if
+// parent is not one of them.
+bool SetPartsOfParent(const Diamond& child, const std::vector<Point>& parents,
+                      const Point& parent, uint8_t* mask) {
   const int d = child.dim();
-  const std::vector<Point> parents = child.Parents();
   if (std::find(parents.begin(), parents.end(), parent) == parents.end()) return false;
   const Point& c = child.centre();
   if (child.cls() == 0) {
@@ -139,39 +141,82 @@ std::vector<uint8_t> DiamondHierarchy::MaskOf(const Point& c) const {
     for (int k = 0; k < d_; ++k) SetBit(mask.data(), k);
     return mask;
   }
-  for (const Point& p : dm->Parents()) {
-    if (IsRefined(p)) SetPartsOfParent(*dm, p, mask.data());
+  const std::vector<Point> parents = dm->Parents();
+  for (const Point& p : parents) {
+    if (IsRefined(p)) SetPartsOfParent(*dm, parents, p, mask.data());
   }
   return mask;
 }
 
+// By sorting, not hashing: the refined centres' keys are sorted, every
+// (child, parent) pair of a refined parent is listed and sorted by the
+// child's key, and one merge walk then drops the refined children and ORs
+// each remaining child's parts from its group of refined parents. Hash
+// probes of large hierarchies miss the cache on every access; these
+// passes are sequential.
 DiamondRecords DiamondHierarchy::Encode() const {
-  const int mask_bytes = MaskBytes(d_);
-  absl::flat_hash_map<uint64_t, std::array<uint8_t, 20>> masks;
+  const int d = d_;
+  const int mask_bytes = MaskBytes(d);
+  const int key_bits = d * (grid_ + 1);  // centres lie in [0, 2^grid]^d
+  DiamondRecords out;
+  out.dim = d;
+  out.grid = grid_;
   const Point root = Root();
   if (!IsRefined(root)) {
-    auto& m = masks[CentreKey(d_, root)];
-    for (int k = 0; k < d_; ++k) SetBit(m.data(), k);
+    // Nothing is refined (refining anything refines the root first).
+    out.keys.push_back(CentreKey(d, root));
+    out.masks.assign(mask_bytes, 0);
+    for (int k = 0; k < d; ++k) SetBit(out.masks.data(), k);
+    return out;
   }
+  const size_t n = refined_.size();
+  std::vector<Point> centres;
+  centres.reserve(n);
+  std::vector<KeyValue> items(n), scratch(n);
   for (uint64_t key : refined_) {
-    const Point p = UnpackPoint(d_, key);
-    for (const Point& child : Diamond::FromCentre(d_, grid_, p)->Children()) {
-      if (refined_.contains(PackPoint(d_, child))) continue;
-      SetPartsOfParent(*Diamond::FromCentre(d_, grid_, child), p,
-                       masks[CentreKey(d_, child)].data());
+    centres.push_back(UnpackPoint(d, key));
+    items[centres.size() - 1] = {CentreKey(d, centres.back()), static_cast<uint32_t>(centres.size() - 1)};
+  }
+  std::vector<uint64_t> refined_keys;
+  refined_keys.reserve(n);
+  // (child key, index in centres of its refined parent), parents in key
+  // order so that the pairs are nearly sorted by child already.
+  std::vector<KeyValue> pairs;
+  pairs.reserve(n * 2 * d);
+  RadixSortInRuns(items.data(), scratch.data(), n, key_bits, [&](const KeyValue* run, size_t m) {
+    for (size_t r = 0; r < m; ++r) {
+      refined_keys.push_back(run[r].key);
+      const Diamond dm = *Diamond::FromCentre(d, grid_, centres[run[r].value]);
+      for (const Point& child : dm.Children()) pairs.push_back({CentreKey(d, child), run[r].value});
     }
-  }
-  DiamondRecords out;
-  out.dim = d_;
-  out.grid = grid_;
-  out.keys.reserve(masks.size());
-  for (const auto& [k, m] : masks) out.keys.push_back(k);
-  std::sort(out.keys.begin(), out.keys.end());
-  out.masks.reserve(out.keys.size() * mask_bytes);
-  for (uint64_t k : out.keys) {
-    const auto& m = masks[k];
-    out.masks.insert(out.masks.end(), m.begin(), m.begin() + mask_bytes);
-  }
+  });
+  scratch.resize(pairs.size());
+  size_t next_refined = 0;
+  uint64_t group_key = ~uint64_t{0};
+  bool group_refined = false;
+  std::optional<Diamond> child;
+  std::vector<Point> parents;
+  uint8_t* mask = nullptr;
+  RadixSortInRuns(pairs.data(), scratch.data(), pairs.size(), key_bits,
+                  [&](const KeyValue* run, size_t m) {
+    for (size_t r = 0; r < m; ++r) {
+      const uint64_t key = run[r].key;
+      if (key != group_key) {
+        group_key = key;
+        while (next_refined < n && refined_keys[next_refined] < key) ++next_refined;
+        group_refined = next_refined < n && refined_keys[next_refined] == key;
+        if (group_refined) continue;
+        child = Diamond::FromCentre(d, grid_, CentreOfKey(d, key));
+        parents = child->Parents();
+        out.keys.push_back(key);
+        out.masks.resize(out.masks.size() + mask_bytes, 0);
+        mask = &out.masks[out.masks.size() - mask_bytes];
+      } else if (group_refined) {
+        continue;
+      }
+      SetPartsOfParent(*child, parents, centres[run[r].value], mask);
+    }
+  });
   return out;
 }
 

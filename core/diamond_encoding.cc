@@ -9,6 +9,8 @@
 #include "absl/container/flat_hash_map.h"
 #include "absl/strings/str_cat.h"
 #include "core/huge_page_vector.h"
+#include "core/radix_sort.h"
+#include "core/recent_keys.h"
 
 namespace diamesh {
 
@@ -392,14 +394,45 @@ SimplexMesh IndexExpanded(int d, int grid, const std::vector<uint64_t>& expanded
   SimplexMesh mesh;
   mesh.dim = d;
   mesh.grid = grid;
-  absl::flat_hash_map<uint64_t, uint32_t> index;
-  index.reserve(expanded.size() / (d + 1));
+  const size_t n = expanded.size();
+  // Numbering by sorting, as Triangulate does: a hash map of every point
+  // misses the cache on most probes once the mesh outgrows it. A simplex
+  // shares most points with the ones decoded just before it, so a small
+  // cache of recent keys drops most repeats: a repeat stores its first
+  // slot, flagged, in simplices; the sort merges the rest. Slots beyond
+  // the flag's range skip the cache (and so need no flag).
+  constexpr uint32_t kAlias = uint32_t{1} << 31;
+  mesh.simplices.resize(n);
+  uint32_t* const ids = mesh.simplices.data();
+  std::vector<KeyValue> items;
+  items.reserve(std::min(n, n / 4 + 1024));
+  RecentKeys<KeyValue> recent;
+  recent.Reset(n / (d + 1), KeyValue{~uint64_t{0}, 0});
+  for (size_t i = 0; i < n; ++i) {
+    const uint64_t key = expanded[i];
+    if (i < kAlias) {
+      KeyValue& seen = recent.Slot(key);
+      if (seen.key == key) {
+        ids[i] = seen.value | kAlias;
+        continue;
+      }
+      seen = {key, static_cast<uint32_t>(i)};
+    }
+    items.push_back({key, static_cast<uint32_t>(i)});
+  }
+  std::vector<KeyValue> scratch(items.size());
   std::vector<uint64_t> vertices;
-  mesh.simplices.resize(expanded.size());
-  for (size_t i = 0; i < expanded.size(); ++i) {
-    auto [it, inserted] = index.try_emplace(expanded[i], static_cast<uint32_t>(vertices.size()));
-    if (inserted) vertices.push_back(expanded[i]);
-    mesh.simplices[i] = it->second;
+  RadixSortInRuns(items.data(), scratch.data(), items.size(), d * PointKeyBits(d),
+                  [&](const KeyValue* run, size_t m) {
+                    for (size_t r = 0; r < m; ++r) {
+                      if (vertices.empty() || run[r].key != vertices.back()) {
+                        vertices.push_back(run[r].key);
+                      }
+                      ids[run[r].value] = static_cast<uint32_t>(vertices.size() - 1);
+                    }
+                  });
+  for (size_t i = 0; i < std::min<size_t>(n, kAlias); ++i) {
+    if (ids[i] & kAlias) ids[i] = ids[ids[i] & ~kAlias];
   }
   mesh.coords.resize(vertices.size() * d);
   for (size_t v = 0; v < vertices.size(); ++v) {

@@ -101,8 +101,10 @@ size_t DecodeChunk(const DiamondRecords& records, size_t& next, size_t end, uint
 std::pair<size_t, size_t> KeyRange(const DiamondRecords& records, uint64_t lo,
                                    uint64_t hi);
 
-// An indexed mesh from expanded simplices (vertices deduplicated, in order
-// of first use); diamond_class is taken from classes when given.
+// An indexed mesh from expanded simplices: vertices deduplicated, in
+// increasing order of their packed keys (PackPoint), like Triangulate's;
+// diamond_class is taken from classes when given. [in] expanded: fewer
+// than 2^32 points.
 SimplexMesh IndexExpanded(int d, int grid, const std::vector<uint64_t>& expanded,
                           const std::vector<uint8_t>* classes = nullptr);
 

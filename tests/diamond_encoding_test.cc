@@ -90,6 +90,41 @@ TEST_P(EncodingDims, KeyRangeDecodesExactlyThoseDiamonds) {
 
 INSTANTIATE_TEST_SUITE_P(D, EncodingDims, ::testing::Values(2, 3, 4, 5));
 
+// IndexExpanded numbers the distinct points in key order, and every slot
+// gets its own point back: repeats close together (the recent-key cache),
+// far apart, and colliding in that cache (many keys) are all merged.
+TEST(Encoding, IndexExpandedNumbersPointsInKeyOrder) {
+  for (int d : {2, 3, 6}) {
+    const int grid = std::min(6, MaxGridLevel(d));
+    std::mt19937_64 rng(17 + d);
+    std::vector<uint64_t> pool(20000);
+    for (uint64_t& key : pool) {
+      Point p{};
+      for (int k = 0; k < d; ++k) p[k] = static_cast<uint32_t>(rng() % ((1u << grid) + 1));
+      key = PackPoint(d, p);
+    }
+    std::vector<uint64_t> expanded;
+    for (int i = 0; i < 300000; ++i) {
+      const size_t back = std::min<size_t>(expanded.size(), rng() % 8);
+      expanded.push_back(rng() % 3 == 0 || back == 0 ? pool[rng() % pool.size()]
+                                                     : expanded[expanded.size() - back]);
+    }
+    expanded.resize(expanded.size() / (d + 1) * (d + 1));
+    const SimplexMesh m = IndexExpanded(d, grid, expanded);
+    std::vector<uint64_t> distinct = expanded;
+    std::sort(distinct.begin(), distinct.end());
+    distinct.erase(std::unique(distinct.begin(), distinct.end()), distinct.end());
+    ASSERT_EQ(m.num_vertices(), distinct.size()) << d;
+    for (size_t v = 0; v < m.num_vertices(); ++v) {
+      ASSERT_EQ(PackPoint(d, m.vertex(static_cast<uint32_t>(v))), distinct[v]) << d;
+    }
+    ASSERT_EQ(m.simplices.size(), expanded.size());
+    for (size_t i = 0; i < expanded.size(); ++i) {
+      ASSERT_EQ(PackPoint(d, m.vertex(m.simplices[i])), expanded[i]) << d << " slot " << i;
+    }
+  }
+}
+
 TEST(Encoding, MaskSizes) {
   EXPECT_EQ(MaskBits(2), 2);
   EXPECT_EQ(MaskBits(3), 8);

@@ -41,7 +41,7 @@ uint64_t MortonEncode(int d, int level, const Point& pos) {
 
 Point MortonDecode(int d, int level, uint64_t code) {
   Point p{};
-  for (int b = 0; b < level; ++b) {
+  for (int b = 0; b < level && code != 0; ++b) {  // high zero bits: done
     for (int k = 0; k < d; ++k) {
       p[k] |= static_cast<uint32_t>(code & 1u) << b;
       code >>= 1;

@@ -60,6 +60,14 @@ inline void DoNotOptimize(const T& value) {
   asm volatile("" : : "r,m"(value) : "memory");
 }
 
+inline void CheckOk(const absl::Status& st, std::string_view what) {
+  if (!st.ok()) {
+    std::fprintf(stderr, "%.*s: %s\n", static_cast<int>(what.size()), what.data(),
+                 st.ToString().c_str());
+    std::exit(2);
+  }
+}
+
 template <typename T>
 T ValueOrDie(absl::StatusOr<T> v, std::string_view what) {
   if (!v.ok()) {

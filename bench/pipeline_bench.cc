@@ -150,8 +150,14 @@ Row RunSize(SyntheticKind kind, int N, double eps_factor, const std::string& dir
   TriangulateOptions topt;
   topt.validate = false;  // balanced above
   topt.cell_data = false;
+  // One Triangulator for all runs, as a pipeline over many volumes keeps
+  // it: its scratch is 2 MiB-aligned huge-page memory, which the heap
+  // would otherwise hand back and fault in afresh on every call.
+  Triangulator triangulator;
   const SimplexMesh sigma_h = Timed(reps, &c[4], &t[4], [&] {
-    return ValueOrDie(Triangulate(cubes, topt), "Triangulate");
+    SimplexMesh m;
+    bench::CheckOk(triangulator.Run(cubes, topt, m), "Triangulate");
+    return m;
   });
   row.tets_h = static_cast<int64_t>(sigma_h.num_simplices());
   const SimplexMesh sigma_p = Timed(reps, &c[5], &t[5], [&] {

@@ -216,11 +216,9 @@ absl::Status Triangulator::Run(const CubeMesh& mesh, const TriangulateOptions& o
   refined_words_.Grow(n * words);
   uint64_t* const refined_words = refined_words_.data();
   std::fill_n(refined_words, n * words, 0);
-  first_simplex_.Grow(n + 1);
-  first_point_.Grow(n + 1);
-  size_t* const first_simplex = first_simplex_.data();
-  size_t* const first_point = first_point_.data();
-  first_simplex[0] = first_point[0] = 0;
+  // The passes below go through the cubes in order, so running sums give
+  // each cube's first simplex and first point slot: no per-cube offsets.
+  size_t total = 0, num_slots = 0;
   size_t refined_cubes = 0;
   for (size_t i = 0; i < n; ++i) {
     const Cube& cube = mesh.cubes[i];
@@ -239,8 +237,8 @@ absl::Status Triangulator::Run(const CubeMesh& mesh, const TriangulateOptions& o
       }
     }
     refined_cubes += centre;
-    first_simplex[i + 1] = first_simplex[i] + static_cast<size_t>(count);
-    first_point[i + 1] = first_point[i] + points - centre;
+    total += static_cast<size_t>(count);
+    num_slots += static_cast<size_t>(points - centre);
   }
 
   // Vertex numbering by sorting the keys of every used local point: shared
@@ -250,7 +248,6 @@ absl::Status Triangulator::Run(const CubeMesh& mesh, const TriangulateOptions& o
   // only records its first slot (flagged) in ids, and the sort, whose
   // passes miss the cache at large sizes, sees about a fifth of the slots
   // (3D sphere meshes). Repeats the cache misses are merged by the sort.
-  const size_t num_slots = first_point[n];
   if (num_slots >= kAliasFlag) {
     return absl::ResourceExhaustedError(absl::StrCat(
         "the mesh is too large to triangulate: ", num_slots, " cube points (limit 2^31)"));
@@ -261,10 +258,10 @@ absl::Status Triangulator::Run(const CubeMesh& mesh, const TriangulateOptions& o
   uint32_t* const ids = ids_.data();
   recent_.Reset(num_slots, KeyValue{~uint64_t{0}, 0});
   size_t num_items = 0;
+  uint32_t slot = 0;
   for (size_t i = 0; i < n; ++i) {
     const CubeFrame frame = CubeFrameOf(d, grid, mesh.cubes[i], bits);
     const uint64_t* refined = &refined_words[i * words];
-    uint32_t slot = static_cast<uint32_t>(first_point[i]);
     for (int w = 0; w < words; ++w) {
       uint64_t set = refined[w] | corners.w[w];
       if (w == (tpl.centre >> 6)) set &= ~(uint64_t{1} << (tpl.centre & 63));
@@ -300,7 +297,6 @@ absl::Status Triangulator::Run(const CubeMesh& mesh, const TriangulateOptions& o
   out.level.clear();
   out.diamond_class.clear();
   out.coords.clear();
-  const size_t total = first_simplex[n];
   ReserveOnHugePages(out.simplices, total * width);
   out.simplices.resize(total * width);
   if (options.cell_data) {
@@ -320,19 +316,18 @@ absl::Status Triangulator::Run(const CubeMesh& mesh, const TriangulateOptions& o
   // Pass 2: emit each cube's groups through its local-point indices.
   std::vector<uint32_t> local(tpl.num_points);
   uint32_t next_centre = static_cast<uint32_t>(shared_vertices);
+  size_t slot2 = 0, cursor = 0;
   for (size_t i = 0; i < n; ++i) {
     const Cube& cube = mesh.cubes[i];
     const uint64_t* refined = &refined_words[i * words];
-    size_t slot = first_point[i];
     for (int w = 0; w < words; ++w) {
       uint64_t set = refined[w] | corners.w[w];
       if (w == (tpl.centre >> 6)) set &= ~(uint64_t{1} << (tpl.centre & 63));
-      for (; set != 0; set &= set - 1, ++slot) {
-        const uint32_t id = ids[slot];
+      for (; set != 0; set &= set - 1, ++slot2) {
+        const uint32_t id = ids[slot2];
         local[w * 64 + std::countr_zero(set)] = id & kAliasFlag ? ids[id & ~kAliasFlag] : id;
       }
     }
-    size_t cursor = first_simplex[i];
     auto emit = [&](const CubeTemplate::Group& g) {
       const uint16_t* pts = &tpl.points[size_t{g.first} * width];
       uint32_t* dst = &out.simplices[cursor * width];

@@ -61,7 +61,6 @@ class Triangulator {
 
  private:
   HugeBuffer<uint64_t> refined_words_;
-  HugeBuffer<size_t> first_simplex_, first_point_;
   HugeBuffer<KeyValue> items_, scratch_;
   HugeBuffer<uint32_t> ids_;
   std::vector<uint64_t> vertex_keys_;

@@ -33,16 +33,29 @@ void ReserveOnHugePages(std::vector<T>& v, size_t n) {
 
 // A scratch array of trivially copyable T that is neither zero-filled nor
 // copied: memory is touched first by the code that writes it, on huge
-// pages where the kernel allows.
+// pages where the kernel allows (when it is at least kSmall bytes).
 template <typename T>
 class HugeBuffer {
   static_assert(std::is_trivially_copyable_v<T>);
 
  public:
+  // Below this many bytes a buffer is plain heap memory. Measured on this
+  // project's VM: a first-touch 4 KiB fault costs about 2.7 us, a 2 MiB
+  // huge-page fault 0.2 ms (memory the host has backed before) to 1.5 ms,
+  // so huge pages only pay from a few hundred KiB.
+  static constexpr size_t kSmall = size_t{256} << 10;
+
   HugeBuffer() = default;
   explicit HugeBuffer(size_t n) : size_(n) {
     if (n == 0) return;
     constexpr size_t kHuge = size_t{2} << 20;
+    if (n * sizeof(T) < kSmall) {
+      // Rounding up to a whole huge page would fault in (and clear) 2 MiB
+      // for a few KiB; the heap reuses small blocks between calls instead.
+      data_ = static_cast<T*>(std::malloc(n * sizeof(T)));
+      if (data_ == nullptr) throw std::bad_alloc();
+      return;
+    }
     const size_t bytes = (n * sizeof(T) + kHuge - 1) / kHuge * kHuge;
     data_ = static_cast<T*>(std::aligned_alloc(kHuge, bytes));
     if (data_ == nullptr) throw std::bad_alloc();

@@ -22,9 +22,10 @@
 // proportional to the number of samples. (A fixed epsilon would give the
 // same mesh at every resolution and measure only the read.) It prints the
 // CPU nanoseconds per sample of every stage and of the whole pipeline, warm
-// (memory reused) and cold (first run), the
-// largest over the smallest per-sample time across sizes (goal: within
-// 1.3), and the ratio of Sigma_p's build time to Sigma_h's.
+// (memory reused: the fewest over 4 round-robin rounds of all sizes) and
+// cold (the first run), the largest over the smallest per-sample time
+// across sizes (goal: within 1.3), and the ratio of Sigma_p's build time to
+// Sigma_h's.
 #include <malloc.h>
 #include <sys/resource.h>
 #include <sys/stat.h>
@@ -79,104 +80,151 @@ double CpuSeconds() {
   return bench::TvSeconds(r.ru_utime) + bench::TvSeconds(r.ru_stime);
 }
 
-// Runs f reps times; [out] cold: the CPU seconds of the first run (fresh
-// pages), [out] warm: the fewest of the others (memory reused; the first
-// when reps == 1). Returns the last run's result.
-template <typename F>
-auto Timed(int reps, double* cold, double* warm, F&& f) {
-  decltype(f()) result;
-  *warm = 1e300;
-  for (int r = 0; r < reps; ++r) {
-    result = {};  // free the previous run's result outside the timing
-    const double t0 = CpuSeconds();
-    result = f();
-    const double t = CpuSeconds() - t0;
-    if (r == 0) *cold = t;
-    if (r > 0 || reps == 1) *warm = std::min(*warm, t);
-  }
-  return result;
-}
-
-Row RunSize(SyntheticKind kind, int N, double eps_factor, const std::string& dir) {
+// One size's inputs and the latest output of every stage.
+struct SizeState {
   Row row;
-  row.N = N;
-  const ScalarField synthetic = ValueOrDie(SampleSynthetic(kind, 3, N), "SampleSynthetic");
-  row.samples = synthetic.SampleCount();
-  const std::string path = dir + "/volume_" + std::to_string(N) + ".raw";
-  {
-    std::ofstream out(path, std::ios::binary);
-    out.write(reinterpret_cast<const char*>(synthetic.values.data()),
-              static_cast<std::streamsize>(synthetic.values.size() * sizeof(float)));
-    if (!out) {
-      std::fprintf(stderr, "cannot write %s\n", path.c_str());
-      std::exit(2);
-    }
-  }
-  // Every size runs at least twice, so that each has a warm figure; small
-  // ones more often, as they take milliseconds.
-  const int reps = N <= 6 ? 6 : N == 7 ? 3 : 2;
-  double* t = row.seconds;
-  double* c = row.cold;
-
-  RawVolumeSpec spec;
-  const int64_t side = (int64_t{1} << N) + 1;
-  spec.dims = {side, side, side};
-  spec.type = SampleType::kFloat32;
-  const ScalarField field = Timed(reps, &c[0], &t[0], [&] {
-    std::ifstream in(path, std::ios::binary);
-    return ValueOrDie(ReadRawVolume(in, path, spec), "ReadRawVolume");
-  });
-  unlink(path.c_str());
-  if (field.values != synthetic.values) {
-    std::fprintf(stderr, "N=%d: the volume read back differs from the one written\n", N);
-    std::exit(2);
-  }
-  const ValueRange range = field.range();
-  row.eps = eps_factor * range.span() * std::pow(4.0, 5 - N);
-
-  const CubeMesh refined = Timed(reps, &c[1], &t[1], [&] {
-    return ValueOrDie(RefineCubesByError(field, N, row.eps), "RefineCubesByError");
-  });
-  row.cubes = static_cast<int64_t>(refined.cubes.size());
-  const CubeMesh cubes = Timed(reps, &c[2], &t[2], [&] { return Balance(refined, Connectivity::kEdge); });
-  row.balanced = static_cast<int64_t>(cubes.cubes.size());
-  const double max_error = Timed(reps, &c[3], &t[3], [&] {
-    double m = 0;
-    for (const Cube& c : cubes.cubes) m = std::max(m, CubeError(field, N, c));
-    return m;
-  });
-  row.max_error_fraction = ErrorFraction(max_error, range);
-
-  TriangulateOptions topt;
-  topt.validate = false;  // balanced above
-  topt.cell_data = false;
+  std::string path;  // the raw volume on disk
+  ScalarField synthetic, field;
+  ValueRange range;
+  CubeMesh refined, cubes;
+  double max_error = 0;
   // One Triangulator for all runs, as a pipeline over many volumes keeps
   // it: its scratch is 2 MiB-aligned huge-page memory, which the heap
   // would otherwise hand back and fault in afresh on every call.
   Triangulator triangulator;
-  const SimplexMesh sigma_h = Timed(reps, &c[4], &t[4], [&] {
-    SimplexMesh m;
-    bench::CheckOk(triangulator.Run(cubes, topt, m), "Triangulate");
-    return m;
-  });
-  row.tets_h = static_cast<int64_t>(sigma_h.num_simplices());
-  const SimplexMesh sigma_p = Timed(reps, &c[5], &t[5], [&] {
-    return ValueOrDie(TriangulatePlantingaVegter(cubes), "TriangulatePlantingaVegter");
-  });
-  row.tets_p = static_cast<int64_t>(sigma_p.num_simplices());
-  const SimplexMesh sigma_d = Timed(reps, &c[6], &t[6], [&] {
-    const DiamondHierarchy h =
-        ValueOrDie(RefineDiamondsByError(field, N, row.eps), "RefineDiamondsByError");
-    return DecodeToMesh(h.Encode());
-  });
-  row.tets_d = static_cast<int64_t>(sigma_d.num_simplices());
-  const double iso = 0.5 * (double{range.min} + double{range.max});
-  const TriangleMesh surface = Timed(reps, &c[7], &t[7], [&] {
-    const std::vector<float> values = FieldAtVertices(field, N, sigma_h);
-    return ValueOrDie(ExtractIsosurface(sigma_h, values, iso), "ExtractIsosurface");
-  });
-  row.iso_triangles = static_cast<int64_t>(surface.num_cells());
-  return row;
+  SimplexMesh sigma_h, sigma_p, sigma_d;
+  TriangleMesh surface;
+  bool first[kStages];
+};
+
+SizeState Prepare(SyntheticKind kind, int N, double eps_factor, const std::string& dir) {
+  SizeState st;
+  st.row.N = N;
+  st.synthetic = ValueOrDie(SampleSynthetic(kind, 3, N), "SampleSynthetic");
+  st.row.samples = st.synthetic.SampleCount();
+  st.path = dir + "/volume_" + std::to_string(N) + ".raw";
+  std::ofstream out(st.path, std::ios::binary);
+  out.write(reinterpret_cast<const char*>(st.synthetic.values.data()),
+            static_cast<std::streamsize>(st.synthetic.values.size() * sizeof(float)));
+  if (!out) {
+    std::fprintf(stderr, "cannot write %s\n", st.path.c_str());
+    std::exit(2);
+  }
+  st.range = st.synthetic.range();
+  st.row.eps = eps_factor * st.range.span() * std::pow(4.0, 5 - N);
+  std::fill_n(st.first, kStages, true);
+  return st;
+}
+
+// Runs stage k of one size once, replacing that stage's output (freed
+// untimed first), and keeps its CPU time: the first run as cold, the
+// fewest of the others as warm.
+void RunStage(SizeState& st, int k) {
+  Row& row = st.row;
+  const int N = row.N;
+  auto timed = [&](auto&& free_previous, auto&& run) {
+    free_previous();
+    const double t0 = CpuSeconds();
+    run();
+    const double t = CpuSeconds() - t0;
+    if (st.first[k]) {
+      row.cold[k] = t;
+      row.seconds[k] = 1e300;
+      st.first[k] = false;
+    } else {
+      row.seconds[k] = std::min(row.seconds[k], t);
+    }
+  };
+  switch (k) {
+    case 0: {
+      RawVolumeSpec spec;
+      const int64_t side = (int64_t{1} << N) + 1;
+      spec.dims = {side, side, side};
+      spec.type = SampleType::kFloat32;
+      timed([&] { st.field = {}; }, [&] {
+        std::ifstream in(st.path, std::ios::binary);
+        st.field = ValueOrDie(ReadRawVolume(in, st.path, spec), "ReadRawVolume");
+      });
+      if (st.field.values != st.synthetic.values) {
+        std::fprintf(stderr, "N=%d: the volume read back differs from the one written\n", N);
+        std::exit(2);
+      }
+      break;
+    }
+    case 1:
+      timed([&] { st.refined = {}; }, [&] {
+        st.refined = ValueOrDie(RefineCubesByError(st.field, N, row.eps), "RefineCubesByError");
+      });
+      row.cubes = static_cast<int64_t>(st.refined.cubes.size());
+      break;
+    case 2:
+      timed([&] { st.cubes = {}; }, [&] { st.cubes = Balance(st.refined, Connectivity::kEdge); });
+      row.balanced = static_cast<int64_t>(st.cubes.cubes.size());
+      break;
+    case 3:
+      timed([] {}, [&] {
+        double m = 0;
+        for (const Cube& c : st.cubes.cubes) m = std::max(m, CubeError(st.field, N, c));
+        st.max_error = m;
+      });
+      row.max_error_fraction = ErrorFraction(st.max_error, st.range);
+      break;
+    case 4: {
+      TriangulateOptions topt;
+      topt.validate = false;  // balanced above
+      topt.cell_data = false;
+      timed([&] { st.sigma_h = {}; }, [&] {
+        bench::CheckOk(st.triangulator.Run(st.cubes, topt, st.sigma_h), "Triangulate");
+      });
+      row.tets_h = static_cast<int64_t>(st.sigma_h.num_simplices());
+      break;
+    }
+    case 5:
+      timed([&] { st.sigma_p = {}; }, [&] {
+        st.sigma_p = ValueOrDie(TriangulatePlantingaVegter(st.cubes), "TriangulatePlantingaVegter");
+      });
+      row.tets_p = static_cast<int64_t>(st.sigma_p.num_simplices());
+      break;
+    case 6:
+      timed([&] { st.sigma_d = {}; }, [&] {
+        const DiamondHierarchy h =
+            ValueOrDie(RefineDiamondsByError(st.field, N, row.eps), "RefineDiamondsByError");
+        st.sigma_d = DecodeToMesh(h.Encode());
+      });
+      row.tets_d = static_cast<int64_t>(st.sigma_d.num_simplices());
+      break;
+    case 7: {
+      const double iso = 0.5 * (double{st.range.min} + double{st.range.max});
+      timed([&] { st.surface = {}; }, [&] {
+        const std::vector<float> values = FieldAtVertices(st.field, N, st.sigma_h);
+        st.surface = ValueOrDie(ExtractIsosurface(st.sigma_h, values, iso), "ExtractIsosurface");
+      });
+      row.iso_triangles = static_cast<int64_t>(st.surface.num_cells());
+      break;
+    }
+  }
+}
+
+// Round-robin: every round runs the whole pipeline of every size (each
+// stage at least once and for at least min_round CPU seconds), so that a
+// burst of another tenant's load slows one round of every size rather
+// than every run of one size; the warm minima then compare sizes fairly.
+// Round 0's first runs are the cold figures.
+void MeasureInRounds(std::vector<SizeState>& sizes, int rounds, double min_round) {
+  for (int r = 0; r < rounds; ++r) {
+    for (SizeState& st : sizes) {
+      for (int k = 0; k < kStages; ++k) {
+        double spent = 0;
+        int runs = 0;
+        do {
+          const double t0 = CpuSeconds();
+          RunStage(st, k);
+          spent += CpuSeconds() - t0;
+          ++runs;
+        } while (spent < min_round || (r == 0 && runs < 2));  // round 0: cold + one warm
+      }
+    }
+  }
 }
 
 using StageTimes = double (Row::*)[kStages];
@@ -264,9 +312,13 @@ int main(int argc, char** argv) {
   const int n_lo = 5, n_hi = quick ? 6 : 8;
   std::printf("pipeline_bench: field %s, 3D, epsilon = %g * range * 4^(5-N)\n",
               std::string(SyntheticKindName(kind)).c_str(), eps_factor);
+  std::vector<SizeState> sizes;
+  for (int N = n_lo; N <= n_hi; ++N) sizes.push_back(Prepare(kind, N, eps_factor, dir));
+  MeasureInRounds(sizes, quick ? 2 : 4, 0.05);
   std::vector<Row> rows;
-  for (int N = n_lo; N <= n_hi; ++N) {
-    rows.push_back(RunSize(kind, N, eps_factor, dir));
+  for (SizeState& st : sizes) {
+    unlink(st.path.c_str());
+    rows.push_back(st.row);
     const Row& r = rows.back();
     std::printf(
         "N=%d %lld^3 samples: eps %.3g, |C| %lld -> %lld balanced, tets Sigma_h %lld, "
@@ -276,7 +328,6 @@ int main(int argc, char** argv) {
         static_cast<long long>(r.tets_h), static_cast<long long>(r.tets_p),
         static_cast<long long>(r.tets_d), static_cast<long long>(r.iso_triangles),
         100 * r.max_error_fraction);
-    std::fflush(stdout);
   }
   rmdir(dir);
 

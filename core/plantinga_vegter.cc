@@ -1,5 +1,6 @@
 #include "core/plantinga_vegter.h"
 
+#include <algorithm>
 #include <cstdint>
 
 #include "absl/strings/str_cat.h"
@@ -129,7 +130,8 @@ absl::StatusOr<SimplexMesh> TriangulatePlantingaVegter(const CubeMesh& mesh) {
     unsigned mask = 0;
     int64_t index[8];
     for (int pos = 0; pos < 8; ++pos) {
-      index[pos] = cache.Find(PackPoint(d, at(pos)));
+      // Cube corners are even, so an odd half side puts no midpoint on one.
+      index[pos] = pos % 2 == 1 && h % 2 == 1 ? -1 : cache.Find(PackPoint(d, at(pos)));
       if (pos % 2 == 1 && index[pos] >= 0) mask |= 1u << (pos / 2);
     }
     for (const auto& tri : SquareDelaunay(mask)) {
@@ -142,9 +144,29 @@ absl::StatusOr<SimplexMesh> TriangulatePlantingaVegter(const CubeMesh& mesh) {
     }
   };
 
+  // The cube's corners, edge midpoints and face centres are looked up in
+  // the hash index, which misses the cache on large meshes: they are
+  // prefetched kAhead cubes ahead so that the misses overlap.
+  constexpr size_t kAhead = 4;
+  auto prefetch = [&](size_t i) {
+    const Cube& cube = mesh.cubes[i];
+    const uint32_t h = (uint32_t{1} << (grid - cube.level)) / 2;
+    const Point low = CubeCorner(d, grid, cube, 0);
+    const uint32_t step = h % 2 == 0 ? 1 : 2;  // odd h: corners only
+    for (uint32_t z = 0; z < 3; z += step) {
+      for (uint32_t y = 0; y < 3; y += step) {
+        for (uint32_t x = 0; x < 3; x += step) {
+          if (x == 1 && y == 1 && z == 1) continue;  // the cube's own centre
+          cache.Prefetch(PackPoint(d, Point{low[0] + x * h, low[1] + y * h, low[2] + z * h}));
+        }
+      }
+    }
+  };
+  for (size_t i = 0; i < std::min(n, kAhead); ++i) prefetch(i);
   std::vector<uint64_t> centre_keys;
   centre_keys.reserve(n);
   for (size_t i = 0; i < n; ++i) {
+    if (i + kAhead < n) prefetch(i + kAhead);
     const Cube& cube = mesh.cubes[i];
     const uint32_t side = uint32_t{1} << (grid - cube.level);
     const Point low = CubeCorner(d, grid, cube, 0);

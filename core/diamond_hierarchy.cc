@@ -72,6 +72,31 @@ absl::StatusOr<DiamondHierarchy> DiamondHierarchy::Create(int d, int grid) {
   return h;
 }
 
+absl::StatusOr<DiamondHierarchy> DiamondHierarchy::FromRefined(int d, int grid,
+                                                              const std::vector<Point>& refined) {
+  absl::StatusOr<DiamondHierarchy> h = Create(d, grid);
+  if (!h.ok()) return h.status();
+  h->refined_.reserve(refined.size());
+  for (const Point& c : refined) {
+    const auto dm = Diamond::FromCentre(d, grid, c);
+    if (!dm || (dm->cls() == d - 1 && dm->scale() == 0)) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "point ", PointToString(d, c), " is not the centre of a refinable diamond of the grid"));
+    }
+    h->refined_.insert(PackPoint(d, c));
+  }
+  for (const Point& c : refined) {
+    for (const Point& p : Diamond::FromCentre(d, grid, c)->Parents()) {
+      if (!h->IsRefined(p)) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            "the refined set is not closed: diamond ", PointToString(d, c),
+            " is refined but its parent ", PointToString(d, p), " is not"));
+      }
+    }
+  }
+  return h;
+}
+
 Point DiamondHierarchy::Root() const {
   Point c{};
   for (int k = 0; k < d_; ++k) c[k] = uint32_t{1} << (grid_ - 1);

@@ -27,6 +27,11 @@ class DiamondHierarchy {
   // upward closure of the parents of the present parts. INVALID_ARGUMENT if
   // the records are not exactly that mesh (e.g. a Sigma_h triangulation).
   static absl::StatusOr<DiamondHierarchy> FromRecords(const DiamondRecords& records);
+  // The hierarchy whose refined diamonds are exactly refined (repeats
+  // allowed). INVALID_ARGUMENT if one is no refinable diamond centre of the
+  // grid, or the set is not closed: a refined diamond's parent is missing.
+  static absl::StatusOr<DiamondHierarchy> FromRefined(int d, int grid,
+                                                      const std::vector<Point>& refined);
 
   int dim() const { return d_; }
   int grid() const { return grid_; }

@@ -1,6 +1,5 @@
 #include "core/error_refinement.h"
 
-#include "absl/container/flat_hash_set.h"
 #include "core/grid_sampling.h"
 #include "core/interpolation_error.h"
 
@@ -13,35 +12,82 @@ absl::StatusOr<CubeMesh> RefineCubesByError(const ScalarField& field, int N, dou
   });
 }
 
+namespace {
+
+// One bit per point of the (2^N + 1)^d grid, indexed like the field's
+// samples. The field holds 32 bits per point already, so this costs 1/32
+// of it; a hash set of the refined diamonds missed the cache on every
+// probe once the hierarchy outgrew it.
+class GridBits {
+ public:
+  explicit GridBits(const ScalarField& field)
+      : field_(field), bits_((field.SampleCount() + 63) / 64, 0) {}
+  bool Test(const Point& p) const {
+    const int64_t i = Index(p);
+    return (bits_[i >> 6] >> (i & 63)) & 1u;
+  }
+  void Set(const Point& p) {
+    const int64_t i = Index(p);
+    bits_[i >> 6] |= uint64_t{1} << (i & 63);
+  }
+
+ private:
+  int64_t Index(const Point& p) const {
+    int64_t i = 0;
+    for (int k = 0; k < field_.dim; ++k) i += p[k] * field_.Stride(k);
+    return i;
+  }
+  const ScalarField& field_;
+  std::vector<uint64_t> bits_;
+};
+
+}  // namespace
+
 absl::StatusOr<DiamondHierarchy> RefineDiamondsByError(const ScalarField& field, int N,
                                                        double epsilon) {
   if (absl::Status st = CheckVertexGrid(field, N); !st.ok()) return st;
   const int d = field.dim;
-  absl::StatusOr<DiamondHierarchy> h = DiamondHierarchy::Create(d, N);
-  if (!h.ok()) return h.status();
-  std::vector<Point> work{h->Root()};
+  if (absl::StatusOr<DiamondHierarchy> h = DiamondHierarchy::Create(d, N); !h.ok()) {
+    return h.status();
+  }
+  GridBits refined(field);
   // A leaf is pushed once per refined parent (up to 2d times), and its
   // error does not change: remember the ones found within epsilon.
-  absl::flat_hash_set<uint64_t> within;
+  GridBits within(field);
+  std::vector<Point> order;  // refined centres, parents first
+  std::vector<Point> work{DiamondHierarchy::Create(d, N)->Root()};
+  std::vector<std::pair<Point, bool>> stack;
   while (!work.empty()) {
     const Point c = work.back();
     work.pop_back();
-    if (h->IsRefined(c)) continue;
+    if (refined.Test(c) || within.Test(c)) continue;
     const Diamond dm = *Diamond::FromCentre(d, N, c);
     if (dm.cls() == d - 1 && dm.scale() == 0) continue;  // finest
-    const uint64_t key = PackPoint(d, c);
-    if (within.contains(key)) continue;
     if (!(DiamondError(field, N, dm, epsilon) > epsilon)) {
-      within.insert(key);
+      within.Set(c);
       continue;
     }
-    absl::StatusOr<std::vector<Point>> done = h->Refine(c);
-    if (!done.ok()) return done.status();
-    for (const Point& p : *done) {
-      for (const Point& child : Diamond::FromCentre(d, N, p)->Children()) work.push_back(child);
+    // Refine c after its unrefined ancestors (depth first), and queue the
+    // children of every diamond this refines.
+    stack.assign(1, {c, false});
+    while (!stack.empty()) {
+      auto [p, expanded] = stack.back();
+      stack.pop_back();
+      if (refined.Test(p)) continue;
+      const Diamond pd = *Diamond::FromCentre(d, N, p);
+      if (expanded) {
+        refined.Set(p);
+        order.push_back(p);
+        for (const Point& child : pd.Children()) work.push_back(child);
+        continue;
+      }
+      stack.push_back({p, true});
+      for (const Point& q : pd.Parents()) {
+        if (!refined.Test(q)) stack.push_back({q, false});
+      }
     }
   }
-  return h;
+  return DiamondHierarchy::FromRefined(d, N, order);
 }
 
 }  // namespace diamesh

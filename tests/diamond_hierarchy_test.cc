@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 #include <set>
 
@@ -132,6 +133,42 @@ TEST_P(HierarchyDims, LocateAndRefineToDepth) {
 }
 
 INSTANTIATE_TEST_SUITE_P(D, HierarchyDims, ::testing::Values(2, 3, 4));
+
+TEST_P(HierarchyDims, FromRefinedRebuildsTheHierarchy) {
+  const int d = GetParam();
+  const int grid = d == 2 ? 5 : 3;
+  DiamondHierarchy h = *DiamondHierarchy::Create(d, grid);
+  std::mt19937_64 rng(31 + d);
+  for (int step = 0; step < 12; ++step) ASSERT_TRUE(h.Refine(RandomRefinableCentre(d, grid, rng)).ok());
+  std::vector<Point> refined = h.RefinedCentres();
+  std::shuffle(refined.begin(), refined.end(), rng);
+  refined.push_back(refined.front());  // a repeat
+  absl::StatusOr<DiamondHierarchy> back = DiamondHierarchy::FromRefined(d, grid, refined);
+  ASSERT_TRUE(back.ok()) << back.status();
+  EXPECT_EQ(back->num_refined(), h.num_refined());
+  EXPECT_EQ(back->Encode().keys, h.Encode().keys);
+  EXPECT_EQ(back->Encode().masks, h.Encode().masks);
+  // Without the root, nothing else is closed.
+  std::vector<Point> open;
+  for (const Point& c : refined) {
+    if (c != h.Root()) open.push_back(c);
+  }
+  ASSERT_FALSE(open.empty());
+  absl::StatusOr<DiamondHierarchy> bad = DiamondHierarchy::FromRefined(d, grid, open);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_EQ(bad.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(bad.status().message().find("not closed"), std::string::npos) << bad.status();
+}
+
+TEST(Hierarchy, FromRefinedRejectsPointsThatAreNoRefinableCentre) {
+  for (const Point& p : {Point{0, 0, 0}, Point{9, 1, 1}, Point{1, 0, 0}}) {
+    absl::StatusOr<DiamondHierarchy> h = DiamondHierarchy::FromRefined(3, 3, {Point{4, 4, 4}, p});
+    ASSERT_FALSE(h.ok());
+    EXPECT_EQ(h.status().code(), absl::StatusCode::kInvalidArgument);
+    EXPECT_NE(h.status().message().find("refinable diamond"), std::string::npos) << h.status();
+  }
+  EXPECT_TRUE(DiamondHierarchy::FromRefined(3, 3, {}).ok());
+}
 
 TEST(Hierarchy, RejectsBadRequests) {
   DiamondHierarchy h = *DiamondHierarchy::Create(3, 3);

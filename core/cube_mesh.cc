@@ -61,10 +61,15 @@ std::optional<TilingError> FindTilingError(const CubeMesh& mesh) {
   for (size_t i = 0; i < n; ++i) start[i] = AnchorKey(d, max_level, mesh.cubes[i]);
   std::vector<size_t> order(n);
   std::iota(order.begin(), order.end(), 0);
-  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+  auto before = [&](size_t a, size_t b) {
     if (start[a] != start[b]) return start[a] < start[b];
     return mesh.cubes[a].level < mesh.cubes[b].level;
-  });
+  };
+  // Meshes mostly come in Morton order already (Balance, RefineWhile and
+  // the generators write it): then one linear check replaces the sort.
+  if (!std::is_sorted(order.begin(), order.end(), before)) {
+    std::sort(order.begin(), order.end(), before);
+  }
   auto size_of = [&](size_t i) {
     return static_cast<unsigned __int128>(1)
            << (d * (max_level - mesh.cubes[i].level));

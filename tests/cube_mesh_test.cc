@@ -233,6 +233,10 @@ TEST(FindTilingError, AgreesWithBruteForceOnRandomEdits) {
         const bool ref = RefTiles(m);
         ASSERT_EQ(!FindTilingError(m).has_value(), ref) << "d=" << d << " seed=" << seed;
         ASSERT_EQ(ValidateCubeMesh(m).ok(), ref);
+        // In Morton order (the order FindTilingError checks without sorting).
+        CubeMesh sorted = m;
+        SortMorton(sorted);
+        ASSERT_EQ(!FindTilingError(sorted).has_value(), ref) << "d=" << d << " seed=" << seed;
         (ref ? valid : invalid)++;
       }
     }

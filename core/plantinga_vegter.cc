@@ -103,10 +103,39 @@ absl::StatusOr<SimplexMesh> TriangulatePlantingaVegter(const CubeMesh& mesh) {
 
   // Triangulates the square at origin with side s (grid units) in the plane
   // of axes u < v, appending the tetrahedra (centre, triangle), flipped
-  // when flip, so that they are positively oriented.
+  // when flip, so that they are positively oriented. [in] face: the vertex
+  // indices (or -1) of the square's 3 x 3 points, (iu, iv) at iu + 3 iv,
+  // when the caller has them (a cube's own faces); null for sub-squares.
   auto square = [&](auto&& self, const Point& origin, uint32_t s, int u, int v,
-                    uint32_t centre, bool flip, uint8_t level) -> void {
+                    uint32_t centre, bool flip, uint8_t level, const int64_t* face) -> void {
     const uint32_t h = s / 2;
+    if (face != nullptr) {
+      if (face[4] < 0) {
+        unsigned mask = 0;
+        int64_t index[8];
+        for (int pos = 0; pos < 8; ++pos) {
+          index[pos] = face[kSquareBoundary[pos][0] + 3 * kSquareBoundary[pos][1]];
+          if (pos % 2 == 1 && index[pos] >= 0) mask |= 1u << (pos / 2);
+        }
+        for (const auto& tri : SquareDelaunay(mask)) {
+          const uint32_t a = static_cast<uint32_t>(index[tri[0]]);
+          uint32_t b = static_cast<uint32_t>(index[tri[1]]);
+          uint32_t c = static_cast<uint32_t>(index[tri[2]]);
+          if (flip) std::swap(b, c);
+          out.simplices.insert(out.simplices.end(), {centre, a, b, c});
+          out.level.push_back(level);
+        }
+        return;
+      }
+      // The face centre is a vertex: split into the neighbour's faces.
+      for (int j = 0; j < 4; ++j) {
+        Point sub = origin;
+        sub[u] += (j & 1) * h;
+        sub[v] += ((j >> 1) & 1) * h;
+        self(self, sub, h, u, v, centre, flip, level, nullptr);
+      }
+      return;
+    }
     auto at = [&](int pos) {
       Point p = origin;
       p[u] += kSquareBoundary[pos][0] * h;
@@ -123,7 +152,7 @@ absl::StatusOr<SimplexMesh> TriangulatePlantingaVegter(const CubeMesh& mesh) {
         Point sub = origin;
         sub[u] += (j & 1) * h;
         sub[v] += ((j >> 1) & 1) * h;
-        self(self, sub, h, u, v, centre, flip, level);
+        self(self, sub, h, u, v, centre, flip, level, nullptr);
       }
       return;
     }
@@ -175,6 +204,23 @@ absl::StatusOr<SimplexMesh> TriangulatePlantingaVegter(const CubeMesh& mesh) {
     const uint32_t centre = base + static_cast<uint32_t>(i);
     centre_keys.push_back(PackPoint(d, c));
     const uint8_t level = static_cast<uint8_t>(cube.level);
+    // The indices of the cube's 3 x 3 x 3 points ((x, y, z) at x + 3y + 9z),
+    // looked up once: each corner is on three faces, each midpoint on two.
+    const uint32_t h = side / 2;
+    int64_t lattice[27];
+    for (int z = 0; z < 3; ++z) {
+      for (int y = 0; y < 3; ++y) {
+        for (int x = 0; x < 3; ++x) {
+          const bool corner = x != 1 && y != 1 && z != 1;
+          const Point p{low[0] + x * h, low[1] + y * h, low[2] + z * h};
+          // Cube corners are even, so an odd h puts only corners on one.
+          lattice[x + 3 * y + 9 * z] =
+              (x == 1 && y == 1 && z == 1) || (h % 2 == 1 && !corner)
+                  ? -1
+                  : cache.Find(PackPoint(d, p));
+        }
+      }
+    }
     for (int a = 0; a < d; ++a) {
       const int u = a == 0 ? 1 : 0;
       const int v = a == 2 ? 1 : 2;
@@ -185,7 +231,17 @@ absl::StatusOr<SimplexMesh> TriangulatePlantingaVegter(const CubeMesh& mesh) {
         Point origin = low;
         origin[a] += upper * side;
         const int outward = upper ? 1 : -1;
-        square(square, origin, side, u, v, centre, sigma * outward < 0, level);
+        int64_t face[9];
+        for (int iv = 0; iv < 3; ++iv) {
+          for (int iu = 0; iu < 3; ++iu) {
+            int at[3];
+            at[a] = 2 * upper;
+            at[u] = iu;
+            at[v] = iv;
+            face[iu + 3 * iv] = lattice[at[0] + 3 * at[1] + 9 * at[2]];
+          }
+        }
+        square(square, origin, side, u, v, centre, sigma * outward < 0, level, face);
       }
     }
   }

@@ -400,8 +400,10 @@ SimplexMesh IndexExpanded(int d, int grid, const std::vector<uint64_t>& expanded
   // shares most points with the ones decoded just before it, so a small
   // cache of recent keys drops most repeats: a repeat stores its first
   // slot, flagged, in simplices; the sort merges the rest. Slots beyond
-  // the flag's range skip the cache (and so need no flag).
+  // the flag's range skip the cache (and so need no flag). With 2^31 or
+  // more slots, vertex indices may reach the flag bit: no cache at all.
   constexpr uint32_t kAlias = uint32_t{1} << 31;
+  const bool use_cache = n < kAlias;
   mesh.simplices.resize(n);
   uint32_t* const ids = mesh.simplices.data();
   std::vector<KeyValue> items;
@@ -410,7 +412,7 @@ SimplexMesh IndexExpanded(int d, int grid, const std::vector<uint64_t>& expanded
   recent.Reset(n / (d + 1), KeyValue{~uint64_t{0}, 0});
   for (size_t i = 0; i < n; ++i) {
     const uint64_t key = expanded[i];
-    if (i < kAlias) {
+    if (use_cache) {
       KeyValue& seen = recent.Slot(key);
       if (seen.key == key) {
         ids[i] = seen.value | kAlias;
@@ -431,8 +433,10 @@ SimplexMesh IndexExpanded(int d, int grid, const std::vector<uint64_t>& expanded
                       ids[run[r].value] = static_cast<uint32_t>(vertices.size() - 1);
                     }
                   });
-  for (size_t i = 0; i < std::min<size_t>(n, kAlias); ++i) {
-    if (ids[i] & kAlias) ids[i] = ids[ids[i] & ~kAlias];
+  if (use_cache) {
+    for (size_t i = 0; i < n; ++i) {
+      if (ids[i] & kAlias) ids[i] = ids[ids[i] & ~kAlias];
+    }
   }
   mesh.coords.resize(vertices.size() * d);
   for (size_t v = 0; v < vertices.size(); ++v) {

@@ -205,9 +205,10 @@ DiamondRecords DiamondHierarchy::Encode() const {
   std::vector<uint64_t> refined_keys;
   refined_keys.reserve(n);
   // (child key, index in centres of its refined parent), parents in key
-  // order so that the pairs are nearly sorted by child already.
+  // order so that the pairs are nearly sorted by child already. (n < 2^32:
+  // a refined set that large would not fit in memory.)
   std::vector<KeyValue> pairs;
-  pairs.reserve(n * 2 * d);
+  pairs.reserve(n * 2 * d);  // 2(d - i) children for class i < d - 1, 2^d for d - 1
   RadixSortInRuns(items.data(), scratch.data(), n, key_bits, [&](const KeyValue* run, size_t m) {
     for (size_t r = 0; r < m; ++r) {
       refined_keys.push_back(run[r].key);
@@ -215,15 +216,13 @@ DiamondRecords DiamondHierarchy::Encode() const {
       for (const Point& child : dm.Children()) pairs.push_back({CentreKey(d, child), run[r].value});
     }
   });
-  scratch.resize(pairs.size());
   size_t next_refined = 0;
   uint64_t group_key = ~uint64_t{0};
   bool group_refined = false;
   std::optional<Diamond> child;
   std::vector<Point> parents;
   uint8_t* mask = nullptr;
-  RadixSortInRuns(pairs.data(), scratch.data(), pairs.size(), key_bits,
-                  [&](const KeyValue* run, size_t m) {
+  auto walk = [&](const KeyValue* run, size_t m) {
     for (size_t r = 0; r < m; ++r) {
       const uint64_t key = run[r].key;
       if (key != group_key) {
@@ -241,7 +240,15 @@ DiamondRecords DiamondHierarchy::Encode() const {
       }
       SetPartsOfParent(*child, parents, centres[run[r].value], mask);
     }
-  });
+  };
+  if (pairs.size() < (size_t{1} << 32)) {
+    scratch.resize(pairs.size());
+    RadixSortInRuns(pairs.data(), scratch.data(), pairs.size(), key_bits, walk);
+  } else {  // beyond the radix sort's count range (2^(32-d) refined in 6D)
+    std::sort(pairs.begin(), pairs.end(),
+              [](const KeyValue& a, const KeyValue& b) { return a.key < b.key; });
+    walk(pairs.data(), pairs.size());
+  }
   return out;
 }
 

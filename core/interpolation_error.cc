@@ -165,7 +165,7 @@ double SimplexErrorD(const ScalarField& f, const SimplexPoints& s, int64_t unit,
     const float* v = values + row;
     // The next row (one step along axis 1) is a different cache line, and
     // large fields miss it: start loading it while this row is scanned.
-    __builtin_prefetch(v + stride[1]);
+    if (p[1] < hi[1]) __builtin_prefetch(v + stride[1]);
     if (len <= kShortRow) {
       for (int64_t t = 0; t <= len; ++t) {
         bool inside = sum + adj_sum0 * t <= full;

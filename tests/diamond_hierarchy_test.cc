@@ -160,6 +160,33 @@ TEST_P(HierarchyDims, FromRefinedRebuildsTheHierarchy) {
   EXPECT_NE(bad.status().message().find("not closed"), std::string::npos) << bad.status();
 }
 
+// Encode radix-sorts (child, parent) pairs; past 2^15 of them and 22 key
+// bits (grid 7 in 3D) the sort hands them over in several runs, which the
+// small hierarchies above never reach.
+TEST(Hierarchy, EncodeOfALargeHierarchy) {
+  const int d = 3, grid = 7;
+  DiamondHierarchy h = *DiamondHierarchy::Create(d, grid);
+  std::mt19937_64 rng(5);
+  // Everything down to depth 12 (the cubes of level 4), deeper at random.
+  std::vector<Point> todo{h.Root()};
+  while (!todo.empty()) {
+    const Point c = todo.back();
+    todo.pop_back();
+    const Diamond dm = *Diamond::FromCentre(d, grid, c);
+    if (h.IsRefined(c) || (dm.cls() == d - 1 && dm.scale() == 0)) continue;
+    if (DiamondHierarchy::Depth(dm) > 12 && rng() % 64 != 0) continue;
+    const absl::StatusOr<std::vector<Point>> done = h.Refine(c);
+    ASSERT_TRUE(done.ok()) << done.status();
+    for (const Point& p : *done) {
+      for (const Point& child : Diamond::FromCentre(d, grid, p)->Children()) todo.push_back(child);
+    }
+  }
+  size_t pairs = 0;
+  for (const Point& c : h.RefinedCentres()) pairs += Diamond::FromCentre(d, grid, c)->Children().size();
+  ASSERT_GT(pairs, size_t{1} << 15) << pairs;
+  ExpectConformingMesh(h);
+}
+
 TEST(Hierarchy, FromRefinedRejectsPointsThatAreNoRefinableCentre) {
   for (const Point& p : {Point{0, 0, 0}, Point{9, 1, 1}, Point{1, 0, 0}}) {
     absl::StatusOr<DiamondHierarchy> h = DiamondHierarchy::FromRefined(3, 3, {Point{4, 4, 4}, p});

@@ -5,7 +5,8 @@
 
 #include "absl/strings/str_cat.h"
 #include "core/balance.h"
-#include "core/vertex_cache.h"
+#include "core/radix_sort.h"
+#include "core/recent_keys.h"
 
 namespace diamesh {
 namespace {
@@ -91,168 +92,283 @@ absl::StatusOr<SimplexMesh> TriangulatePlantingaVegter(const CubeMesh& mesh) {
   }
   constexpr int d = 3;
   const int grid = MaxLevelOf(mesh) + 1;
-  const VertexCache cache = VertexCache::Build(mesh, grid);
   const size_t n = mesh.cubes.size();
-  const uint32_t base = static_cast<uint32_t>(cache.size());
+  // Points are keyed by grid + 1 bits per axis (x lowest), which sorts them
+  // like PackPoint and in few radix passes.
+  const int bits = grid + 1;
+  const int key_bits = d * bits;
+  auto key_of = [bits](uint64_t x, uint64_t y, uint64_t z) {
+    return x | y << bits | z << (2 * bits);
+  };
+
+  // The vertices of C, every cube corner, sorted. A corner's cubes are
+  // mostly near each other in Morton order, so a cache of recent keys drops
+  // most repeats before the sort (as in Triangulate).
+  std::vector<uint64_t> vertices;
+  {
+    std::vector<KeyValue> items, scratch;
+    items.reserve(2 * n + 8);
+    RecentKeys<KeyValue> recent;
+    recent.Reset(2 * n, KeyValue{~uint64_t{0}, 0});
+    for (const Cube& cube : mesh.cubes) {
+      const uint32_t side = uint32_t{1} << (grid - cube.level);
+      const Point low = CubeCorner(d, grid, cube, 0);
+      for (unsigned j = 0; j < 8; ++j) {
+        const uint64_t key = key_of(low[0] + (j & 1) * side, low[1] + ((j >> 1) & 1) * side,
+                                    low[2] + ((j >> 2) & 1) * side);
+        KeyValue& seen = recent.Slot(key);
+        if (seen.key == key) continue;
+        seen.key = key;
+        items.push_back(seen);
+      }
+    }
+    scratch.resize(items.size());
+    RadixSortInRuns(items.data(), scratch.data(), items.size(), key_bits,
+                    [&](const KeyValue* run, size_t m) {
+                      for (size_t r = 0; r < m; ++r) {
+                        if (vertices.empty() || run[r].key != vertices.back()) {
+                          vertices.push_back(run[r].key);
+                        }
+                      }
+                    });
+  }
+  constexpr uint32_t kAlias = uint32_t{1} << 31;
+  constexpr uint32_t kAbsent = kAlias - 1;
+  if (vertices.size() + n >= kAbsent) {
+    return absl::ResourceExhaustedError(absl::StrCat(
+        "the octree is too large for the Plantinga-Vegter triangulation: ", vertices.size(),
+        " corners and ", n, " cubes (limit 2^31 - 1 vertices)"));
+  }
+
+  // Looks up points by sorting instead of probing a hash index (whose
+  // probes miss the cache once the octree outgrows it): the caller lists
+  // each query slot's key with Add, then Resolve sorts the keys and merges
+  // them with the sorted vertices, leaving in ids[slot] the vertex index
+  // or kAbsent. Repeats of recent keys only alias their first slot.
+  struct Lookup {
+    std::vector<uint32_t> ids;
+    std::vector<KeyValue> items, scratch;
+    RecentKeys<KeyValue> recent;
+  };
+  auto begin_lookup = [&](Lookup& q, size_t expected) {
+    q.ids.clear();
+    q.items.clear();
+    q.ids.reserve(expected);
+    q.recent.Reset(expected / 4, KeyValue{~uint64_t{0}, 0});
+  };
+  auto add = [&](Lookup& q, uint64_t key) {
+    const uint32_t slot = static_cast<uint32_t>(q.ids.size());
+    KeyValue& seen = q.recent.Slot(key);
+    if (seen.key == key) {
+      q.ids.push_back(seen.value | kAlias);
+      return;
+    }
+    seen = {key, slot};
+    q.ids.push_back(0);
+    q.items.push_back(seen);
+  };
+  auto resolve = [&](Lookup& q) -> absl::Status {
+    if (q.ids.size() >= kAlias) {
+      return absl::ResourceExhaustedError(absl::StrCat(
+          "the octree is too large for the Plantinga-Vegter triangulation: ", q.ids.size(),
+          " point lookups (limit 2^31)"));
+    }
+    q.scratch.resize(q.items.size());
+    size_t j = 0;
+    RadixSortInRuns(q.items.data(), q.scratch.data(), q.items.size(), key_bits,
+                    [&](const KeyValue* run, size_t m) {
+                      for (size_t r = 0; r < m; ++r) {
+                        while (j < vertices.size() && vertices[j] < run[r].key) ++j;
+                        q.ids[run[r].value] = j < vertices.size() && vertices[j] == run[r].key
+                                                  ? static_cast<uint32_t>(j)
+                                                  : kAbsent;
+                      }
+                    });
+    for (uint32_t& id : q.ids) {
+      if (id & kAlias) id = q.ids[id & ~kAlias];
+    }
+    return absl::OkStatus();
+  };
+
+  // Each cube's 3 x 3 x 3 points ((x, y, z) at x + 3y + 9z) but its centre.
+  // Cube corners are even on this grid, so a cube with an odd half side h
+  // (the finest level) has only its corners on vertices.
+  auto lattice_points = [](uint32_t h) { return h % 2 == 0 ? 26 : 8; };
+  auto for_each_lattice_point = [&](const Point& low, uint32_t h, auto&& f) {
+    const bool all = h % 2 == 0;
+    for (uint32_t z = 0; z < 3; ++z) {
+      for (uint32_t y = 0; y < 3; ++y) {
+        for (uint32_t x = 0; x < 3; ++x) {
+          const bool corner = x != 1 && y != 1 && z != 1;
+          if ((x == 1 && y == 1 && z == 1) || (!all && !corner)) continue;
+          f(x + 3 * y + 9 * z, key_of(low[0] + x * h, low[1] + y * h, low[2] + z * h));
+        }
+      }
+    }
+  };
+  Lookup lattice;
+  begin_lookup(lattice, 16 * n);
+  for (const Cube& cube : mesh.cubes) {
+    const uint32_t h = (uint32_t{1} << (grid - cube.level)) / 2;
+    for_each_lattice_point(CubeCorner(d, grid, cube, 0), h,
+                           [&](int, uint64_t key) { add(lattice, key); });
+  }
+  if (absl::Status st = resolve(lattice); !st.ok()) return st;
+
+  // A face whose centre is a vertex (the neighbour across it is refined)
+  // splits into its 4 sub-squares, the neighbour's faces; their edge
+  // midpoints are the face's 12 points at quarter positions (qu, qv) in
+  // 0..4 with exactly one of the two odd. (In an edge-balanced octree no
+  // other vertex of C lies on a face: the sub-squares' centres are not.)
+  // The faces are (axis a, upper) in the order of the emission below.
+  struct Face {
+    int u, v;
+  };
+  const Face faces[3] = {{1, 2}, {0, 2}, {0, 1}};
+  auto face_lattice = [&](int a, int upper, int iu, int iv) {
+    int at[3];
+    at[a] = 2 * upper;
+    at[faces[a].u] = iu;
+    at[faces[a].v] = iv;
+    return at[0] + 3 * at[1] + 9 * at[2];
+  };
+  int quarter_index[5][5];
+  {
+    int q = 0;
+    for (int qv = 0; qv < 5; ++qv) {
+      for (int qu = 0; qu < 5; ++qu) quarter_index[qu][qv] = (qu % 2) != (qv % 2) ? q++ : -1;
+    }
+  }
+  // Pass over the cubes to list the split faces' quarter points; the
+  // emission pass walks them in the same order.
+  auto cube_lattice = [&](size_t slot, uint32_t h, uint32_t out[27]) {
+    std::fill_n(out, 27, kAbsent);
+    if (h % 2 == 0) {
+      int k = 0;
+      for (int idx = 0; idx < 27; ++idx) {
+        if (idx != 13) out[idx] = lattice.ids[slot + k++];
+      }
+    } else {
+      int k = 0;
+      for (int z = 0; z < 3; z += 2) {
+        for (int y = 0; y < 3; y += 2) {
+          for (int x = 0; x < 3; x += 2) out[x + 3 * y + 9 * z] = lattice.ids[slot + k++];
+        }
+      }
+    }
+  };
+  Lookup quarter;
+  begin_lookup(quarter, n);
+  {
+    size_t slot = 0;
+    uint32_t ids[27];
+    for (const Cube& cube : mesh.cubes) {
+      const uint32_t side = uint32_t{1} << (grid - cube.level);
+      const uint32_t h = side / 2;
+      cube_lattice(slot, h, ids);
+      slot += static_cast<size_t>(lattice_points(h));
+      // Quarter points are odd when h / 2 is: then none is a vertex.
+      if (h % 4 != 0) continue;
+      const Point low = CubeCorner(d, grid, cube, 0);
+      for (int a = 0; a < d; ++a) {
+        for (int upper = 0; upper < 2; ++upper) {
+          if (ids[face_lattice(a, upper, 1, 1)] == kAbsent) continue;
+          for (int qv = 0; qv < 5; ++qv) {
+            for (int qu = 0; qu < 5; ++qu) {
+              if (quarter_index[qu][qv] < 0) continue;
+              uint64_t p[3] = {low[0], low[1], low[2]};
+              p[a] += upper * side;
+              p[faces[a].u] += qu * (h / 2);
+              p[faces[a].v] += qv * (h / 2);
+              add(quarter, key_of(p[0], p[1], p[2]));
+            }
+          }
+        }
+      }
+    }
+  }
+  if (absl::Status st = resolve(quarter); !st.ok()) return st;
 
   SimplexMesh out;
   out.dim = d;
   out.grid = grid;
   out.simplices.reserve(n * 16 * 4);
   out.level.reserve(n * 16);
-
-  // Triangulates the square at origin with side s (grid units) in the plane
-  // of axes u < v, appending the tetrahedra (centre, triangle), flipped
-  // when flip, so that they are positively oriented. [in] face: the vertex
-  // indices (or -1) of the square's 3 x 3 points, (iu, iv) at iu + 3 iv,
-  // when the caller has them (a cube's own faces); null for sub-squares.
-  auto square = [&](auto&& self, const Point& origin, uint32_t s, int u, int v,
-                    uint32_t centre, bool flip, uint8_t level, const int64_t* face) -> void {
-    const uint32_t h = s / 2;
-    if (face != nullptr) {
-      if (face[4] < 0) {
-        unsigned mask = 0;
-        int64_t index[8];
-        for (int pos = 0; pos < 8; ++pos) {
-          index[pos] = face[kSquareBoundary[pos][0] + 3 * kSquareBoundary[pos][1]];
-          if (pos % 2 == 1 && index[pos] >= 0) mask |= 1u << (pos / 2);
-        }
-        for (const auto& tri : SquareDelaunay(mask)) {
-          const uint32_t a = static_cast<uint32_t>(index[tri[0]]);
-          uint32_t b = static_cast<uint32_t>(index[tri[1]]);
-          uint32_t c = static_cast<uint32_t>(index[tri[2]]);
-          if (flip) std::swap(b, c);
-          out.simplices.insert(out.simplices.end(), {centre, a, b, c});
-          out.level.push_back(level);
-        }
-        return;
-      }
-      // The face centre is a vertex: split into the neighbour's faces.
-      for (int j = 0; j < 4; ++j) {
-        Point sub = origin;
-        sub[u] += (j & 1) * h;
-        sub[v] += ((j >> 1) & 1) * h;
-        self(self, sub, h, u, v, centre, flip, level, nullptr);
-      }
-      return;
-    }
-    auto at = [&](int pos) {
-      Point p = origin;
-      p[u] += kSquareBoundary[pos][0] * h;
-      p[v] += kSquareBoundary[pos][1] * h;
-      return p;
-    };
-    Point mid = origin;
-    mid[u] += h;
-    mid[v] += h;
-    // Cube corners are even on this grid, so only an even half side can
-    // put the face centre (or a midpoint) on a vertex of C.
-    if (h % 2 == 0 && cache.Contains(PackPoint(d, mid))) {
-      for (int j = 0; j < 4; ++j) {
-        Point sub = origin;
-        sub[u] += (j & 1) * h;
-        sub[v] += ((j >> 1) & 1) * h;
-        self(self, sub, h, u, v, centre, flip, level, nullptr);
-      }
-      return;
-    }
+  const uint32_t base = static_cast<uint32_t>(vertices.size());
+  // One square's triangles from its 8 boundary points (kSquareBoundary
+  // order), as tetrahedra (centre, triangle), flipped when flip so that
+  // they are positively oriented.
+  auto emit_square = [&](const uint32_t index[8], uint32_t centre, bool flip, uint8_t level) {
     unsigned mask = 0;
-    int64_t index[8];
-    for (int pos = 0; pos < 8; ++pos) {
-      // Cube corners are even, so an odd half side puts no midpoint on one.
-      index[pos] = pos % 2 == 1 && h % 2 == 1 ? -1 : cache.Find(PackPoint(d, at(pos)));
-      if (pos % 2 == 1 && index[pos] >= 0) mask |= 1u << (pos / 2);
+    for (int m = 0; m < 4; ++m) {
+      if (index[2 * m + 1] != kAbsent) mask |= 1u << m;
     }
     for (const auto& tri : SquareDelaunay(mask)) {
-      const uint32_t a = static_cast<uint32_t>(index[tri[0]]);
-      uint32_t b = static_cast<uint32_t>(index[tri[1]]);
-      uint32_t c = static_cast<uint32_t>(index[tri[2]]);
+      const uint32_t a = index[tri[0]];
+      uint32_t b = index[tri[1]];
+      uint32_t c = index[tri[2]];
       if (flip) std::swap(b, c);
       out.simplices.insert(out.simplices.end(), {centre, a, b, c});
       out.level.push_back(level);
     }
   };
-
-  // The cube's corners, edge midpoints and face centres are looked up in
-  // the hash index, which misses the cache on large meshes: they are
-  // prefetched kAhead cubes ahead so that the misses overlap.
-  constexpr size_t kAhead = 4;
-  auto prefetch = [&](size_t i) {
-    const Cube& cube = mesh.cubes[i];
-    const uint32_t h = (uint32_t{1} << (grid - cube.level)) / 2;
-    const Point low = CubeCorner(d, grid, cube, 0);
-    const uint32_t step = h % 2 == 0 ? 1 : 2;  // odd h: corners only
-    for (uint32_t z = 0; z < 3; z += step) {
-      for (uint32_t y = 0; y < 3; y += step) {
-        for (uint32_t x = 0; x < 3; x += step) {
-          if (x == 1 && y == 1 && z == 1) continue;  // the cube's own centre
-          cache.Prefetch(PackPoint(d, Point{low[0] + x * h, low[1] + y * h, low[2] + z * h}));
-        }
-      }
-    }
-  };
-  for (size_t i = 0; i < std::min(n, kAhead); ++i) prefetch(i);
-  std::vector<uint64_t> centre_keys;
-  centre_keys.reserve(n);
+  size_t slot = 0, quarter_slot = 0;
+  uint32_t ids[27];
   for (size_t i = 0; i < n; ++i) {
-    if (i + kAhead < n) prefetch(i + kAhead);
     const Cube& cube = mesh.cubes[i];
     const uint32_t side = uint32_t{1} << (grid - cube.level);
-    const Point low = CubeCorner(d, grid, cube, 0);
-    Point c = low;
-    for (int k = 0; k < d; ++k) c[k] += side / 2;
-    const uint32_t centre = base + static_cast<uint32_t>(i);
-    centre_keys.push_back(PackPoint(d, c));
-    const uint8_t level = static_cast<uint8_t>(cube.level);
-    // The indices of the cube's 3 x 3 x 3 points ((x, y, z) at x + 3y + 9z),
-    // looked up once: each corner is on three faces, each midpoint on two.
     const uint32_t h = side / 2;
-    int64_t lattice[27];
-    for (int z = 0; z < 3; ++z) {
-      for (int y = 0; y < 3; ++y) {
-        for (int x = 0; x < 3; ++x) {
-          const bool corner = x != 1 && y != 1 && z != 1;
-          const Point p{low[0] + x * h, low[1] + y * h, low[2] + z * h};
-          // Cube corners are even, so an odd h puts only corners on one.
-          lattice[x + 3 * y + 9 * z] =
-              (x == 1 && y == 1 && z == 1) || (h % 2 == 1 && !corner)
-                  ? -1
-                  : cache.Find(PackPoint(d, p));
-        }
-      }
-    }
+    cube_lattice(slot, h, ids);
+    slot += static_cast<size_t>(lattice_points(h));
+    const uint32_t centre = base + static_cast<uint32_t>(i);
+    const uint8_t level = static_cast<uint8_t>(cube.level);
     for (int a = 0; a < d; ++a) {
-      const int u = a == 0 ? 1 : 0;
-      const int v = a == 2 ? 1 : 2;
       // A counter-clockwise (u, v) triangle has normal +e_a for a = 0, 2
       // and -e_a for a = 1; the cone is positive when it points outward.
       const int sigma = a == 1 ? -1 : 1;
       for (int upper = 0; upper < 2; ++upper) {
-        Point origin = low;
-        origin[a] += upper * side;
         const int outward = upper ? 1 : -1;
-        int64_t face[9];
-        for (int iv = 0; iv < 3; ++iv) {
-          for (int iu = 0; iu < 3; ++iu) {
-            int at[3];
-            at[a] = 2 * upper;
-            at[u] = iu;
-            at[v] = iv;
-            face[iu + 3 * iv] = lattice[at[0] + 3 * at[1] + 9 * at[2]];
+        const bool flip = sigma * outward < 0;
+        uint32_t index[8];
+        if (ids[face_lattice(a, upper, 1, 1)] == kAbsent) {
+          for (int pos = 0; pos < 8; ++pos) {
+            index[pos] = ids[face_lattice(a, upper, kSquareBoundary[pos][0], kSquareBoundary[pos][1])];
           }
+          emit_square(index, centre, flip, level);
+          continue;
         }
-        square(square, origin, side, u, v, centre, sigma * outward < 0, level, face);
+        // Split: the 4 sub-squares in (u, v) order, from the face's 5 x 5
+        // points (even-even: the face's 3 x 3; one odd: quarter points).
+        const bool quarters = h % 4 == 0;
+        for (int j = 0; j < 4; ++j) {
+          const int ou = 2 * (j & 1), ov = 2 * ((j >> 1) & 1);
+          for (int pos = 0; pos < 8; ++pos) {
+            const int qu = ou + kSquareBoundary[pos][0], qv = ov + kSquareBoundary[pos][1];
+            index[pos] = qu % 2 == 0 && qv % 2 == 0
+                             ? ids[face_lattice(a, upper, qu / 2, qv / 2)]
+                             : quarters ? quarter.ids[quarter_slot + quarter_index[qu][qv]]
+                                        : kAbsent;
+          }
+          emit_square(index, centre, flip, level);
+        }
+        if (quarters) quarter_slot += 12;
       }
     }
   }
 
   out.coords.resize((size_t{base} + n) * d);
-  auto unpack = [&](size_t v, uint64_t key) {
-    const Point pt = UnpackPoint(d, key);
-    for (int k = 0; k < d; ++k) out.coords[v * d + k] = pt[k];
-  };
-  for (size_t v = 0; v < base; ++v) unpack(v, cache.keys()[v]);
-  for (size_t v = 0; v < n; ++v) unpack(base + v, centre_keys[v]);
+  const uint64_t field = (uint64_t{1} << bits) - 1;
+  for (size_t v = 0; v < vertices.size(); ++v) {
+    for (int k = 0; k < d; ++k) {
+      out.coords[v * d + k] = static_cast<uint32_t>((vertices[v] >> (bits * k)) & field);
+    }
+  }
+  for (size_t i = 0; i < n; ++i) {
+    const Cube& cube = mesh.cubes[i];
+    const uint32_t half = (uint32_t{1} << (grid - cube.level)) / 2;
+    const Point low = CubeCorner(d, grid, cube, 0);
+    for (int k = 0; k < d; ++k) out.coords[(size_t{base} + i) * d + k] = low[k] + half;
+  }
   return out;
 }
 

@@ -57,8 +57,12 @@ const std::vector<std::array<int, 3>>& SquareDelaunay(unsigned midpoint_mask);
 // [in] mesh: a valid edge-balanced octree (d = 3); INVALID_ARGUMENT
 // otherwise (wrong dimension, invalid tiling, not edge-balanced).
 // The vertex grid is MaxLevelOf(mesh) + 1 (cube centres are half-integers
-// at the finest level). Vertices: the cube corners first, in VertexCache
-// order, then the cube centres in cube order. Tetrahedra are grouped by
+// at the finest level). Vertices: the cube corners first, sorted by (z, y,
+// x) (PackPoint order), then the cube centres in cube order.
+// RESOURCE_EXHAUSTED at 2^31 - 1 vertices or 2^31 point lookups (about
+// 8e7 cubes). The corners are found by sorting the cubes' points and
+// merging them with the sorted corners, not by hash probes (Algorithm 1's
+// cache), whose misses dominated on octrees larger than the caches. Tetrahedra are grouped by
 // cube in cube order, positively oriented, with SimplexMesh::level set to
 // the cube level; diamond_class is empty.
 absl::StatusOr<SimplexMesh> TriangulatePlantingaVegter(const CubeMesh& mesh);

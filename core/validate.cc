@@ -10,6 +10,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "core/cube_template.h"
+#include "core/sort_prefix.h"
 #include "core/vertex_cache.h"
 
 namespace diamesh {
@@ -105,7 +106,7 @@ absl::Status CheckConforming(const SimplexMesh& mesh) {
       for (int v = 0; v <= d; ++v) {
         if (v != skip) f[n++] = s[v];
       }
-      std::sort(f.begin(), f.begin() + d);
+      SortPrefix(f, d);
       facets.push_back(f);
     }
   }

@@ -349,7 +349,9 @@ TEST_F(CliTest, EncodeDecodeMatchesTriangulate) {
     EXPECT_THAT(r.out, AllOf(HasSubstr("diamonds:"), HasSubstr("vertices:"),
                              HasSubstr("simplices:")));
     EXPECT_EQ(fs::exists(P("d.vtu")), c.vtu);
-    if (c.vtu) EXPECT_THAT(Slurp(P("d.vtu")), HasSubstr("diamond_class"));
+    if (c.vtu) {
+      EXPECT_THAT(Slurp(P("d.vtu")), HasSubstr("diamond_class"));
+    }
     size_t nt = 0, nd = 0;
     const std::set<CoordSimplex> t = SimplexSet(Slurp(P("t.simplices")), &nt);
     const std::set<CoordSimplex> dec = SimplexSet(Slurp(P("d.simplices")), &nd);

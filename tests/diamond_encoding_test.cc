@@ -7,6 +7,7 @@
 
 #include "core/balance.h"
 #include "core/cube_mesh_generators.h"
+#include "core/sort_prefix.h"
 #include "core/triangulate.h"
 #include "core/validate.h"
 
@@ -16,20 +17,12 @@ namespace {
 // A simplex as the sorted tuple of its vertices' packed keys.
 using SimplexKey = std::array<uint64_t, kMaxDim + 1>;
 
-// Sorts k[0, n) by insertion (std::sort on these 7-element arrays trips a
-// false -Warray-bounds in g++ 12 at -O3).
-void SortFirst(SimplexKey& k, int n) {
-  for (int i = 1; i < n; ++i) {
-    for (int j = i; j > 0 && k[j - 1] > k[j]; --j) std::swap(k[j - 1], k[j]);
-  }
-}
-
 std::vector<SimplexKey> SimplexSet(const SimplexMesh& m) {
   std::vector<SimplexKey> out;
   for (size_t t = 0; t < m.num_simplices(); ++t) {
     SimplexKey k{};
     for (int v = 0; v <= m.dim; ++v) k[v] = PackPoint(m.dim, m.vertex(m.simplex(t)[v]));
-    SortFirst(k, m.dim + 1);
+    SortPrefix(k, m.dim + 1);
     out.push_back(k);
   }
   std::sort(out.begin(), out.end());
@@ -41,7 +34,7 @@ std::vector<SimplexKey> SimplexSet(int d, const std::vector<uint64_t>& expanded)
   for (size_t i = 0; i < expanded.size(); i += d + 1) {
     SimplexKey k{};
     std::copy(expanded.begin() + i, expanded.begin() + i + d + 1, k.begin());
-    SortFirst(k, d + 1);
+    SortPrefix(k, d + 1);
     out.push_back(k);
   }
   std::sort(out.begin(), out.end());

@@ -218,7 +218,9 @@ TEST(Hierarchy, TriangulationRecordsAreNotADiamondMesh) {
   DiamondRecords r = h.Encode();
   // Remove one part of one record: no hierarchy gives that mesh.
   r.masks[0] &= static_cast<uint8_t>(r.masks[0] - 1);
-  if (r.masks[0] != 0) EXPECT_FALSE(DiamondHierarchy::FromRecords(r).ok());
+  if (r.masks[0] != 0) {
+    EXPECT_FALSE(DiamondHierarchy::FromRecords(r).ok());
+  }
 }
 
 }  // namespace

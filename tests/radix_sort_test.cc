@@ -38,7 +38,9 @@ void ExpectSortsLikeStableSort(size_t n, int key_bits, uint64_t seed, bool clust
     ASSERT_EQ(got[i].key, expected[i].key) << "at " << i << " n " << n << " bits " << key_bits;
     ASSERT_EQ(got[i].value, expected[i].value) << "unstable at " << i;
   }
-  if (n > 0) EXPECT_GE(runs, 1u);
+  if (n > 0) {
+    EXPECT_GE(runs, 1u);
+  }
 }
 
 TEST(RadixSortTest, SmallInputsSortInOneRun) {

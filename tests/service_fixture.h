@@ -38,6 +38,7 @@
 #include "core/diamond_encoding.h"
 #include "core/diamond_hierarchy.h"
 #include "core/simplex_mesh.h"
+#include "core/sort_prefix.h"
 #include "core/triangulate.h"
 #include "core/validate.h"
 
@@ -304,7 +305,7 @@ using SimplexSet = std::vector<SimplexKey>;
 inline SimplexKey KeyOf(int d, const Point* pts) {
   SimplexKey k{};
   for (int j = 0; j <= d; ++j) k[j] = PackPoint(d, pts[j]);
-  std::sort(k.begin(), k.begin() + d + 1);
+  SortPrefix(k, d + 1);
   return k;
 }
 

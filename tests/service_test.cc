@@ -17,6 +17,7 @@
 #include "core/cube_mesh_generators.h"
 #include "core/cubes_format.h"
 #include "core/simplices_format.h"
+#include "core/sort_prefix.h"
 #include "core/synthetic_fields.h"
 #include "tests/service_fixture.h"
 
@@ -957,7 +958,7 @@ SimplexSet RecordsInBox(const DiamondRecords& records, const std::vector<double>
   for (size_t i = 0; i + d + 1 <= expanded.size(); i += d + 1) {
     SimplexKey k{};
     std::copy(expanded.begin() + i, expanded.begin() + i + d + 1, k.begin());
-    std::sort(k.begin(), k.begin() + d + 1);
+    SortPrefix(k, d + 1);
     out.push_back(k);
   }
   std::sort(out.begin(), out.end());
@@ -1267,18 +1268,20 @@ TEST_F(ServiceTest, TlsWithTheServersCertificate) {
   ASSERT_OK_AND_ASSIGN(v1::Mesh m, Create("m", 3, 3, v1::MESH_KIND_DIAMONDS));
   ASSERT_OK_AND_ASSIGN(SimplexSet s, ExtractSet("m"));
   EXPECT_EQ(s.size(), 6u);
-  // A plaintext client gets nowhere.
-  ASSERT_OK_AND_ASSIGN(MeshClient plain,
-                       MeshClient::Connect(server_.address(),
-                                           {.deadline = std::chrono::seconds(3)}));
+  // A plaintext client gets nowhere. (Options set by member: g++ 12 warns
+  // on designated initializers that skip members.)
+  client::ClientOptions plaintext;
+  plaintext.deadline = std::chrono::seconds(3);
+  ASSERT_OK_AND_ASSIGN(MeshClient plain, MeshClient::Connect(server_.address(), plaintext));
   EXPECT_CODE(plain.GetMesh("m"), kUnavailable);
   // The CLI with --tls-ca.
   const std::string cli = "'" DIAMESH_CLI "' health --tls-ca '" + cert + "' --server " +
                           server_.address() + " >/dev/null 2>&1";
   EXPECT_EQ(std::system(cli.c_str()), 0);
   // A missing root certificate file is a local error.
-  EXPECT_CODE(MeshClient::Connect(server_.address(), {.tls_root_cert_file = dir_ + "/none.pem"}),
-              kNotFound);
+  client::ClientOptions missing_root;
+  missing_root.tls_root_cert_file = dir_ + "/none.pem";
+  EXPECT_CODE(MeshClient::Connect(server_.address(), missing_root), kNotFound);
 }
 
 // ------------------------------------------------------------ lifecycle

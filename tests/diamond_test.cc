@@ -15,6 +15,8 @@
 #include <string>
 #include <vector>
 
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
 #include "core/simplex_mesh.h"
 #include "core/validate.h"
 
@@ -22,9 +24,7 @@ namespace diamesh {
 namespace {
 
 std::string PointToString(int d, const Point& p) {
-  std::string s = "(";
-  for (int k = 0; k < d; ++k) s += (k ? " " : "") + std::to_string(p[k]);
-  return s + ")";
+  return absl::StrCat("(", absl::StrJoin(p.begin(), p.begin() + d, " "), ")");
 }
 
 // Every point of [0, 2^grid]^d.
@@ -541,8 +541,7 @@ TEST_P(DiamondGrid, RefinementBisectsIntoChildren) {
 
 INSTANTIATE_TEST_SUITE_P(Grids, DiamondGrid, ::testing::ValuesIn(kCases),
                          [](const ::testing::TestParamInfo<GridCase>& info) {
-                           return "d" + std::to_string(info.param.d) + "grid" +
-                                  std::to_string(info.param.grid);
+                           return absl::StrCat("d", info.param.d, "grid", info.param.grid);
                          });
 
 TEST(Diamond, SimplexCountFormula) {

@@ -114,23 +114,14 @@ absl::StatusOr<std::vector<Point>> DiamondHierarchy::Refine(const Point& c) {
         "diamond ", PointToString(d_, c), " is at the finest scale and cannot be refined"));
   }
   std::vector<Point> done;
-  // Depth-first: refine each unrefined parent (recursively) before c.
-  std::vector<std::pair<Point, bool>> stack{{c, false}};
-  while (!stack.empty()) {
-    auto [p, expanded] = stack.back();
-    stack.pop_back();
-    const uint64_t key = PackPoint(d_, p);
-    if (refined_.contains(key)) continue;
-    if (expanded) {
-      refined_.insert(key);
-      done.push_back(p);
-      continue;
-    }
-    stack.push_back({p, true});
-    for (const Point& q : Diamond::FromCentre(d_, grid_, p)->Parents()) {
-      if (!refined_.contains(PackPoint(d_, q))) stack.push_back({q, false});
-    }
-  }
+  std::vector<std::pair<Point, bool>> stack;
+  RefineWithClosure(
+      d_, grid_, c, [&](const Point& p) { return IsRefined(p); },
+      [&](const Diamond& p) {
+        refined_.insert(PackPoint(d_, p.centre()));
+        done.push_back(p.centre());
+      },
+      stack);
   return done;
 }
 

@@ -10,6 +10,7 @@
 #define DIAMESH_CORE_DIAMOND_HIERARCHY_H_
 
 #include <array>
+#include <utility>
 #include <vector>
 
 #include "absl/container/flat_hash_set.h"
@@ -18,6 +19,30 @@
 #include "core/diamond_encoding.h"
 
 namespace diamesh {
+
+// Refines the diamond centred at c with its closure, depth first: calls
+// refine(dm) for c and every unrefined ancestor, each after its parents.
+// is_refined(p) must see the effect of refine. [in] c: a diamond centre of
+// the grid; [in,out] stack: scratch, reused between calls.
+template <typename IsRefined, typename Refine>
+void RefineWithClosure(int d, int grid, const Point& c, IsRefined&& is_refined, Refine&& refine,
+                       std::vector<std::pair<Point, bool>>& stack) {
+  stack.assign(1, {c, false});
+  while (!stack.empty()) {
+    const auto [p, expanded] = stack.back();
+    stack.pop_back();
+    if (is_refined(p)) continue;
+    const Diamond dm = *Diamond::FromCentre(d, grid, p);
+    if (expanded) {
+      refine(dm);
+      continue;
+    }
+    stack.push_back({p, true});
+    for (const Point& q : dm.Parents()) {
+      if (!is_refined(q)) stack.push_back({q, false});
+    }
+  }
+}
 
 class DiamondHierarchy {
  public:

@@ -47,15 +47,14 @@ absl::StatusOr<DiamondHierarchy> RefineDiamondsByError(const ScalarField& field,
                                                        double epsilon) {
   if (absl::Status st = CheckVertexGrid(field, N); !st.ok()) return st;
   const int d = field.dim;
-  if (absl::StatusOr<DiamondHierarchy> h = DiamondHierarchy::Create(d, N); !h.ok()) {
-    return h.status();
-  }
+  const absl::StatusOr<DiamondHierarchy> empty = DiamondHierarchy::Create(d, N);
+  if (!empty.ok()) return empty.status();
   GridBits refined(field);
   // A leaf is pushed once per refined parent (up to 2d times), and its
   // error does not change: remember the ones found within epsilon.
   GridBits within(field);
   std::vector<Point> order;  // refined centres, parents first
-  std::vector<Point> work{DiamondHierarchy::Create(d, N)->Root()};
+  std::vector<Point> work{empty->Root()};
   std::vector<std::pair<Point, bool>> stack;
   while (!work.empty()) {
     const Point c = work.back();
@@ -67,25 +66,16 @@ absl::StatusOr<DiamondHierarchy> RefineDiamondsByError(const ScalarField& field,
       within.Set(c);
       continue;
     }
-    // Refine c after its unrefined ancestors (depth first), and queue the
-    // children of every diamond this refines.
-    stack.assign(1, {c, false});
-    while (!stack.empty()) {
-      auto [p, expanded] = stack.back();
-      stack.pop_back();
-      if (refined.Test(p)) continue;
-      const Diamond pd = *Diamond::FromCentre(d, N, p);
-      if (expanded) {
-        refined.Set(p);
-        order.push_back(p);
-        for (const Point& child : pd.Children()) work.push_back(child);
-        continue;
-      }
-      stack.push_back({p, true});
-      for (const Point& q : pd.Parents()) {
-        if (!refined.Test(q)) stack.push_back({q, false});
-      }
-    }
+    // Refine c with its closure, and queue the children of every diamond
+    // this refines.
+    RefineWithClosure(
+        d, N, c, [&](const Point& p) { return refined.Test(p); },
+        [&](const Diamond& p) {
+          refined.Set(p.centre());
+          order.push_back(p.centre());
+          for (const Point& child : p.Children()) work.push_back(child);
+        },
+        stack);
   }
   return DiamondHierarchy::FromRefined(d, N, order);
 }

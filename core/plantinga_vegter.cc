@@ -193,7 +193,6 @@ absl::StatusOr<SimplexMesh> TriangulatePlantingaVegter(const CubeMesh& mesh) {
   // Each cube's 3 x 3 x 3 points ((x, y, z) at x + 3y + 9z) but its centre.
   // Cube corners are even on this grid, so a cube with an odd half side h
   // (the finest level) has only its corners on vertices.
-  auto lattice_points = [](uint32_t h) { return h % 2 == 0 ? 26 : 8; };
   auto for_each_lattice_point = [&](const Point& low, uint32_t h, auto&& f) {
     const bool all = h % 2 == 0;
     for (uint32_t z = 0; z < 3; ++z) {
@@ -241,21 +240,14 @@ absl::StatusOr<SimplexMesh> TriangulatePlantingaVegter(const CubeMesh& mesh) {
   }
   // Pass over the cubes to list the split faces' quarter points; the
   // emission pass walks them in the same order.
-  auto cube_lattice = [&](size_t slot, uint32_t h, uint32_t out[27]) {
+  // [out] out: a cube's 27 vertex indices (kAbsent off vertices), from its
+  // lattice lookups from slot on (in for_each_lattice_point's order).
+  // Returns the number of slots the cube used.
+  auto cube_lattice = [&](size_t slot, const Point& low, uint32_t h, uint32_t out[27]) {
     std::fill_n(out, 27, kAbsent);
-    if (h % 2 == 0) {
-      int k = 0;
-      for (int idx = 0; idx < 27; ++idx) {
-        if (idx != 13) out[idx] = lattice.ids[slot + k++];
-      }
-    } else {
-      int k = 0;
-      for (int z = 0; z < 3; z += 2) {
-        for (int y = 0; y < 3; y += 2) {
-          for (int x = 0; x < 3; x += 2) out[x + 3 * y + 9 * z] = lattice.ids[slot + k++];
-        }
-      }
-    }
+    size_t used = 0;
+    for_each_lattice_point(low, h, [&](int idx, uint64_t) { out[idx] = lattice.ids[slot + used++]; });
+    return used;
   };
   Lookup quarter;
   begin_lookup(quarter, n);
@@ -265,11 +257,10 @@ absl::StatusOr<SimplexMesh> TriangulatePlantingaVegter(const CubeMesh& mesh) {
     for (const Cube& cube : mesh.cubes) {
       const uint32_t side = uint32_t{1} << (grid - cube.level);
       const uint32_t h = side / 2;
-      cube_lattice(slot, h, ids);
-      slot += static_cast<size_t>(lattice_points(h));
+      const Point low = CubeCorner(d, grid, cube, 0);
+      slot += cube_lattice(slot, low, h, ids);
       // Quarter points are odd when h / 2 is: then none is a vertex.
       if (h % 4 != 0) continue;
-      const Point low = CubeCorner(d, grid, cube, 0);
       for (int a = 0; a < d; ++a) {
         for (int upper = 0; upper < 2; ++upper) {
           if (ids[face_lattice(a, upper, 1, 1)] == kAbsent) continue;
@@ -318,8 +309,7 @@ absl::StatusOr<SimplexMesh> TriangulatePlantingaVegter(const CubeMesh& mesh) {
     const Cube& cube = mesh.cubes[i];
     const uint32_t side = uint32_t{1} << (grid - cube.level);
     const uint32_t h = side / 2;
-    cube_lattice(slot, h, ids);
-    slot += static_cast<size_t>(lattice_points(h));
+    slot += cube_lattice(slot, CubeCorner(d, grid, cube, 0), h, ids);
     const uint32_t centre = base + static_cast<uint32_t>(i);
     const uint8_t level = static_cast<uint8_t>(cube.level);
     for (int a = 0; a < d; ++a) {

@@ -76,33 +76,24 @@ std::vector<Point> Diamond::Parents() const {
 
 std::vector<Point> Diamond::Children() const {
   std::vector<Point> out;
-  const int64_t h = int64_t{1} << s_;
-  if (cls_ == d_ - 1) {
-    if (s_ == 0) return out;  // finest scale
-    const int64_t q = h / 2;
-    for (unsigned sg = 0; sg < (1u << d_); ++sg) {
-      Point p = c_;
-      bool inside = true;
-      for (int k = 0; k < d_; ++k) {
-        const int64_t v = int64_t{c_[k]} + (((sg >> k) & 1u) ? q : -q);
-        if (!InDomain(v)) inside = false;
-        p[k] = static_cast<uint32_t>(v);
-      }
-      if (inside) out.push_back(p);
+  ForEachChild([&](const Point& p, int) { out.push_back(p); });
+  return out;
+}
+
+int Diamond::ParentSlot(const Point& parent) const {
+  if (cls_ == 0) {
+    // Parents()[k] steps against tau on axis k and with tau on the others.
+    for (int k = 0; k < d_; ++k) {
+      if ((parent[k] > c_[k]) != (tau_[k] > 0)) return k;
     }
-    return out;
+    return 0;
   }
   for (int k = 0; k < d_; ++k) {
-    if (!((odd_ >> k) & 1u)) continue;
-    for (int side = 0; side < 2; ++side) {
-      const int64_t v = int64_t{c_[k]} + (side ? h : -h);
-      if (!InDomain(v)) continue;
-      Point p = c_;
-      p[k] = static_cast<uint32_t>(v);
-      out.push_back(p);
+    if (parent[k] != c_[k]) {
+      return 2 * std::popcount(~odd_ & ((1u << k) - 1)) + (parent[k] > c_[k] ? 1 : 0);
     }
   }
-  return out;
+  return 0;
 }
 
 std::vector<SimplexPoints> Diamond::Simplices() const {

@@ -31,6 +31,7 @@
 #define DIAMESH_CORE_DIAMOND_H_
 
 #include <algorithm>
+#include <bit>
 #include <array>
 #include <optional>
 #include <utility>
@@ -66,6 +67,19 @@ class Diamond {
   std::vector<Point> Parents() const;
   std::vector<Point> Children() const;
 
+  // A parent's slot in [0, 2d): for class 0 its index k in Parents();
+  // otherwise 2r + side when it lies at c - 2^s (side 0) or c + 2^s (side 1)
+  // along the r-th even axis. It is the parent's share of the diamond
+  // encoding's mask bit (diamond_encoding.h), and does not depend on which
+  // parents the domain cuts off. [in] parent: one of Parents() (not checked).
+  int ParentSlot(const Point& parent) const;
+
+  // Calls f(child, slot) for every child inside the domain, in Children()'s
+  // order, where slot is this diamond's ParentSlot among the child's
+  // parents. No allocation: the hot loops of refinement and encoding use it.
+  template <typename F>
+  void ForEachChild(F&& f) const;
+
   // Number of simplices of an interior diamond of class i in dimension d.
   static int64_t SimplexCount(int d, int i) {
     return Factorial(d - i) * Factorial(i) * (int64_t{1} << i);
@@ -90,6 +104,46 @@ class Diamond {
   void EmitPaths(const SimplexPoints& prefix_m, int parent, const Point& sector,
                  F&& f) const;
 };
+
+template <typename F>
+void Diamond::ForEachChild(F&& f) const {
+  const int d = d_;
+  const int64_t h = int64_t{1} << s_;
+  if (cls_ == d - 1) {
+    if (s_ == 0) return;  // finest scale
+    const int64_t q = h / 2;
+    for (unsigned sg = 0; sg < (1u << d); ++sg) {
+      Point p = c_;
+      bool inside = true;
+      int slot = 0;
+      for (int k = 0; k < d; ++k) {
+        const bool up = (sg >> k) & 1u;
+        const int64_t v = int64_t{c_[k]} + (up ? q : -q);
+        inside = inside && InDomain(v);
+        p[k] = static_cast<uint32_t>(v);
+        // The child cube's tau_k is + iff bit s of p_k is set; this
+        // diamond is its parent k for the one axis k on which it lies
+        // against tau_k (ParentSlot's class-0 rule).
+        const bool tau_up = (p[k] >> s_) & 1u;
+        if (up == tau_up) slot = k;
+      }
+      if (inside) f(static_cast<const Point&>(p), slot);
+    }
+    return;
+  }
+  for (int k = 0; k < d; ++k) {
+    if (!((odd_ >> k) & 1u)) continue;
+    // Axis k becomes even in the child; r counts the even axes below it.
+    const int r = std::popcount(~odd_ & ((1u << k) - 1));
+    for (int side = 0; side < 2; ++side) {
+      const int64_t v = int64_t{c_[k]} + (side ? h : -h);
+      if (!InDomain(v)) continue;
+      Point p = c_;
+      p[k] = static_cast<uint32_t>(v);
+      f(static_cast<const Point&>(p), 2 * r + (side ? 0 : 1));
+    }
+  }
+}
 
 template <typename F>
 void Diamond::EmitPaths(const SimplexPoints& m, int parent, const Point& sector,

@@ -16,20 +16,15 @@ std::string PointToString(int d, const Point& p) {
 
 void SetBit(uint8_t* mask, int bit) { mask[bit >> 3] |= static_cast<uint8_t>(1u << (bit & 7)); }
 
-// Sets the mask bits of every part of child made by parent (all sectors
-// inside the domain). [in] parents: child.Parents(). Returns false if
-// parent is not one of them.
-bool SetPartsOfParent(const Diamond& child, const std::vector<Point>& parents,
-                      const Point& parent, uint8_t* mask) {
-  const int d = child.dim();
-  if (std::find(parents.begin(), parents.end(), parent) == parents.end()) return false;
-  const Point& c = child.centre();
+// Sets the mask bits of every part of child made by its parent in slot
+// (Diamond::ParentSlot): all of that parent's sectors inside the domain.
+void SetPartsOfSlot(const Diamond& child, int slot, uint8_t* mask) {
   if (child.cls() == 0) {
-    for (int k = 0; k < d; ++k) {
-      if (parents[k] == parent) SetBit(mask, k);
-    }
-    return true;
+    SetBit(mask, slot);
+    return;
   }
+  const int d = child.dim();
+  const Point& c = child.centre();
   const int i = child.cls();
   const int64_t h = int64_t{1} << child.scale();
   const int64_t top = int64_t{1} << child.grid();
@@ -38,9 +33,8 @@ bool SetPartsOfParent(const Diamond& child, const std::vector<Point>& parents,
   for (int k = 0; k < d; ++k) {
     if (!((child.odd_axes() >> k) & 1u)) even[ne++] = k;
   }
-  int r = 0;
-  while (parent[even[r]] == c[even[r]]) ++r;
-  const int side = parent[even[r]] > c[even[r]];
+  const int r = slot >> 1;
+  const int side = slot & 1;
   for (unsigned signs = 0; signs < (1u << (i - 1)); ++signs) {
     bool inside = true;
     int bit = 0;
@@ -52,8 +46,10 @@ bool SetPartsOfParent(const Diamond& child, const std::vector<Point>& parents,
     }
     if (inside) SetBit(mask, ((2 * r + side) << (i - 1)) | static_cast<int>(signs));
   }
-  return true;
 }
+
+// Bits of a parent slot (< 2d <= 12) in a packed (child key, slot) pair.
+constexpr int kSlotBits = 4;
 
 }  // namespace
 
@@ -157,9 +153,8 @@ std::vector<uint8_t> DiamondHierarchy::MaskOf(const Point& c) const {
     for (int k = 0; k < d_; ++k) SetBit(mask.data(), k);
     return mask;
   }
-  const std::vector<Point> parents = dm->Parents();
-  for (const Point& p : parents) {
-    if (IsRefined(p)) SetPartsOfParent(*dm, parents, p, mask.data());
+  for (const Point& p : dm->Parents()) {
+    if (IsRefined(p)) SetPartsOfSlot(*dm, dm->ParentSlot(p), mask.data());
   }
   return mask;
 }
@@ -186,59 +181,87 @@ DiamondRecords DiamondHierarchy::Encode() const {
     return out;
   }
   const size_t n = refined_.size();
-  std::vector<Point> centres;
-  centres.reserve(n);
-  std::vector<KeyValue> items(n), scratch(n);
-  for (uint64_t key : refined_) {
-    centres.push_back(UnpackPoint(d, key));
-    items[centres.size() - 1] = {CentreKey(d, centres.back()), static_cast<uint32_t>(centres.size() - 1)};
-  }
   std::vector<uint64_t> refined_keys;
   refined_keys.reserve(n);
-  // (child key, index in centres of its refined parent), parents in key
-  // order so that the pairs are nearly sorted by child already. (n < 2^32:
-  // a refined set that large would not fit in memory.)
-  std::vector<KeyValue> pairs;
-  pairs.reserve(n * 2 * d);  // 2(d - i) children for class i < d - 1, 2^d for d - 1
-  RadixSortInRuns(items.data(), scratch.data(), n, key_bits, [&](const KeyValue* run, size_t m) {
-    for (size_t r = 0; r < m; ++r) {
-      refined_keys.push_back(run[r].key);
-      const Diamond dm = *Diamond::FromCentre(d, grid_, centres[run[r].value]);
-      for (const Point& child : dm.Children()) pairs.push_back({CentreKey(d, child), run[r].value});
-    }
-  });
+  // (child key, parent slot) pairs of every refined parent, listed with the
+  // parents in key order so that they are nearly sorted by child already.
+  // Packed into one word when the key leaves room for the slot; the wide
+  // form is for grids near MaxGridLevel.
+  std::vector<uint64_t> packed;
+  std::vector<KeyValue> wide;
+  const bool pack = key_bits + kSlotBits <= 64;
+  // 2(d - i) children for class i < d - 1, 2^d for class d - 1.
+  if (pack) {
+    packed.reserve(n * 2 * d);
+  } else {
+    wide.reserve(n * 2 * d);
+  }
+  {
+    std::vector<uint64_t> keys, scratch(n);
+    keys.reserve(n);
+    for (uint64_t p : refined_) keys.push_back(CentreKey(d, UnpackPoint(d, p)));
+    RadixSortInRuns(
+        keys.data(), scratch.data(), n, key_bits, [](uint64_t k) { return k; },
+        [&](const uint64_t* run, size_t m) {
+          for (size_t r = 0; r < m; ++r) {
+            refined_keys.push_back(run[r]);
+            const Diamond dm = *Diamond::FromCentre(d, grid_, CentreOfKey(d, run[r]));
+            dm.ForEachChild([&](const Point& child, int slot) {
+              const uint64_t ck = CentreKey(d, child);
+              if (pack) {
+                packed.push_back(ck << kSlotBits | static_cast<uint64_t>(slot));
+              } else {
+                wide.push_back({ck, static_cast<uint32_t>(slot)});
+              }
+            });
+          }
+        });
+  }
+  // One merge walk over the pairs in child order: a group of pairs is one
+  // child; refined children are skipped, the others OR in their parents'
+  // parts.
   size_t next_refined = 0;
   uint64_t group_key = ~uint64_t{0};
   bool group_refined = false;
   std::optional<Diamond> child;
-  std::vector<Point> parents;
   uint8_t* mask = nullptr;
-  auto walk = [&](const KeyValue* run, size_t m) {
-    for (size_t r = 0; r < m; ++r) {
-      const uint64_t key = run[r].key;
-      if (key != group_key) {
-        group_key = key;
-        while (next_refined < n && refined_keys[next_refined] < key) ++next_refined;
-        group_refined = next_refined < n && refined_keys[next_refined] == key;
-        if (group_refined) continue;
-        child = Diamond::FromCentre(d, grid_, CentreOfKey(d, key));
-        parents = child->Parents();
-        out.keys.push_back(key);
-        out.masks.resize(out.masks.size() + mask_bytes, 0);
-        mask = &out.masks[out.masks.size() - mask_bytes];
-      } else if (group_refined) {
-        continue;
-      }
-      SetPartsOfParent(*child, parents, centres[run[r].value], mask);
+  auto visit = [&](uint64_t key, int slot) {
+    if (key != group_key) {
+      group_key = key;
+      while (next_refined < n && refined_keys[next_refined] < key) ++next_refined;
+      group_refined = next_refined < n && refined_keys[next_refined] == key;
+      if (group_refined) return;
+      child = Diamond::FromCentre(d, grid_, CentreOfKey(d, key));
+      out.keys.push_back(key);
+      out.masks.resize(out.masks.size() + mask_bytes, 0);
+      mask = &out.masks[out.masks.size() - mask_bytes];
+    } else if (group_refined) {
+      return;
+    }
+    SetPartsOfSlot(*child, slot, mask);
+  };
+  auto sort_and_walk = [&](auto& pairs, auto key_of, auto slot_of) {
+    using Pair = std::decay_t<decltype(pairs[0])>;
+    auto walk = [&](const Pair* run, size_t m) {
+      for (size_t r = 0; r < m; ++r) visit(key_of(run[r]), slot_of(run[r]));
+    };
+    if (pairs.size() < (size_t{1} << 32)) {
+      std::vector<Pair> scratch(pairs.size());
+      RadixSortInRuns(pairs.data(), scratch.data(), pairs.size(), key_bits, key_of, walk);
+    } else {  // beyond the radix sort's count range (2^(32-d) refined in 6D)
+      std::stable_sort(pairs.begin(), pairs.end(),
+                       [&](const Pair& a, const Pair& b) { return key_of(a) < key_of(b); });
+      walk(pairs.data(), pairs.size());
     }
   };
-  if (pairs.size() < (size_t{1} << 32)) {
-    scratch.resize(pairs.size());
-    RadixSortInRuns(pairs.data(), scratch.data(), pairs.size(), key_bits, walk);
-  } else {  // beyond the radix sort's count range (2^(32-d) refined in 6D)
-    std::sort(pairs.begin(), pairs.end(),
-              [](const KeyValue& a, const KeyValue& b) { return a.key < b.key; });
-    walk(pairs.data(), pairs.size());
+  if (pack) {
+    sort_and_walk(
+        packed, [](uint64_t p) { return p >> kSlotBits; },
+        [](uint64_t p) { return static_cast<int>(p & ((1u << kSlotBits) - 1)); });
+  } else {
+    sort_and_walk(
+        wide, [](const KeyValue& p) { return p.key; },
+        [](const KeyValue& p) { return static_cast<int>(p.value); });
   }
   return out;
 }

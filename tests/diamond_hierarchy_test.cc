@@ -6,6 +6,7 @@
 #include <random>
 #include <set>
 
+#include "absl/strings/str_cat.h"
 #include "core/validate.h"
 
 namespace diamesh {
@@ -185,6 +186,25 @@ TEST(Hierarchy, EncodeOfALargeHierarchy) {
   for (const Point& c : h.RefinedCentres()) pairs += Diamond::FromCentre(d, grid, c)->Children().size();
   ASSERT_GT(pairs, size_t{1} << 15) << pairs;
   ExpectConformingMesh(h);
+}
+
+// On the finest grids a centre key leaves no room for the parent slot
+// beside it, and Encode sorts (key, slot) pairs in their wide form.
+TEST(Hierarchy, EncodeOnTheLargestGrid) {
+  for (int d = 2; d <= 4; ++d) {
+    const int grid = MaxGridLevel(d);
+    SCOPED_TRACE(absl::StrCat("d=", d, " grid=", grid));
+    ASSERT_GT(d * (grid + 1) + 4, 64);
+    DiamondHierarchy h = *DiamondHierarchy::Create(d, grid);
+    std::array<double, kMaxDim> x{};
+    for (int k = 0; k < d; ++k) x[k] = 0.23 + 0.11 * k;
+    for (int depth = 0; depth < 4 * d;) {
+      const Point c = h.LocateLeaf(x);
+      depth = DiamondHierarchy::Depth(*Diamond::FromCentre(d, grid, c));
+      ASSERT_TRUE(h.Refine(c).ok());
+    }
+    ExpectConformingMesh(h);
+  }
 }
 
 TEST(Hierarchy, FromRefinedRejectsPointsThatAreNoRefinableCentre) {

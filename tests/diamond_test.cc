@@ -484,6 +484,51 @@ TEST_P(DiamondGrid, ParentsAndChildren) {
   }
 }
 
+// ParentSlot against its definition, and ForEachChild's slots against
+// ParentSlot of each child: the encoding builds its masks from these slots.
+TEST_P(DiamondGrid, ParentSlotsAndChildSlotsAgree) {
+  const auto [d, grid] = GetParam();
+  const std::map<uint64_t, Diamond> all = AllDiamonds();
+  int64_t pairs = 0;
+  for (const auto& [key, dm] : all) {
+    const Point& c = dm.centre();
+    const std::string what = PointToString(d, c) + " class " + std::to_string(dm.cls());
+    const std::vector<Point> parents = dm.Parents();
+    std::set<int> slots;
+    for (size_t j = 0; j < parents.size(); ++j) {
+      const int slot = dm.ParentSlot(parents[j]);
+      ASSERT_GE(slot, 0) << what;
+      ASSERT_LT(slot, 2 * d) << what;
+      slots.insert(slot);
+      if (dm.cls() == 0) {
+        EXPECT_EQ(slot, static_cast<int>(j)) << what;
+        continue;
+      }
+      std::vector<int> even;
+      for (int k = 0; k < d; ++k) {
+        if (!((dm.odd_axes() >> k) & 1u)) even.push_back(k);
+      }
+      ASSERT_LT(slot / 2, static_cast<int>(even.size())) << what;
+      Point want = c;
+      const int64_t h = int64_t{1} << dm.scale();
+      want[even[slot / 2]] = static_cast<uint32_t>(c[even[slot / 2]] + (slot % 2 ? h : -h));
+      EXPECT_EQ(want, parents[j]) << what << " slot " << slot;
+    }
+    EXPECT_EQ(slots.size(), parents.size()) << what << ": two parents share a slot";
+
+    std::vector<Point> children;
+    dm.ForEachChild([&](const Point& child, int slot) {
+      children.push_back(child);
+      const auto cd = Diamond::FromCentre(d, grid, child);
+      ASSERT_TRUE(cd.has_value()) << what;
+      EXPECT_EQ(slot, cd->ParentSlot(c)) << what << " child " << PointToString(d, child);
+      ++pairs;
+    });
+    EXPECT_EQ(children, dm.Children()) << what;
+  }
+  EXPECT_GT(pairs, 0);
+}
+
 TEST_P(DiamondGrid, ParentChildRelationIsSymmetric) {
   const auto [d, grid] = GetParam();
   const std::map<uint64_t, Diamond> all = AllDiamonds();

@@ -74,6 +74,11 @@ class Diamond {
   // parents the domain cuts off. [in] parent: one of Parents() (not checked).
   int ParentSlot(const Point& parent) const;
 
+  // Calls f(parent) for every parent inside the domain, in Parents()'s
+  // order. No allocation.
+  template <typename F>
+  void ForEachParent(F&& f) const;
+
   // Calls f(child, slot) for every child inside the domain, in Children()'s
   // order, where slot is this diamond's ParentSlot among the child's
   // parents. No allocation: the hot loops of refinement and encoding use it.
@@ -96,7 +101,9 @@ class Diamond {
   int d_ = 0, grid_ = 0, s_ = 0, cls_ = 0;
   unsigned odd_ = 0;
   Point c_{};
-  int tau_[kMaxDim] = {};  // +1 or -1 on the odd axes
+  unsigned tau_up_ = 0;  // bit k set iff tau_k = +1 (odd axes only)
+
+  int tau(int k) const { return ((tau_up_ >> k) & 1u) ? 1 : -1; }
 
   bool InDomain(int64_t v) const { return v >= 0 && v <= (int64_t{1} << grid_); }
   // Emits the spine paths for fixed m_1..m_i, with parent index and sector.
@@ -104,6 +111,64 @@ class Diamond {
   void EmitPaths(const SimplexPoints& prefix_m, int parent, const Point& sector,
                  F&& f) const;
 };
+
+// Inline: the refinement, closure and encoding loops call it for every
+// diamond they touch.
+inline std::optional<Diamond> Diamond::FromCentre(int d, int grid, const Point& c) {
+  if (!IsSupportedDim(d) || grid < 1 || grid > MaxGridLevel(d)) return std::nullopt;
+  const uint64_t top = uint64_t{1} << grid;
+  int s = grid;
+  for (int k = 0; k < d; ++k) {
+    if (c[k] > top) return std::nullopt;
+    const int tz = c[k] == 0 ? grid : std::countr_zero(c[k]);
+    s = std::min(s, tz);
+  }
+  for (int k = d; k < kMaxDim; ++k) {
+    if (c[k] != 0) return std::nullopt;
+  }
+  if (s >= grid) return std::nullopt;  // a domain corner
+  unsigned odd = 0, tau_up = 0;
+  for (int k = 0; k < d; ++k) {
+    odd |= ((c[k] >> s) & 1u) << k;
+    tau_up |= ((c[k] >> (s + 1)) & 1u) << k;
+  }
+  Diamond dm;
+  dm.d_ = d;
+  dm.grid_ = grid;
+  dm.s_ = s;
+  dm.cls_ = d - std::popcount(odd);
+  dm.odd_ = odd;
+  dm.tau_up_ = tau_up & odd;
+  dm.c_ = c;
+  return dm;
+}
+
+template <typename F>
+void Diamond::ForEachParent(F&& f) const {
+  const int64_t h = int64_t{1} << s_;
+  if (cls_ == 0) {
+    if (s_ == grid_ - 1) return;  // the root
+    for (int k = 0; k < d_; ++k) {
+      Point p = c_;
+      for (int j = 0; j < d_; ++j) {
+        const int64_t t = j == k ? -tau(j) : tau(j);
+        p[j] = static_cast<uint32_t>(c_[j] + h * t);
+      }
+      f(static_cast<const Point&>(p));
+    }
+    return;
+  }
+  for (int k = 0; k < d_; ++k) {
+    if ((odd_ >> k) & 1u) continue;
+    for (int side = 0; side < 2; ++side) {
+      const int64_t v = int64_t{c_[k]} + (side ? h : -h);
+      if (!InDomain(v)) continue;
+      Point p = c_;
+      p[k] = static_cast<uint32_t>(v);
+      f(static_cast<const Point&>(p));
+    }
+  }
+}
 
 template <typename F>
 void Diamond::ForEachChild(F&& f) const {
@@ -161,12 +226,12 @@ void Diamond::EmitPaths(const SimplexPoints& m, int parent, const Point& sector,
     SimplexPoints s{};
     Point y = c_;
     for (int k = 0; k < n; ++k) {
-      y[axes[k]] = static_cast<uint32_t>(c_[axes[k]] + h * tau_[axes[k]]);
+      y[axes[k]] = static_cast<uint32_t>(c_[axes[k]] + h * tau(axes[k]));
     }
     s[0] = y;
     for (int step = 0; step < n; ++step) {
       const int k = axes[step];
-      y[k] = static_cast<uint32_t>(c_[k] - h * tau_[k]);
+      y[k] = static_cast<uint32_t>(c_[k] - h * tau(k));
       s[step + 1] = y;
     }
     for (int j = 0; j < i; ++j) s[n + 1 + j] = m[j];
@@ -189,11 +254,11 @@ void Diamond::ForEachSimplex(F&& f) const {
     do {
       SimplexPoints s{};
       Point y = c_;
-      for (int k = 0; k < d; ++k) y[k] = static_cast<uint32_t>(c_[k] + h * tau_[k]);
+      for (int k = 0; k < d; ++k) y[k] = static_cast<uint32_t>(c_[k] + h * tau(k));
       s[0] = y;
       for (int step = 0; step < d; ++step) {
         const int k = axes[step];
-        y[k] = static_cast<uint32_t>(c_[k] - h * tau_[k]);
+        y[k] = static_cast<uint32_t>(c_[k] - h * tau(k));
         s[step + 1] = y;
       }
       f(root ? -1 : axes[0], sector, s);

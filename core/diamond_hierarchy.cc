@@ -5,6 +5,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
+#include "core/grid_bits.h"
 #include "core/radix_sort.h"
 
 namespace diamesh {
@@ -81,14 +82,24 @@ absl::StatusOr<DiamondHierarchy> DiamondHierarchy::FromRefined(int d, int grid,
     }
     h->refined_.insert(PackPoint(d, c));
   }
+  // The closure check probes 2d parents per diamond. When the set is dense
+  // in its grid (a bitmap of the grid costs at most 8 bytes per diamond), a
+  // bitmap answers them from the caches; the hash set misses on each.
+  std::optional<GridBits> dense;
+  if (GridBits::PointCount(d, grid) <= 64 * static_cast<uint64_t>(refined.size())) {
+    dense.emplace(d, grid);
+    for (const Point& c : refined) dense->Set(c);
+  }
   for (const Point& c : refined) {
-    for (const Point& p : Diamond::FromCentre(d, grid, c)->Parents()) {
-      if (!h->IsRefined(p)) {
-        return absl::InvalidArgumentError(absl::StrCat(
+    absl::Status missing;
+    Diamond::FromCentre(d, grid, c)->ForEachParent([&](const Point& p) {
+      if (missing.ok() && !(dense ? dense->Test(p) : h->IsRefined(p))) {
+        missing = absl::InvalidArgumentError(absl::StrCat(
             "the refined set is not closed: diamond ", PointToString(d, c),
             " is refined but its parent ", PointToString(d, p), " is not"));
       }
-    }
+    });
+    if (!missing.ok()) return missing;
   }
   return h;
 }

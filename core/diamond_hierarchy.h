@@ -38,9 +38,9 @@ void RefineWithClosure(int d, int grid, const Point& c, IsRefined&& is_refined, 
       continue;
     }
     stack.push_back({p, true});
-    for (const Point& q : dm.Parents()) {
+    dm.ForEachParent([&](const Point& q) {
       if (!is_refined(q)) stack.push_back({q, false});
-    }
+    });
   }
 }
 

@@ -7,6 +7,7 @@
 #include <set>
 
 #include "absl/strings/str_cat.h"
+#include "core/grid_bits.h"
 #include "core/validate.h"
 
 namespace diamesh {
@@ -135,30 +136,38 @@ TEST_P(HierarchyDims, LocateAndRefineToDepth) {
 
 INSTANTIATE_TEST_SUITE_P(D, HierarchyDims, ::testing::Values(2, 3, 4));
 
+// FromRefined checks closure with a bitmap of the grid when the set is
+// dense in it and with hash probes when it is sparse: the small grid takes
+// the first path, the large one the second.
 TEST_P(HierarchyDims, FromRefinedRebuildsTheHierarchy) {
   const int d = GetParam();
-  const int grid = d == 2 ? 5 : 3;
-  DiamondHierarchy h = *DiamondHierarchy::Create(d, grid);
-  std::mt19937_64 rng(31 + d);
-  for (int step = 0; step < 12; ++step) ASSERT_TRUE(h.Refine(RandomRefinableCentre(d, grid, rng)).ok());
-  std::vector<Point> refined = h.RefinedCentres();
-  std::shuffle(refined.begin(), refined.end(), rng);
-  refined.push_back(refined.front());  // a repeat
-  absl::StatusOr<DiamondHierarchy> back = DiamondHierarchy::FromRefined(d, grid, refined);
-  ASSERT_TRUE(back.ok()) << back.status();
-  EXPECT_EQ(back->num_refined(), h.num_refined());
-  EXPECT_EQ(back->Encode().keys, h.Encode().keys);
-  EXPECT_EQ(back->Encode().masks, h.Encode().masks);
-  // Without the root, nothing else is closed.
-  std::vector<Point> open;
-  for (const Point& c : refined) {
-    if (c != h.Root()) open.push_back(c);
+  for (const int grid : {d == 2 ? 5 : 3, d == 2 ? 14 : 7}) {
+    SCOPED_TRACE(absl::StrCat("grid ", grid));
+    DiamondHierarchy h = *DiamondHierarchy::Create(d, grid);
+    std::mt19937_64 rng(31 + d);
+    for (int step = 0; step < 12; ++step) ASSERT_TRUE(h.Refine(RandomRefinableCentre(d, grid, rng)).ok());
+    std::vector<Point> refined = h.RefinedCentres();
+    std::shuffle(refined.begin(), refined.end(), rng);
+    refined.push_back(refined.front());  // a repeat
+    const bool small = grid <= 5;
+    EXPECT_EQ(GridBits::PointCount(d, grid) <= 64 * h.num_refined(), small)
+        << "the test no longer takes both closure-check paths";
+    absl::StatusOr<DiamondHierarchy> back = DiamondHierarchy::FromRefined(d, grid, refined);
+    ASSERT_TRUE(back.ok()) << back.status();
+    EXPECT_EQ(back->num_refined(), h.num_refined());
+    EXPECT_EQ(back->Encode().keys, h.Encode().keys);
+    EXPECT_EQ(back->Encode().masks, h.Encode().masks);
+    // Without the root, nothing else is closed.
+    std::vector<Point> open;
+    for (const Point& c : refined) {
+      if (c != h.Root()) open.push_back(c);
+    }
+    ASSERT_FALSE(open.empty());
+    absl::StatusOr<DiamondHierarchy> bad = DiamondHierarchy::FromRefined(d, grid, open);
+    ASSERT_FALSE(bad.ok());
+    EXPECT_EQ(bad.status().code(), absl::StatusCode::kInvalidArgument);
+    EXPECT_NE(bad.status().message().find("not closed"), std::string::npos) << bad.status();
   }
-  ASSERT_FALSE(open.empty());
-  absl::StatusOr<DiamondHierarchy> bad = DiamondHierarchy::FromRefined(d, grid, open);
-  ASSERT_FALSE(bad.ok());
-  EXPECT_EQ(bad.status().code(), absl::StatusCode::kInvalidArgument);
-  EXPECT_NE(bad.status().message().find("not closed"), std::string::npos) << bad.status();
 }
 
 // Encode radix-sorts (child, parent) pairs; past 2^15 of them and 22 key

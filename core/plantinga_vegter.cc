@@ -5,6 +5,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "core/balance.h"
+#include "core/huge_page_vector.h"
 #include "core/radix_sort.h"
 #include "core/recent_keys.h"
 
@@ -107,7 +108,7 @@ absl::StatusOr<SimplexMesh> TriangulatePlantingaVegter(const CubeMesh& mesh) {
   std::vector<uint64_t> vertices;
   {
     std::vector<KeyValue> items, scratch;
-    items.reserve(2 * n + 8);
+    ReserveOnHugePages(items, 2 * n + 8);
     RecentKeys<KeyValue> recent;
     recent.Reset(2 * n, KeyValue{~uint64_t{0}, 0});
     for (const Cube& cube : mesh.cubes) {
@@ -122,7 +123,9 @@ absl::StatusOr<SimplexMesh> TriangulatePlantingaVegter(const CubeMesh& mesh) {
         items.push_back(seen);
       }
     }
+    ReserveOnHugePages(scratch, items.size());
     scratch.resize(items.size());
+    ReserveOnHugePages(vertices, items.size());
     RadixSortInRuns(items.data(), scratch.data(), items.size(), key_bits,
                     [&](const KeyValue* run, size_t m) {
                       for (size_t r = 0; r < m; ++r) {
@@ -153,7 +156,8 @@ absl::StatusOr<SimplexMesh> TriangulatePlantingaVegter(const CubeMesh& mesh) {
   auto begin_lookup = [&](Lookup& q, size_t expected) {
     q.ids.clear();
     q.items.clear();
-    q.ids.reserve(expected);
+    ReserveOnHugePages(q.ids, expected);
+    ReserveOnHugePages(q.items, expected / 2);
     q.recent.Reset(expected / 4, KeyValue{~uint64_t{0}, 0});
   };
   auto add = [&](Lookup& q, uint64_t key) {
@@ -173,6 +177,7 @@ absl::StatusOr<SimplexMesh> TriangulatePlantingaVegter(const CubeMesh& mesh) {
           "the octree is too large for the Plantinga-Vegter triangulation: ", q.ids.size(),
           " point lookups (limit 2^31)"));
     }
+    ReserveOnHugePages(q.scratch, q.items.size());
     q.scratch.resize(q.items.size());
     size_t j = 0;
     RadixSortInRuns(q.items.data(), q.scratch.data(), q.items.size(), key_bits,
@@ -283,8 +288,8 @@ absl::StatusOr<SimplexMesh> TriangulatePlantingaVegter(const CubeMesh& mesh) {
   SimplexMesh out;
   out.dim = d;
   out.grid = grid;
-  out.simplices.reserve(n * 16 * 4);
-  out.level.reserve(n * 16);
+  ReserveOnHugePages(out.simplices, n * 16 * 4);
+  ReserveOnHugePages(out.level, n * 16);
   const uint32_t base = static_cast<uint32_t>(vertices.size());
   // One square's triangles from its 8 boundary points (kSquareBoundary
   // order), as tetrahedra (centre, triangle), flipped when flip so that
@@ -346,6 +351,7 @@ absl::StatusOr<SimplexMesh> TriangulatePlantingaVegter(const CubeMesh& mesh) {
     }
   }
 
+  ReserveOnHugePages(out.coords, (size_t{base} + n) * d);
   out.coords.resize((size_t{base} + n) * d);
   const uint64_t field = (uint64_t{1} << bits) - 1;
   for (size_t v = 0; v < vertices.size(); ++v) {

@@ -73,18 +73,28 @@ absl::StatusOr<DiamondHierarchy> DiamondHierarchy::FromRefined(int d, int grid,
                                                               const std::vector<Point>& refined) {
   absl::StatusOr<DiamondHierarchy> h = Create(d, grid);
   if (!h.ok()) return h.status();
-  h->refined_.reserve(refined.size());
+  std::vector<uint64_t> keys, scratch(refined.size());
+  keys.reserve(refined.size());
   for (const Point& c : refined) {
     const auto dm = Diamond::FromCentre(d, grid, c);
     if (!dm || (dm->cls() == d - 1 && dm->scale() == 0)) {
       return absl::InvalidArgumentError(absl::StrCat(
           "point ", PointToString(d, c), " is not the centre of a refinable diamond of the grid"));
     }
-    h->refined_.insert(PackPoint(d, c));
+    keys.push_back(CentreKey(d, c));
   }
+  h->sorted_form_ = true;
+  h->sorted_.reserve(keys.size());
+  RadixSortInRuns(
+      keys.data(), scratch.data(), keys.size(), d * (grid + 1), [](uint64_t k) { return k; },
+      [&](const uint64_t* run, size_t m) {
+        for (size_t r = 0; r < m; ++r) {
+          if (h->sorted_.empty() || h->sorted_.back() != run[r]) h->sorted_.push_back(run[r]);
+        }
+      });
   // The closure check probes 2d parents per diamond. When the set is dense
   // in its grid (a bitmap of the grid costs at most 8 bytes per diamond), a
-  // bitmap answers them from the caches; the hash set misses on each.
+  // bitmap answers them from the caches; searches of the sorted keys miss.
   std::optional<GridBits> dense;
   if (GridBits::PointCount(d, grid) <= 64 * static_cast<uint64_t>(refined.size())) {
     dense.emplace(d, grid);
@@ -104,6 +114,19 @@ absl::StatusOr<DiamondHierarchy> DiamondHierarchy::FromRefined(int d, int grid,
   return h;
 }
 
+bool DiamondHierarchy::IsRefined(const Point& c) const {
+  if (sorted_form_) return std::binary_search(sorted_.begin(), sorted_.end(), CentreKey(d_, c));
+  return refined_.contains(PackPoint(d_, c));
+}
+
+void DiamondHierarchy::ToHashForm() {
+  if (!sorted_form_) return;
+  refined_.reserve(sorted_.size());
+  for (uint64_t key : sorted_) refined_.insert(PackPoint(d_, CentreOfKey(d_, key)));
+  sorted_ = {};
+  sorted_form_ = false;
+}
+
 Point DiamondHierarchy::Root() const {
   Point c{};
   for (int k = 0; k < d_; ++k) c[k] = uint32_t{1} << (grid_ - 1);
@@ -120,6 +143,7 @@ absl::StatusOr<std::vector<Point>> DiamondHierarchy::Refine(const Point& c) {
     return absl::InvalidArgumentError(absl::StrCat(
         "diamond ", PointToString(d_, c), " is at the finest scale and cannot be refined"));
   }
+  ToHashForm();
   std::vector<Point> done;
   std::vector<std::pair<Point, bool>> stack;
   RefineWithClosure(
@@ -133,6 +157,7 @@ absl::StatusOr<std::vector<Point>> DiamondHierarchy::Refine(const Point& c) {
 }
 
 absl::Status DiamondHierarchy::Coarsen(const Point& c) {
+  ToHashForm();
   const auto dm = Diamond::FromCentre(d_, grid_, c);
   if (!dm || !refined_.contains(PackPoint(d_, c))) {
     return absl::FailedPreconditionError(
@@ -151,8 +176,12 @@ absl::Status DiamondHierarchy::Coarsen(const Point& c) {
 
 std::vector<Point> DiamondHierarchy::RefinedCentres() const {
   std::vector<Point> out;
-  out.reserve(refined_.size());
-  for (uint64_t key : refined_) out.push_back(UnpackPoint(d_, key));
+  out.reserve(num_refined());
+  if (sorted_form_) {
+    for (uint64_t key : sorted_) out.push_back(CentreOfKey(d_, key));
+  } else {
+    for (uint64_t key : refined_) out.push_back(UnpackPoint(d_, key));
+  }
   return out;
 }
 
@@ -191,9 +220,19 @@ DiamondRecords DiamondHierarchy::Encode() const {
     for (int k = 0; k < d; ++k) SetBit(out.masks.data(), k);
     return out;
   }
-  const size_t n = refined_.size();
-  std::vector<uint64_t> refined_keys;
-  refined_keys.reserve(n);
+  // The refined centres' keys, ascending.
+  std::vector<uint64_t> hashed_keys;
+  if (!sorted_form_) {
+    std::vector<uint64_t> keys, scratch(refined_.size());
+    keys.reserve(refined_.size());
+    for (uint64_t p : refined_) keys.push_back(CentreKey(d, UnpackPoint(d, p)));
+    hashed_keys.reserve(keys.size());
+    RadixSortInRuns(
+        keys.data(), scratch.data(), keys.size(), key_bits, [](uint64_t k) { return k; },
+        [&](const uint64_t* run, size_t m) { hashed_keys.insert(hashed_keys.end(), run, run + m); });
+  }
+  const std::vector<uint64_t>& refined_keys = sorted_form_ ? sorted_ : hashed_keys;
+  const size_t n = refined_keys.size();
   // (child key, parent slot) pairs of every refined parent, listed with the
   // parents in key order so that they are nearly sorted by child already.
   // Packed into one word when the key leaves room for the slot; the wide
@@ -207,26 +246,16 @@ DiamondRecords DiamondHierarchy::Encode() const {
   } else {
     wide.reserve(n * 2 * d);
   }
-  {
-    std::vector<uint64_t> keys, scratch(n);
-    keys.reserve(n);
-    for (uint64_t p : refined_) keys.push_back(CentreKey(d, UnpackPoint(d, p)));
-    RadixSortInRuns(
-        keys.data(), scratch.data(), n, key_bits, [](uint64_t k) { return k; },
-        [&](const uint64_t* run, size_t m) {
-          for (size_t r = 0; r < m; ++r) {
-            refined_keys.push_back(run[r]);
-            const Diamond dm = *Diamond::FromCentre(d, grid_, CentreOfKey(d, run[r]));
-            dm.ForEachChild([&](const Point& child, int slot) {
-              const uint64_t ck = CentreKey(d, child);
-              if (pack) {
-                packed.push_back(ck << kSlotBits | static_cast<uint64_t>(slot));
-              } else {
-                wide.push_back({ck, static_cast<uint32_t>(slot)});
-              }
-            });
-          }
-        });
+  for (const uint64_t key : refined_keys) {
+    const Diamond dm = *Diamond::FromCentre(d, grid_, CentreOfKey(d, key));
+    dm.ForEachChild([&](const Point& child, int slot) {
+      const uint64_t ck = CentreKey(d, child);
+      if (pack) {
+        packed.push_back(ck << kSlotBits | static_cast<uint64_t>(slot));
+      } else {
+        wide.push_back({ck, static_cast<uint32_t>(slot)});
+      }
+    });
   }
   // One merge walk over the pairs in child order: a group of pairs is one
   // child; refined children are skipped, the others OR in their parents'

@@ -157,6 +157,24 @@ TEST_P(HierarchyDims, FromRefinedRebuildsTheHierarchy) {
     EXPECT_EQ(back->num_refined(), h.num_refined());
     EXPECT_EQ(back->Encode().keys, h.Encode().keys);
     EXPECT_EQ(back->Encode().masks, h.Encode().masks);
+    // back holds the sorted form until its first edit: the queries agree
+    // with h's hash form before, and the edits after.
+    ExpectConformingMesh(*back);
+    for (int probe = 0; probe < 200; ++probe) {
+      const Point c = RandomRefinableCentre(d, grid, rng);
+      ASSERT_EQ(back->IsRefined(c), h.IsRefined(c)) << PackPoint(d, c);
+    }
+    std::array<double, kMaxDim> x{};
+    for (int k = 0; k < d; ++k) x[k] = 0.37 + 0.05 * k;
+    EXPECT_EQ(back->LocateLeaf(x), h.LocateLeaf(x));
+    std::vector<Point> centres = back->RefinedCentres();
+    EXPECT_EQ(centres.size(), h.num_refined());
+    for (const Point& c : centres) ASSERT_TRUE(h.IsRefined(c)) << PackPoint(d, c);
+    const Point more = RandomRefinableCentre(d, grid, rng);
+    ASSERT_TRUE(back->Refine(more).ok());
+    ASSERT_TRUE(h.Refine(more).ok());
+    EXPECT_EQ(back->Encode().keys, h.Encode().keys);
+    EXPECT_EQ(back->Encode().masks, h.Encode().masks);
     // Without the root, nothing else is closed.
     std::vector<Point> open;
     for (const Point& c : refined) {

@@ -93,7 +93,17 @@ class Diamond {
   // Calls f(parent, sector, simplex) for every simplex inside the domain.
   // parent indexes Parents(); sector is the sector cube's centre.
   template <typename F>
-  void ForEachSimplex(F&& f) const;
+  void ForEachSimplex(F&& f) const {
+    ForEachSimplexUntil([&](int parent, const Point& sector, const SimplexPoints& simplex) {
+      f(parent, sector, simplex);
+      return false;
+    });
+  }
+  // As ForEachSimplex, in the same order, but stops as soon as f returns
+  // true. Returns whether it stopped (the error scans stop at the first
+  // simplex that exceeds their threshold).
+  template <typename F>
+  bool ForEachSimplexUntil(F&& f) const;
 
   std::vector<SimplexPoints> Simplices() const;
 
@@ -106,9 +116,10 @@ class Diamond {
   int tau(int k) const { return ((tau_up_ >> k) & 1u) ? 1 : -1; }
 
   bool InDomain(int64_t v) const { return v >= 0 && v <= (int64_t{1} << grid_); }
-  // Emits the spine paths for fixed m_1..m_i, with parent index and sector.
+  // Emits the spine paths for fixed m_1..m_i, with parent index and sector,
+  // until f returns true; returns whether it did.
   template <typename F>
-  void EmitPaths(const SimplexPoints& prefix_m, int parent, const Point& sector,
+  bool EmitPaths(const SimplexPoints& prefix_m, int parent, const Point& sector,
                  F&& f) const;
 };
 
@@ -211,7 +222,7 @@ void Diamond::ForEachChild(F&& f) const {
 }
 
 template <typename F>
-void Diamond::EmitPaths(const SimplexPoints& m, int parent, const Point& sector,
+bool Diamond::EmitPaths(const SimplexPoints& m, int parent, const Point& sector,
                         F&& f) const {
   const int d = d_;
   const int i = cls_;
@@ -235,12 +246,13 @@ void Diamond::EmitPaths(const SimplexPoints& m, int parent, const Point& sector,
       s[step + 1] = y;
     }
     for (int j = 0; j < i; ++j) s[n + 1 + j] = m[j];
-    f(parent, sector, s);
+    if (f(parent, sector, static_cast<const SimplexPoints&>(s))) return true;
   } while (std::next_permutation(axes, axes + n));
+  return false;
 }
 
 template <typename F>
-void Diamond::ForEachSimplex(F&& f) const {
+bool Diamond::ForEachSimplexUntil(F&& f) const {
   const int d = d_;
   const int i = cls_;
   const int64_t h = int64_t{1} << s_;
@@ -261,9 +273,9 @@ void Diamond::ForEachSimplex(F&& f) const {
         y[k] = static_cast<uint32_t>(c_[k] - h * tau(k));
         s[step + 1] = y;
       }
-      f(root ? -1 : axes[0], sector, s);
+      if (f(root ? -1 : axes[0], sector, static_cast<const SimplexPoints&>(s))) return true;
     } while (std::next_permutation(axes, axes + d));
-    return;
+    return false;
   }
   int even[kMaxDim];
   int ne = 0;
@@ -302,9 +314,10 @@ void Diamond::ForEachSimplex(F&& f) const {
         m[j] = p;
       }
       const int first = order[0];
-      EmitPaths(m, parent_index[first][(signs >> first) & 1u], sector, f);
+      if (EmitPaths(m, parent_index[first][(signs >> first) & 1u], sector, f)) return true;
     } while (std::next_permutation(order, order + ne));
   }
+  return false;
 }
 
 }  // namespace diamesh

@@ -349,11 +349,9 @@ double DiamondError(const ScalarField& field, int N, const Diamond& diamond,
     return CubeError(field, N, cube, stop_above);
   }
   double err = 0;
-  bool stopped = false;
-  diamond.ForEachSimplex([&](int, const Point&, const SimplexPoints& simplex) {
-    if (stopped) return;
+  diamond.ForEachSimplexUntil([&](int, const Point&, const SimplexPoints& simplex) {
     err = std::max(err, SimplexError(field, simplex, unit, stop_above));
-    if (err > stop_above) stopped = true;
+    return err > stop_above;
   });
   return err;
 }

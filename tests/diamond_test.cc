@@ -484,6 +484,27 @@ TEST_P(DiamondGrid, ParentsAndChildren) {
   }
 }
 
+// ForEachSimplexUntil visits ForEachSimplex's sequence and stops right
+// after the simplex for which f returns true.
+TEST_P(DiamondGrid, ForEachSimplexUntilStopsWhereAsked) {
+  const auto [d, grid] = GetParam();
+  for (const auto& [key, dm] : AllDiamonds()) {
+    std::vector<SimplexPoints> all;
+    dm.ForEachSimplex([&](int, const Point&, const SimplexPoints& s) { all.push_back(s); });
+    for (size_t stop = 0; stop <= all.size(); ++stop) {
+      std::vector<SimplexPoints> seen;
+      const bool stopped = dm.ForEachSimplexUntil([&](int, const Point&, const SimplexPoints& s) {
+        seen.push_back(s);
+        return seen.size() == stop;
+      });
+      const size_t want = stop == 0 ? all.size() : stop;
+      ASSERT_EQ(stopped, stop != 0) << key << " stop " << stop;
+      ASSERT_EQ(seen.size(), want) << key;
+      ASSERT_TRUE(std::equal(seen.begin(), seen.end(), all.begin())) << key;
+    }
+  }
+}
+
 // ParentSlot against its definition, and ForEachChild's slots against
 // ParentSlot of each child: the encoding builds its masks from these slots.
 TEST_P(DiamondGrid, ParentSlotsAndChildSlotsAgree) {

@@ -9,6 +9,7 @@
 #include "absl/container/flat_hash_map.h"
 #include "absl/strings/str_cat.h"
 #include "core/huge_page_vector.h"
+#include "core/key_numbering.h"
 #include "core/radix_sort.h"
 #include "core/recent_keys.h"
 
@@ -402,8 +403,7 @@ SimplexMesh IndexExpanded(int d, int grid, const std::vector<uint64_t>& expanded
   // slot, flagged, in simplices; the sort merges the rest. Slots beyond
   // the flag's range skip the cache (and so need no flag). With 2^31 or
   // more slots, vertex indices may reach the flag bit: no cache at all.
-  constexpr uint32_t kAlias = uint32_t{1} << 31;
-  const bool use_cache = n < kAlias;
+  const bool use_cache = n < kAliasFlag;
   mesh.simplices.resize(n);
   uint32_t* const ids = mesh.simplices.data();
   std::vector<KeyValue> items;
@@ -412,31 +412,15 @@ SimplexMesh IndexExpanded(int d, int grid, const std::vector<uint64_t>& expanded
   recent.Reset(n / (d + 1), KeyValue{~uint64_t{0}, 0});
   for (size_t i = 0; i < n; ++i) {
     const uint64_t key = expanded[i];
-    if (use_cache) {
-      KeyValue& seen = recent.Slot(key);
-      if (seen.key == key) {
-        ids[i] = seen.value | kAlias;
-        continue;
-      }
-      seen = {key, static_cast<uint32_t>(i)};
-    }
+    if (use_cache && AliasRecentRepeat(recent, key, static_cast<uint32_t>(i), ids[i])) continue;
     items.push_back({key, static_cast<uint32_t>(i)});
   }
   std::vector<KeyValue> scratch(items.size());
   std::vector<uint64_t> vertices;
-  RadixSortInRuns(items.data(), scratch.data(), items.size(), d * PointKeyBits(d),
-                  [&](const KeyValue* run, size_t m) {
-                    for (size_t r = 0; r < m; ++r) {
-                      if (vertices.empty() || run[r].key != vertices.back()) {
-                        vertices.push_back(run[r].key);
-                      }
-                      ids[run[r].value] = static_cast<uint32_t>(vertices.size() - 1);
-                    }
-                  });
+  NumberDistinctKeys(items.data(), scratch.data(), items.size(), d * PointKeyBits(d), ids,
+                     vertices);
   if (use_cache) {
-    for (size_t i = 0; i < n; ++i) {
-      if (ids[i] & kAlias) ids[i] = ids[ids[i] & ~kAlias];
-    }
+    for (size_t i = 0; i < n; ++i) ids[i] = ResolveAlias(ids, ids[i]);
   }
   mesh.coords.resize(vertices.size() * d);
   for (size_t v = 0; v < vertices.size(); ++v) {

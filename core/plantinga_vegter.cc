@@ -6,6 +6,7 @@
 #include "absl/strings/str_cat.h"
 #include "core/balance.h"
 #include "core/huge_page_vector.h"
+#include "core/key_numbering.h"
 #include "core/radix_sort.h"
 #include "core/recent_keys.h"
 
@@ -117,10 +118,8 @@ absl::StatusOr<SimplexMesh> TriangulatePlantingaVegter(const CubeMesh& mesh) {
       for (unsigned j = 0; j < 8; ++j) {
         const uint64_t key = key_of(low[0] + (j & 1) * side, low[1] + ((j >> 1) & 1) * side,
                                     low[2] + ((j >> 2) & 1) * side);
-        KeyValue& seen = recent.Slot(key);
-        if (seen.key == key) continue;
-        seen.key = key;
-        items.push_back(seen);
+        uint32_t unused;
+        if (!AliasRecentRepeat(recent, key, 0, unused)) items.push_back({key, 0});
       }
     }
     ReserveOnHugePages(scratch, items.size());
@@ -135,8 +134,7 @@ absl::StatusOr<SimplexMesh> TriangulatePlantingaVegter(const CubeMesh& mesh) {
                       }
                     });
   }
-  constexpr uint32_t kAlias = uint32_t{1} << 31;
-  constexpr uint32_t kAbsent = kAlias - 1;
+  constexpr uint32_t kAbsent = kAliasFlag - 1;
   if (vertices.size() + n >= kAbsent) {
     return absl::ResourceExhaustedError(absl::StrCat(
         "the octree is too large for the Plantinga-Vegter triangulation: ", vertices.size(),
@@ -162,36 +160,20 @@ absl::StatusOr<SimplexMesh> TriangulatePlantingaVegter(const CubeMesh& mesh) {
   };
   auto add = [&](Lookup& q, uint64_t key) {
     const uint32_t slot = static_cast<uint32_t>(q.ids.size());
-    KeyValue& seen = q.recent.Slot(key);
-    if (seen.key == key) {
-      q.ids.push_back(seen.value | kAlias);
-      return;
-    }
-    seen = {key, slot};
     q.ids.push_back(0);
-    q.items.push_back(seen);
+    if (!AliasRecentRepeat(q.recent, key, slot, q.ids.back())) q.items.push_back({key, slot});
   };
   auto resolve = [&](Lookup& q) -> absl::Status {
-    if (q.ids.size() >= kAlias) {
+    if (q.ids.size() >= kAliasFlag) {
       return absl::ResourceExhaustedError(absl::StrCat(
           "the octree is too large for the Plantinga-Vegter triangulation: ", q.ids.size(),
           " point lookups (limit 2^31)"));
     }
     ReserveOnHugePages(q.scratch, q.items.size());
     q.scratch.resize(q.items.size());
-    size_t j = 0;
-    RadixSortInRuns(q.items.data(), q.scratch.data(), q.items.size(), key_bits,
-                    [&](const KeyValue* run, size_t m) {
-                      for (size_t r = 0; r < m; ++r) {
-                        while (j < vertices.size() && vertices[j] < run[r].key) ++j;
-                        q.ids[run[r].value] = j < vertices.size() && vertices[j] == run[r].key
-                                                  ? static_cast<uint32_t>(j)
-                                                  : kAbsent;
-                      }
-                    });
-    for (uint32_t& id : q.ids) {
-      if (id & kAlias) id = q.ids[id & ~kAlias];
-    }
+    LookUpSortedKeys(q.items.data(), q.scratch.data(), q.items.size(), key_bits, vertices,
+                     kAbsent, q.ids.data());
+    for (uint32_t& id : q.ids) id = ResolveAlias(q.ids.data(), id);
     return absl::OkStatus();
   };
 

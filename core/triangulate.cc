@@ -10,13 +10,13 @@
 #include "core/cube_template.h"
 #include "core/huge_page_vector.h"
 #include "core/radix_sort.h"
+#include "core/key_numbering.h"
 #include "core/recent_keys.h"
 
 namespace diamesh {
 namespace {
 
 // ids[slot] of a repeated point: its first slot, flagged.
-constexpr uint32_t kAliasFlag = uint32_t{1} << 31;
 
 // Whether an edge's midpoint is a vertex of the mesh (Algorithm 2, line 7)
 // is answered from the split tree nodes instead of a hash of all corners:
@@ -267,28 +267,14 @@ absl::Status Triangulator::Run(const CubeMesh& mesh, const TriangulateOptions& o
       if (w == (tpl.centre >> 6)) set &= ~(uint64_t{1} << (tpl.centre & 63));
       for (; set != 0; set &= set - 1, ++slot) {
         const uint64_t key = frame.Key(tpl.rho[w * 64 + std::countr_zero(set)], d);
-        KeyValue& seen = recent_.Slot(key);
-        if (seen.key == key) {
-          ids[slot] = seen.value | kAliasFlag;
-        } else {
-          seen = {key, slot};
-          items[num_items++] = seen;
-        }
+        if (!AliasRecentRepeat(recent_, key, slot, ids[slot])) items[num_items++] = {key, slot};
       }
     }
   }
   scratch_.Grow(num_items);
   std::vector<uint64_t>& vertex_keys = vertex_keys_;
   vertex_keys.clear();
-  RadixSortInRuns(items, scratch_.data(), num_items, d * bits,
-                  [&](const KeyValue* run, size_t m) {
-                    for (size_t r = 0; r < m; ++r) {
-                      if (vertex_keys.empty() || run[r].key != vertex_keys.back()) {
-                        vertex_keys.push_back(run[r].key);
-                      }
-                      ids[run[r].value] = static_cast<uint32_t>(vertex_keys.size() - 1);
-                    }
-                  });
+  NumberDistinctKeys(items, scratch_.data(), num_items, d * bits, ids, vertex_keys);
   const size_t shared_vertices = vertex_keys.size();
 
   out.dim = d;
@@ -324,8 +310,7 @@ absl::Status Triangulator::Run(const CubeMesh& mesh, const TriangulateOptions& o
       uint64_t set = refined[w] | corners.w[w];
       if (w == (tpl.centre >> 6)) set &= ~(uint64_t{1} << (tpl.centre & 63));
       for (; set != 0; set &= set - 1, ++slot2) {
-        const uint32_t id = ids[slot2];
-        local[w * 64 + std::countr_zero(set)] = id & kAliasFlag ? ids[id & ~kAliasFlag] : id;
+        local[w * 64 + std::countr_zero(set)] = ResolveAlias(ids, ids[slot2]);
       }
     }
     auto emit = [&](const CubeTemplate::Group& g) {

@@ -73,6 +73,10 @@ absl::StatusOr<DiamondHierarchy> DiamondHierarchy::FromRefined(int d, int grid,
                                                               const std::vector<Point>& refined) {
   absl::StatusOr<DiamondHierarchy> h = Create(d, grid);
   if (!h.ok()) return h.status();
+  if (refined.size() >= (size_t{1} << 32)) {  // the radix sort's count range
+    return absl::ResourceExhaustedError(
+        absl::StrCat(refined.size(), " refined diamonds: the limit is 2^32 - 1"));
+  }
   std::vector<uint64_t> keys, scratch(refined.size());
   keys.reserve(refined.size());
   for (const Point& c : refined) {

@@ -54,7 +54,8 @@ class DiamondHierarchy {
   static absl::StatusOr<DiamondHierarchy> FromRecords(const DiamondRecords& records);
   // The hierarchy whose refined diamonds are exactly refined (repeats
   // allowed). INVALID_ARGUMENT if one is no refinable diamond centre of the
-  // grid, or the set is not closed: a refined diamond's parent is missing.
+  // grid, or the set is not closed: a refined diamond's parent is missing;
+  // RESOURCE_EXHAUSTED for 2^32 or more entries.
   static absl::StatusOr<DiamondHierarchy> FromRefined(int d, int grid,
                                                       const std::vector<Point>& refined);
 

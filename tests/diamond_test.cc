@@ -487,7 +487,6 @@ TEST_P(DiamondGrid, ParentsAndChildren) {
 // ForEachSimplexUntil visits ForEachSimplex's sequence and stops right
 // after the simplex for which f returns true.
 TEST_P(DiamondGrid, ForEachSimplexUntilStopsWhereAsked) {
-  const auto [d, grid] = GetParam();
   for (const auto& [key, dm] : AllDiamonds()) {
     std::vector<SimplexPoints> all;
     dm.ForEachSimplex([&](int, const Point&, const SimplexPoints& s) { all.push_back(s); });

@@ -35,11 +35,8 @@
 //      diamond was refined meanwhile by an earlier closure) are counted and
 //      left out.
 // --quick: small meshes and counts (the ctest smoke run).
-#include <fcntl.h>
 #include <signal.h>
-#include <sys/prctl.h>
 #include <sys/resource.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -47,6 +44,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <memory>
 #include <fstream>
 #include <numeric>
 #include <random>
@@ -55,10 +53,6 @@
 #include <thread>
 #include <vector>
 
-#include <arpa/inet.h>
-#include <netinet/in.h>
-#include <sys/socket.h>
-
 #include "absl/container/flat_hash_set.h"
 #include "absl/strings/str_cat.h"
 #include "bench/bench_util.h"
@@ -66,6 +60,7 @@
 #include "core/cube_mesh_generators.h"
 #include "core/diamond.h"
 #include "core/diamond_encoding.h"
+#include "tests/server_process.h"
 
 using namespace diamesh;
 using diamesh::bench::Clock;
@@ -89,20 +84,6 @@ void Must(const absl::Status& st, const std::string& what) {
   if (!st.ok()) Die(absl::StrCat(what, ": ", st.ToString()));
 }
 
-int FreePort() {
-  const int fd = socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in addr{};
-  addr.sin_family = AF_INET;
-  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  int port = -1;
-  if (fd >= 0 && bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)) == 0) {
-    socklen_t len = sizeof(addr);
-    if (getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len) == 0) port = ntohs(addr.sin_port);
-  }
-  if (fd >= 0) close(fd);
-  return port;
-}
-
 std::string SelfDir() {
   return std::filesystem::read_symlink("/proc/self/exe").parent_path().string();
 }
@@ -113,96 +94,23 @@ double ClientCpuSeconds() {
   return bench::TvSeconds(r.ru_utime) + bench::TvSeconds(r.ru_stime);
 }
 
-// One diameshd process (the approach of tests/service_fixture.h).
-class Server {
- public:
-  ~Server() { Stop(); }
+using Server = testing::ServerProcess;
 
-  void Start(const std::string& data_dir, bool sync, const std::string& log_path) {
-    for (int attempt = 0; attempt < 3; ++attempt) {
-      port_ = FreePort();
-      std::vector<std::string> args = {SelfDir() + "/diameshd",
-                                       absl::StrCat("--listen=127.0.0.1:", port_),
-                                       "--data_dir=" + data_dir,
-                                       absl::StrCat("--sync=", sync ? "true" : "false"), "--quiet"};
-      if (!std::filesystem::exists(args[0])) Die(args[0] + " not found (build the diameshd target)");
-      std::vector<char*> argv;
-      for (std::string& a : args) argv.push_back(a.data());
-      argv.push_back(nullptr);
-      const pid_t pid = fork();
-      if (pid < 0) Die("fork failed");
-      if (pid == 0) {
-        prctl(PR_SET_PDEATHSIG, SIGKILL);
-        const int fd = open(log_path.c_str(), O_WRONLY | O_APPEND | O_CREAT, 0644);
-        if (fd >= 0) {
-          dup2(fd, 1);
-          dup2(fd, 2);
-        }
-        execv(argv[0], argv.data());
-        _exit(127);
-      }
-      pid_ = pid;
-      if (WaitServing()) return;
-      Stop();
-    }
-    std::ifstream in(log_path);
-    std::stringstream log;
-    log << in.rdbuf();
-    Die("diameshd did not start; its log:\n" + log.str());
+// The diameshd next to this binary, on a free loopback port, serving.
+// Stop it with Kill(SIGTERM) (a clean shutdown) before a restart: its
+// destructor kills it.
+std::unique_ptr<Server> StartServer(const std::string& data_dir, bool sync,
+                                    const std::string& log_path) {
+  auto server = std::make_unique<Server>(SelfDir() + "/diameshd");
+  if (!std::filesystem::exists(SelfDir() + "/diameshd")) {
+    Die(SelfDir() + "/diameshd not found (build the diameshd target)");
   }
-
-  // SIGTERM (a clean shutdown), then wait.
-  void Stop() {
-    if (pid_ <= 0) return;
-    kill(pid_, SIGTERM);
-    int status = 0;
-    waitpid(pid_, &status, 0);
-    pid_ = -1;
-  }
-
-  std::string address() const { return absl::StrCat("127.0.0.1:", port_); }
-
-  // utime + stime of the server process.
-  double CpuSeconds() const {
-    std::ifstream in(absl::StrCat("/proc/", pid_, "/stat"));
-    std::string s((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    const size_t close_paren = s.rfind(')');
-    if (close_paren == std::string::npos) return 0;
-    std::istringstream fields(s.substr(close_paren + 2));
-    std::string f;
-    unsigned long long ut = 0, st = 0;
-    for (int i = 3; i <= 15 && fields >> f; ++i) {
-      if (i == 14) ut = std::stoull(f);
-      if (i == 15) st = std::stoull(f);
-    }
-    return static_cast<double>(ut + st) / static_cast<double>(sysconf(_SC_CLK_TCK));
-  }
-
- private:
-  bool WaitServing() {
-    const auto end = Clock::now() + std::chrono::seconds(60);  // a big mesh loads first
-    while (Clock::now() < end) {
-      int status = 0;
-      if (waitpid(pid_, &status, WNOHANG) == pid_) {
-        pid_ = -1;
-        return false;
-      }
-      client::ClientOptions o;
-      o.deadline = std::chrono::milliseconds(1000);
-      o.max_reconnect_backoff_ms = 100;
-      absl::StatusOr<client::MeshClient> c = client::MeshClient::Connect(address(), o);
-      if (c.ok()) {
-        auto h = c->Health();
-        if (h.ok() && *h == grpc::health::v1::HealthCheckResponse::SERVING) return true;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    }
-    return false;
-  }
-
-  pid_t pid_ = -1;
-  int port_ = 0;
-};
+  server->set_serve_timeout(std::chrono::seconds(60));  // a big mesh loads first
+  Must(server->Start(data_dir, log_path, {absl::StrCat("--sync=", sync ? "true" : "false"),
+                                          "--quiet"}),
+       "start diameshd");
+  return server;
+}
 
 client::MeshClient Connect(const Server& s) {
   client::ClientOptions o;
@@ -428,8 +336,7 @@ int main(int argc, char** argv) {
   const std::string data = base + "/data", log = base + "/diameshd.log";
   std::printf("service_bench: data in %s, server log %s\n", data.c_str(), log.c_str());
 
-  auto server = std::make_unique<Server>();
-  server->Start(data, /*sync=*/true, log);
+  std::unique_ptr<Server> server = StartServer(data, /*sync=*/true, log);
   client::MeshClient c = Connect(*server);
 
   // 1. The meshes.
@@ -571,10 +478,10 @@ int main(int argc, char** argv) {
   for (int round = 0; round < rounds; ++round) {
     for (bool sync : {true, false}) {
       if (!(round == 0 && sync)) {
+        server->Kill(SIGTERM);
         server.reset();
-        server = std::make_unique<Server>();
         const auto t0 = Clock::now();
-        server->Start(data, sync, log);
+        server = StartServer(data, sync, log);
         std::printf("  restarted diameshd --sync=%s on the same data: serving after %.2f s\n",
                     sync ? "true" : "false", SecondsSince(t0));
         c = Connect(*server);
@@ -613,6 +520,7 @@ int main(int argc, char** argv) {
               bench::PassFail(size_goal),
               encodings.front() == v1::VERTEX_ENCODING_PACKED ? "packed_vertices" : "coords",
               bench::PassFail(extract_goal), bench::PassFail(faster_goal));
+  server->Kill(SIGTERM);
   server.reset();
   if (!keep) std::filesystem::remove_all(base);
   return 0;

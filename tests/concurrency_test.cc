@@ -189,7 +189,7 @@ class ConcurrencyTest : public ::testing::Test {
   }
 
   std::string dir_;
-  ServerProcess server_;
+  ServerProcess server_{DIAMESHD};
   std::mutex mu_;
   std::vector<Answer> answers_;
   std::vector<std::string> errors_;

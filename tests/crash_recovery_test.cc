@@ -142,7 +142,7 @@ TEST(CrashRecoveryTest, KillNineLosesNoAcknowledgedRequestAndLeavesNoPartialOne)
   const std::string dir = MakeTempDir("diamesh_crash");
   ASSERT_FALSE(dir.empty());
   const std::string data = dir + "/data", log = dir + "/server.log";
-  ServerProcess server;
+  ServerProcess server{DIAMESHD};
   constexpr int kRounds = 6;
   std::vector<Round> rounds;
   std::mt19937_64 timing(20240601);

@@ -123,7 +123,7 @@ class ServiceTest : public ::testing::Test {
   }
 
   std::string dir_;
-  ServerProcess server_;
+  ServerProcess server_{DIAMESHD};
   std::unique_ptr<MeshClient> client_;
 };
 

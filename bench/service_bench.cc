@@ -101,10 +101,9 @@ using Server = testing::ServerProcess;
 // destructor kills it.
 std::unique_ptr<Server> StartServer(const std::string& data_dir, bool sync,
                                     const std::string& log_path) {
-  auto server = std::make_unique<Server>(SelfDir() + "/diameshd");
-  if (!std::filesystem::exists(SelfDir() + "/diameshd")) {
-    Die(SelfDir() + "/diameshd not found (build the diameshd target)");
-  }
+  const std::string binary = SelfDir() + "/diameshd";
+  if (!std::filesystem::exists(binary)) Die(binary + " not found (build the diameshd target)");
+  auto server = std::make_unique<Server>(binary);
   server->set_serve_timeout(std::chrono::seconds(60));  // a big mesh loads first
   Must(server->Start(data_dir, log_path, {absl::StrCat("--sync=", sync ? "true" : "false"),
                                           "--quiet"}),

@@ -400,8 +400,7 @@ SimplexMesh IndexExpanded(int d, int grid, const std::vector<uint64_t>& expanded
   // misses the cache on most probes once the mesh outgrows it. A simplex
   // shares most points with the ones decoded just before it, so a small
   // cache of recent keys drops most repeats: a repeat stores its first
-  // slot, flagged, in simplices; the sort merges the rest. Slots beyond
-  // the flag's range skip the cache (and so need no flag). With 2^31 or
+  // slot, flagged, in simplices; the sort merges the rest. With 2^31 or
   // more slots, vertex indices may reach the flag bit: no cache at all.
   const bool use_cache = n < kAliasFlag;
   mesh.simplices.resize(n);

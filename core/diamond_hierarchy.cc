@@ -77,7 +77,7 @@ absl::StatusOr<DiamondHierarchy> DiamondHierarchy::FromRefined(int d, int grid,
     return absl::ResourceExhaustedError(
         absl::StrCat(refined.size(), " refined diamonds: the limit is 2^32 - 1"));
   }
-  std::vector<uint64_t> keys, scratch(refined.size());
+  std::vector<uint64_t> keys;
   keys.reserve(refined.size());
   for (const Point& c : refined) {
     const auto dm = Diamond::FromCentre(d, grid, c);
@@ -87,15 +87,7 @@ absl::StatusOr<DiamondHierarchy> DiamondHierarchy::FromRefined(int d, int grid,
     }
     keys.push_back(CentreKey(d, c));
   }
-  h->sorted_form_ = true;
-  h->sorted_.reserve(keys.size());
-  RadixSortInRuns(
-      keys.data(), scratch.data(), keys.size(), d * (grid + 1), [](uint64_t k) { return k; },
-      [&](const uint64_t* run, size_t m) {
-        for (size_t r = 0; r < m; ++r) {
-          if (h->sorted_.empty() || h->sorted_.back() != run[r]) h->sorted_.push_back(run[r]);
-        }
-      });
+  h->sorted_ = SortedDistinctKeys(std::move(keys), d * (grid + 1));
   // The closure check probes 2d parents per diamond. When the set is dense
   // in its grid (a bitmap of the grid costs at most 8 bytes per diamond), a
   // bitmap answers them from the caches; searches of the sorted keys miss.
@@ -119,16 +111,14 @@ absl::StatusOr<DiamondHierarchy> DiamondHierarchy::FromRefined(int d, int grid,
 }
 
 bool DiamondHierarchy::IsRefined(const Point& c) const {
-  if (sorted_form_) return std::binary_search(sorted_.begin(), sorted_.end(), CentreKey(d_, c));
+  if (!sorted_.empty()) return std::binary_search(sorted_.begin(), sorted_.end(), CentreKey(d_, c));
   return refined_.contains(PackPoint(d_, c));
 }
 
 void DiamondHierarchy::ToHashForm() {
-  if (!sorted_form_) return;
   refined_.reserve(sorted_.size());
   for (uint64_t key : sorted_) refined_.insert(PackPoint(d_, CentreOfKey(d_, key)));
   sorted_ = {};
-  sorted_form_ = false;
 }
 
 Point DiamondHierarchy::Root() const {
@@ -181,11 +171,8 @@ absl::Status DiamondHierarchy::Coarsen(const Point& c) {
 std::vector<Point> DiamondHierarchy::RefinedCentres() const {
   std::vector<Point> out;
   out.reserve(num_refined());
-  if (sorted_form_) {
-    for (uint64_t key : sorted_) out.push_back(CentreOfKey(d_, key));
-  } else {
-    for (uint64_t key : refined_) out.push_back(UnpackPoint(d_, key));
-  }
+  for (uint64_t key : sorted_) out.push_back(CentreOfKey(d_, key));
+  for (uint64_t key : refined_) out.push_back(UnpackPoint(d_, key));
   return out;
 }
 
@@ -226,16 +213,13 @@ DiamondRecords DiamondHierarchy::Encode() const {
   }
   // The refined centres' keys, ascending.
   std::vector<uint64_t> hashed_keys;
-  if (!sorted_form_) {
-    std::vector<uint64_t> keys, scratch(refined_.size());
+  if (sorted_.empty()) {
+    std::vector<uint64_t> keys;
     keys.reserve(refined_.size());
     for (uint64_t p : refined_) keys.push_back(CentreKey(d, UnpackPoint(d, p)));
-    hashed_keys.reserve(keys.size());
-    RadixSortInRuns(
-        keys.data(), scratch.data(), keys.size(), key_bits, [](uint64_t k) { return k; },
-        [&](const uint64_t* run, size_t m) { hashed_keys.insert(hashed_keys.end(), run, run + m); });
+    hashed_keys = SortedDistinctKeys(std::move(keys), key_bits);
   }
-  const std::vector<uint64_t>& refined_keys = sorted_form_ ? sorted_ : hashed_keys;
+  const std::vector<uint64_t>& refined_keys = sorted_.empty() ? hashed_keys : sorted_;
   const size_t n = refined_keys.size();
   // (child key, parent slot) pairs of every refined parent, listed with the
   // parents in key order so that they are nearly sorted by child already.

@@ -62,7 +62,7 @@ class DiamondHierarchy {
   int dim() const { return d_; }
   int grid() const { return grid_; }
   Point Root() const;
-  size_t num_refined() const { return sorted_form_ ? sorted_.size() : refined_.size(); }
+  size_t num_refined() const { return sorted_.size() + refined_.size(); }
   bool IsRefined(const Point& c) const;
 
   // Bisection depth: the root is 0 and each refinement adds one.
@@ -95,16 +95,17 @@ class DiamondHierarchy {
   std::vector<Point> RefinedCentres() const;
 
  private:
-  // Moves a sorted form into the hash set, before an edit.
+  // Moves a sorted form into the hash set, before an edit (no-op in the
+  // hash form).
   void ToHashForm();
 
   int d_ = 0, grid_ = 0;
-  // The refined set has one of two forms. Refine and Coarsen edit a hash
-  // set of packed centres. FromRefined builds the sorted CentreKeys
-  // instead, in sequential radix passes (a hash insert misses the cache on
-  // every one once the set outgrows it); IsRefined then searches it, and
-  // Encode starts from it. The first edit moves it into the hash set.
-  bool sorted_form_ = false;
+  // The refined set has one of two forms; at most one of these is not
+  // empty. Refine and Coarsen edit a hash set of packed centres.
+  // FromRefined builds the sorted CentreKeys instead, in sequential radix
+  // passes (a hash insert misses the cache on every one once the set
+  // outgrows it); IsRefined then searches it, and Encode starts from it.
+  // The first edit moves it into the hash set.
   absl::flat_hash_set<uint64_t> refined_;  // packed centres (hash form)
   std::vector<uint64_t> sorted_;           // CentreKeys, ascending (sorted form)
 };

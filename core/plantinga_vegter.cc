@@ -108,31 +108,23 @@ absl::StatusOr<SimplexMesh> TriangulatePlantingaVegter(const CubeMesh& mesh) {
   // most repeats before the sort (as in Triangulate).
   std::vector<uint64_t> vertices;
   {
-    std::vector<KeyValue> items, scratch;
-    ReserveOnHugePages(items, 2 * n + 8);
-    RecentKeys<KeyValue> recent;
-    recent.Reset(2 * n, KeyValue{~uint64_t{0}, 0});
+    std::vector<uint64_t> corners;
+    ReserveOnHugePages(corners, 2 * n + 8);
+    RecentKeys<uint64_t> recent;
+    recent.Reset(2 * n, ~uint64_t{0});
     for (const Cube& cube : mesh.cubes) {
       const uint32_t side = uint32_t{1} << (grid - cube.level);
       const Point low = CubeCorner(d, grid, cube, 0);
       for (unsigned j = 0; j < 8; ++j) {
         const uint64_t key = key_of(low[0] + (j & 1) * side, low[1] + ((j >> 1) & 1) * side,
                                     low[2] + ((j >> 2) & 1) * side);
-        uint32_t unused;
-        if (!AliasRecentRepeat(recent, key, 0, unused)) items.push_back({key, 0});
+        uint64_t& seen = recent.Slot(key);
+        if (seen == key) continue;
+        seen = key;
+        corners.push_back(key);
       }
     }
-    ReserveOnHugePages(scratch, items.size());
-    scratch.resize(items.size());
-    ReserveOnHugePages(vertices, items.size());
-    RadixSortInRuns(items.data(), scratch.data(), items.size(), key_bits,
-                    [&](const KeyValue* run, size_t m) {
-                      for (size_t r = 0; r < m; ++r) {
-                        if (vertices.empty() || run[r].key != vertices.back()) {
-                          vertices.push_back(run[r].key);
-                        }
-                      }
-                    });
+    vertices = SortedDistinctKeys(std::move(corners), key_bits);
   }
   constexpr uint32_t kAbsent = kAliasFlag - 1;
   if (vertices.size() + n >= kAbsent) {

@@ -62,9 +62,9 @@ const std::vector<std::array<int, 3>>& SquareDelaunay(unsigned midpoint_mask);
 // RESOURCE_EXHAUSTED at 2^31 - 1 vertices or 2^31 point lookups (about
 // 8e7 cubes). The corners are found by sorting the cubes' points and
 // merging them with the sorted corners, not by hash probes (Algorithm 1's
-// cache), whose misses dominated on octrees larger than the caches. Tetrahedra are grouped by
-// cube in cube order, positively oriented, with SimplexMesh::level set to
-// the cube level; diamond_class is empty.
+// cache), whose misses dominated on octrees larger than the caches.
+// Tetrahedra are grouped by cube in cube order, positively oriented, with
+// SimplexMesh::level set to the cube level; diamond_class is empty.
 absl::StatusOr<SimplexMesh> TriangulatePlantingaVegter(const CubeMesh& mesh);
 
 }  // namespace diamesh

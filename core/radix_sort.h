@@ -97,6 +97,21 @@ void RadixSortInRuns(KeyValue* items, KeyValue* scratch, size_t n, int key_bits,
                   std::forward<Visit>(visit));
 }
 
+// The keys in increasing order, repeats dropped. [in] keys: consumed
+// (the sort's input buffer), fewer than 2^32, each < 2^key_bits.
+inline std::vector<uint64_t> SortedDistinctKeys(std::vector<uint64_t> keys, int key_bits) {
+  std::vector<uint64_t> scratch(keys.size()), out;
+  out.reserve(keys.size());
+  RadixSortInRuns(
+      keys.data(), scratch.data(), keys.size(), key_bits, [](uint64_t k) { return k; },
+      [&](const uint64_t* run, size_t m) {
+        for (size_t r = 0; r < m; ++r) {
+          if (out.empty() || out.back() != run[r]) out.push_back(run[r]);
+        }
+      });
+  return out;
+}
+
 }  // namespace diamesh
 
 #endif  // DIAMESH_CORE_RADIX_SORT_H_

@@ -9,14 +9,12 @@
 #include "core/balance.h"
 #include "core/cube_template.h"
 #include "core/huge_page_vector.h"
-#include "core/radix_sort.h"
 #include "core/key_numbering.h"
+#include "core/radix_sort.h"
 #include "core/recent_keys.h"
 
 namespace diamesh {
 namespace {
-
-// ids[slot] of a repeated point: its first slot, flagged.
 
 // Whether an edge's midpoint is a vertex of the mesh (Algorithm 2, line 7)
 // is answered from the split tree nodes instead of a hash of all corners:

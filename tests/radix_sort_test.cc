@@ -70,5 +70,19 @@ TEST(RadixSortTest, AllEqualKeysKeepTheirOrder) {
   EXPECT_EQ(next, items.size());
 }
 
+TEST(RadixSortTest, SortedDistinctKeysMatchesSortAndUnique) {
+  for (size_t n : {size_t{0}, size_t{1}, size_t{5000}, size_t{100000}}) {
+    for (int bits : {8, 27, 63}) {
+      std::mt19937_64 rng(n + bits);
+      std::vector<uint64_t> keys(n);
+      for (uint64_t& k : keys) k = rng() & ((uint64_t{1} << bits) - 1);
+      std::vector<uint64_t> want = keys;
+      std::sort(want.begin(), want.end());
+      want.erase(std::unique(want.begin(), want.end()), want.end());
+      EXPECT_EQ(SortedDistinctKeys(keys, bits), want) << n << " keys of " << bits << " bits";
+    }
+  }
+}
+
 }  // namespace
 }  // namespace diamesh

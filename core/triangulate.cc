@@ -254,7 +254,10 @@ absl::Status Triangulator::Run(const CubeMesh& mesh, const TriangulateOptions& o
   ids_.Grow(num_slots);
   KeyValue* const items = items_.data();
   uint32_t* const ids = ids_.data();
-  recent_.Reset(num_slots, KeyValue{~uint64_t{0}, 0});
+  // About one slot in seven is a distinct point (3D sphere meshes): a
+  // table sized for a quarter of the slots keeps the hit rate (measured
+  // the same as for all of them) and touches fewer fresh pages.
+  recent_.Reset(num_slots / 4, KeyValue{~uint64_t{0}, 0});
   size_t num_items = 0;
   uint32_t slot = 0;
   for (size_t i = 0; i < n; ++i) {

@@ -74,6 +74,7 @@
 #include "core/diamond_encoding.h"
 #include "core/diamond_file.h"
 #include "core/diamond_hierarchy.h"
+#include "core/epsilon_search.h"
 #include "core/error_refinement.h"
 #include "core/field_interpolation.h"
 #include "core/grid_sampling.h"
@@ -194,88 +195,7 @@ CubeRefinement CountRefinedInCubes(const CubeMesh& mesh, bool every_centre) {
 
 // ------------------------------------------------------------ the search
 
-struct SearchResult {
-  double epsilon = 0;
-  int64_t cubes = 0;
-  int iterations = 0;
-  bool within = false;
-  std::string note;
-};
-
-int64_t BalancedCubeCount(const ScalarField& field, int N, double eps) {
-  absl::StatusOr<CubeMesh> c = RefineCubesByError(field, N, eps);
-  return c.ok() ? static_cast<int64_t>(Balance(*c, Connectivity::kEdge).cubes.size()) : -1;
-}
-
-// Bisection on log(epsilon) for |C| (after balancing) within 1% of target.
-// |C| does not increase with epsilon (a cube split at eps is split at any
-// smaller eps, and balancing is monotone), so the bracket [lo, hi] with
-// |C(lo)| > target > |C(hi)| shrinks onto the jump.
-SearchResult SearchEpsilon(const ScalarField& field, int N, int64_t target, int max_iter) {
-  SearchResult best;
-  const double tol = 0.01 * double(target);
-  int64_t best_diff = std::numeric_limits<int64_t>::max();
-  auto consider = [&](double eps, int64_t n) {
-    const int64_t diff = std::abs(n - target);
-    if (diff < best_diff || (diff == best_diff && eps > best.epsilon)) {
-      best_diff = diff;
-      best.epsilon = eps;
-      best.cubes = n;
-    }
-  };
-  Cube root;
-  const double root_error = CubeError(field, N, root);
-  const int64_t most = BalancedCubeCount(field, N, 0.0);
-  consider(0.0, most);
-  best.iterations = 1;
-  if (most <= target || root_error <= 0) {
-    best.within = std::abs(most - target) <= tol;
-    if (!best.within) {
-      best.note = absl::StrCat("even epsilon = 0 gives only ", most,
-                               " cubes; took epsilon = 0");
-    }
-    return best;
-  }
-  consider(root_error, 1);
-  if (std::abs(1 - target) <= tol) {
-    best.within = true;
-    return best;
-  }
-  // lo: a tiny positive threshold (below any non-zero error of float data
-  // of this range, in practice); hi: the root's error (|C| = 1).
-  double lo = root_error * 1e-9, hi = root_error;
-  int64_t n_lo = BalancedCubeCount(field, N, lo), n_hi = 1;
-  consider(lo, n_lo);
-  ++best.iterations;
-  if (n_lo < target) {
-    // Rare: refine down to 0 instead.
-    lo = 0;
-    n_lo = most;
-  }
-  while (best.iterations < max_iter && std::abs(best.cubes - target) > tol) {
-    const double mid = lo > 0 ? std::sqrt(lo * hi) : hi * 1e-12;
-    if (!(mid > lo && mid < hi)) break;
-    const int64_t n = BalancedCubeCount(field, N, mid);
-    ++best.iterations;
-    consider(mid, n);
-    if (n > target) {
-      lo = mid;
-      n_lo = n;
-    } else {
-      hi = mid;
-      n_hi = n;
-    }
-  }
-  best.within = std::abs(best.cubes - target) <= tol;
-  if (!best.within) {
-    best.note = absl::StrCat("no epsilon within 1% of ", target, " cubes after ",
-                             best.iterations, " evaluations: |C| jumps from ", n_lo,
-                             " (eps = ", fmt::format("{:.6g}", lo), ") to ", n_hi,
-                             " (eps = ", fmt::format("{:.6g}", hi), "); took the closest, ",
-                             best.cubes);
-  }
-  return best;
-}
+// SearchEpsilonForCubes (core/epsilon_search.h) finds the threshold.
 
 // ------------------------------------------------------------ reporting
 
@@ -472,11 +392,11 @@ int RunTable1(const Table1Flags& o) {
   };
 
   // The threshold.
-  std::optional<SearchResult> search;
+  std::optional<EpsilonSearch> search;
   double eps = 0;
   const Clock::time_point t_search0 = Clock::now();
   if (o.target_cubes > 0) {
-    search = SearchEpsilon(field, N, o.target_cubes, o.search_iterations);
+    search = SearchEpsilonForCubes(field, N, o.target_cubes, o.search_iterations);
     eps = search->epsilon;
   } else {
     eps = o.relative ? o.error * range.span() : o.error;
@@ -747,7 +667,7 @@ int RunTable1(const Table1Flags& o) {
     if (search) {
       absl::StrAppend(&j, ", \"search\": {\"target_cubes\": ", o.target_cubes,
                       ", \"cubes\": ", search->cubes, ", \"evaluations\": ",
-                      search->iterations, ", \"within_1_percent\": ",
+                      search->evaluations, ", \"within_1_percent\": ",
                       search->within ? "true" : "false", ", \"note\": ",
                       JsonString(search->note), "}");
     }
@@ -816,7 +736,7 @@ int RunTable1(const Table1Flags& o) {
                "{} evaluations\n",
                o.target_cubes, eps, search->cubes,
                100.0 * (double(search->cubes) - double(o.target_cubes)) / double(o.target_cubes),
-               search->iterations);
+               search->evaluations);
     if (!search->within) fmt::print("           {}\n", search->note);
   }
   fmt::print("epsilon:   {:.6g} absolute = {:.6g} of the range\n", eps, eps_fraction);

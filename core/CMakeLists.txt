@@ -15,6 +15,7 @@ add_library(diamesh_core
   cube_parts.cc
   cube_tree.cc
   error_refinement.cc
+  epsilon_search.cc
   line_reader.cc
   cubes_format.cc
   simplices_format.cc
@@ -30,5 +31,5 @@ add_library(diamesh_core
 )
 target_include_directories(diamesh_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(diamesh_core PUBLIC
-  absl::status absl::statusor absl::strings absl::flat_hash_map absl::flat_hash_set
+  absl::status absl::statusor absl::strings absl::str_format absl::flat_hash_map absl::flat_hash_set
   ZLIB::ZLIB)

@@ -68,6 +68,7 @@ foreach(t service_test crash_recovery_test concurrency_test)
     PROPERTIES TIMEOUT 180 LABELS service)
 endforeach()
 diamesh_test(error_refinement_test)
+diamesh_test(epsilon_search_test)
 # diameshd: storage formats, per-mesh state, and the gRPC handlers through
 # a real loopback server in the test process.
 foreach(t mesh_store_test mesh_state_test mesh_service_test)

@@ -2,7 +2,7 @@
 // 33^3 to 257^3 samples (vertex grids of level N = 5 to 8).
 //
 //   pipeline_bench [--quick] [--field marschner-lobb|hydrogen|sphere|torus]
-//                  [--eps E]
+//                  [--eps E | --cubes-per-sample R]
 //
 // Stages, each timed on its own:
 //   read     a raw float32 volume from a file (written beforehand, untimed)
@@ -20,7 +20,11 @@
 // shrinks with the square of the cell size, so this keeps the adaptive
 // meshes at the same depth below the finest level, and their size
 // proportional to the number of samples. (A fixed epsilon would give the
-// same mesh at every resolution and measure only the read.) It prints the
+// same mesh at every resolution and measure only the read.) That holds
+// for smooth fields; where it does not (hydrogen's balanced |C| per sample
+// falls from 0.126 at 33^3 to 0.100 at 257^3), --cubes-per-sample R
+// searches each size's epsilon (untimed) for |C| within 1% of R times the
+// samples, so that every size does the same work per sample. It prints the
 // CPU nanoseconds per sample of every stage and of the whole pipeline, warm
 // (memory reused: the fewest over 4 round-robin rounds of all sizes) and
 // cold (the first run), the largest over the smallest per-sample time
@@ -42,6 +46,7 @@
 #include "bench/bench_util.h"
 #include "core/balance.h"
 #include "core/diamond_encoding.h"
+#include "core/epsilon_search.h"
 #include "core/error_refinement.h"
 #include "core/field_interpolation.h"
 #include "core/interpolation_error.h"
@@ -97,7 +102,10 @@ struct SizeState {
   bool first[kStages];
 };
 
-SizeState Prepare(SyntheticKind kind, int N, double eps_factor, const std::string& dir) {
+// [in] cubes_per_sample: 0 for the 4^(5-N) schedule of eps_factor, else
+// the |C| per sample to search epsilon for.
+SizeState Prepare(SyntheticKind kind, int N, double eps_factor, double cubes_per_sample,
+                  const std::string& dir) {
   SizeState st;
   st.row.N = N;
   st.synthetic = ValueOrDie(SampleSynthetic(kind, 3, N), "SampleSynthetic");
@@ -111,7 +119,21 @@ SizeState Prepare(SyntheticKind kind, int N, double eps_factor, const std::strin
     std::exit(2);
   }
   st.range = st.synthetic.range();
-  st.row.eps = eps_factor * st.range.span() * std::pow(4.0, 5 - N);
+  if (cubes_per_sample > 0) {
+    // In a child process: the search's meshes would otherwise leave this
+    // heap grown, and the cold runs below would not meet fresh pages.
+    const auto target = static_cast<int64_t>(std::llround(cubes_per_sample * st.row.samples));
+    st.row.eps = bench::RunInChild([&] {
+      const EpsilonSearch found = SearchEpsilonForCubes(st.synthetic, N, target, 60);
+      std::printf("N=%d: epsilon %.4g for |C| %lld (target %lld, %d meshes searched)%s%s\n",
+                  N, found.epsilon, static_cast<long long>(found.cubes),
+                  static_cast<long long>(target), found.evaluations,
+                  found.within ? "" : ": ", found.note.c_str());
+      return std::vector<double>{found.epsilon};
+    })[0];
+  } else {
+    st.row.eps = eps_factor * st.range.span() * std::pow(4.0, 5 - N);
+  }
   std::fill_n(st.first, kStages, true);
   return st;
 }
@@ -285,6 +307,7 @@ int main(int argc, char** argv) {
   mallopt(M_TRIM_THRESHOLD, -1);
   SyntheticKind kind = SyntheticKind::kMarschnerLobb;
   double eps_factor = 0.02;
+  double cubes_per_sample = 0;
   for (int i = 1; i + 1 < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--field") {
@@ -295,6 +318,13 @@ int main(int argc, char** argv) {
         return 2;
       }
       kind = *k;
+    } else if (a == "--cubes-per-sample") {
+      cubes_per_sample = std::atof(argv[i + 1]);
+      if (!(cubes_per_sample > 0 && cubes_per_sample <= 1)) {
+        std::fprintf(stderr, "--cubes-per-sample '%s': expected a number in (0, 1]\n",
+                     argv[i + 1]);
+        return 2;
+      }
     } else if (a == "--eps") {
       eps_factor = std::atof(argv[i + 1]);
       if (!(eps_factor > 0)) {
@@ -310,10 +340,17 @@ int main(int argc, char** argv) {
     return 2;
   }
   const int n_lo = 5, n_hi = quick ? 6 : 8;
-  std::printf("pipeline_bench: field %s, 3D, epsilon = %g * range * 4^(5-N)\n",
-              std::string(SyntheticKindName(kind)).c_str(), eps_factor);
+  if (cubes_per_sample > 0) {
+    std::printf("pipeline_bench: field %s, 3D, epsilon searched per size for |C| = %g * "
+                "samples\n", std::string(SyntheticKindName(kind)).c_str(), cubes_per_sample);
+  } else {
+    std::printf("pipeline_bench: field %s, 3D, epsilon = %g * range * 4^(5-N)\n",
+                std::string(SyntheticKindName(kind)).c_str(), eps_factor);
+  }
   std::vector<SizeState> sizes;
-  for (int N = n_lo; N <= n_hi; ++N) sizes.push_back(Prepare(kind, N, eps_factor, dir));
+  for (int N = n_lo; N <= n_hi; ++N) {
+    sizes.push_back(Prepare(kind, N, eps_factor, cubes_per_sample, dir));
+  }
   MeasureInRounds(sizes, quick ? 2 : 4, 0.05);
   std::vector<Row> rows;
   for (SizeState& st : sizes) {
@@ -321,11 +358,12 @@ int main(int argc, char** argv) {
     rows.push_back(st.row);
     const Row& r = rows.back();
     std::printf(
-        "N=%d %lld^3 samples: eps %.3g, |C| %lld -> %lld balanced, tets Sigma_h %lld, "
+        "N=%d %lld^3 samples: eps %.3g, |C| %lld -> %lld balanced (%.3f per sample), "
+        "tets Sigma_h %lld, "
         "Sigma_p %lld, Sigma_d %lld, isosurface %lld triangles, max cube error %.3g%% of range\n",
         r.N, static_cast<long long>((int64_t{1} << r.N) + 1), r.eps,
         static_cast<long long>(r.cubes), static_cast<long long>(r.balanced),
-        static_cast<long long>(r.tets_h), static_cast<long long>(r.tets_p),
+        double(r.balanced) / double(r.samples), static_cast<long long>(r.tets_h), static_cast<long long>(r.tets_p),
         static_cast<long long>(r.tets_d), static_cast<long long>(r.iso_triangles),
         100 * r.max_error_fraction);
   }

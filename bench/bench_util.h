@@ -253,11 +253,14 @@ inline double FirstTouchMicrosPerPage() {
 struct ScalingRow {
   int level;
   size_t cubes;
-  RunStats run;  // the fastest run
+  RunStats run;        // the fastest run
+  size_t outputs = 0;  // output items (simplices), when they are to be shown
 };
 
 // Prints the time per cube of each row, and the spread max/min; returns
-// whether it is within `limit`.
+// whether it is within `limit`. With outputs, also the outputs per cube
+// and the time per output: a mesh family whose cubes carry more output at
+// some sizes than at others shows it there.
 inline bool PrintScaling(const char* what, const std::vector<ScalingRow>& rows,
                          double limit) {
   std::printf("%s scaling (3D, two spheres, balanced for edges; fastest run):\n", what);
@@ -266,6 +269,7 @@ inline bool PrintScaling(const char* what, const std::vector<ScalingRow>& rows,
   double lo = std::numeric_limits<double>::infinity(), hi = 0;
   double cpu_lo = lo, cpu_hi = 0;
   int cpu_first = -1, cpu_last = -1;
+  double out_lo = lo, out_hi = 0;
   for (const ScalingRow& r : rows) {
     const double ns = r.run.wall / static_cast<double>(r.cubes) * 1e9;
     const double cpu_ns = (r.run.user + r.run.sys) / static_cast<double>(r.cubes) * 1e9;
@@ -279,13 +283,25 @@ inline bool PrintScaling(const char* what, const std::vector<ScalingRow>& rows,
       if (cpu_first < 0) cpu_first = r.level;
       cpu_last = r.level;
     }
-    std::printf("  %5d %10zu %10.6f %9.1f %8.3f %8.3f %12.1f %12.4f\n", r.level, r.cubes,
+    std::printf("  %5d %10zu %10.6f %9.1f %8.3f %8.3f %12.1f %12.4f", r.level, r.cubes,
                 r.run.wall, ns, r.run.user, r.run.sys, cpu_ns,
                 static_cast<double>(r.run.minor_faults) / r.cubes);
+    if (r.outputs > 0) {
+      const double ns_out = r.run.wall / static_cast<double>(r.outputs) * 1e9;
+      out_lo = std::min(out_lo, ns_out);
+      out_hi = std::max(out_hi, ns_out);
+      std::printf("   %.2f simplices/cube, %.2f ns/simplex",
+                  static_cast<double>(r.outputs) / r.cubes, ns_out);
+    }
+    std::printf("\n");
   }
   const bool ok = hi / lo <= limit;
   std::printf("  %s wall time per cube max/min = %.2f (target <= %.2f): %s\n", what,
               hi / lo, limit, PassFail(ok));
+  if (out_hi > 0) {
+    std::printf("  %s wall time per output simplex max/min = %.2f (for comparison; the "
+                "target is per cube)\n", what, out_hi / out_lo);
+  }
   if (cpu_hi > 0) {
     std::printf("  %s CPU (user+sys) time per cube max/min over levels %d-%d (runs >= "
                 "0.02 s CPU; less sensitive to other load) = %.2f: %s\n",

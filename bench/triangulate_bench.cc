@@ -258,8 +258,10 @@ int Main(int argc, char** argv) {
   const std::vector<RunStats> best = FastestInRounds(jobs, quick ? 2 : 5);
   std::vector<ScalingRow> cold, warm;
   for (size_t i = 0; i < meshes.size(); ++i) {
-    cold.push_back({lo + static_cast<int>(i), meshes[i].cubes.size(), best[i]});
-    warm.push_back({lo + static_cast<int>(i), meshes[i].cubes.size(), best[meshes.size() + i]});
+    const size_t simplices = warm_outs[i].num_simplices();
+    cold.push_back({lo + static_cast<int>(i), meshes[i].cubes.size(), best[i], simplices});
+    warm.push_back(
+        {lo + static_cast<int>(i), meshes[i].cubes.size(), best[meshes.size() + i], simplices});
   }
   std::printf("%d rounds over all levels, cold then warm; fastest run of each\n",
               quick ? 2 : 5);

@@ -275,6 +275,7 @@ absl::Status Triangulator::Run(const CubeMesh& mesh, const TriangulateOptions& o
   scratch_.Grow(num_items);
   std::vector<uint64_t>& vertex_keys = vertex_keys_;
   vertex_keys.clear();
+  ReserveOnHugePages(vertex_keys, num_items);  // at most one distinct key per item
   NumberDistinctKeys(items, scratch_.data(), num_items, d * bits, ids, vertex_keys);
   const size_t shared_vertices = vertex_keys.size();
 
@@ -292,6 +293,7 @@ absl::Status Triangulator::Run(const CubeMesh& mesh, const TriangulateOptions& o
     out.level.resize(total);
     out.diamond_class.resize(total);
   }
+  ReserveOnHugePages(out.coords, (shared_vertices + refined_cubes) * d);
   out.coords.resize((shared_vertices + refined_cubes) * d);
   const uint64_t field = (uint64_t{1} << bits) - 1;
   for (size_t v = 0; v < shared_vertices; ++v) {

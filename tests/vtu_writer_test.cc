@@ -5,7 +5,6 @@
 
 #include <cmath>
 #include <cstring>
-#include <regex>
 #include <set>
 #include <sstream>
 #include <string>
@@ -35,27 +34,25 @@ class VtuFile {
   const std::string& head() const { return head_; }
 
   uint64_t Attribute(const std::string& name) const {
-    std::smatch m;
-    EXPECT_TRUE(std::regex_search(head_, m, std::regex(name + "=\"(\\d+)\"")));
-    return m.empty() ? 0 : std::stoull(m[1]);
+    const std::string v = Value(head_, 0, name);
+    EXPECT_FALSE(v.empty()) << name;
+    return v.empty() ? 0 : std::stoull(v);
   }
   bool HasArray(const std::string& name) const {
     return head_.find("Name=\"" + name + "\"") != std::string::npos;
   }
   std::string TypeOf(const std::string& name) const {
-    std::smatch m;
-    std::regex re("type=\"(\\w+)\" Name=\"" + name + "\"");
-    EXPECT_TRUE(std::regex_search(head_, m, re)) << name;
-    return m.empty() ? "" : std::string(m[1]);
+    const std::string v = ArrayAttribute(name, "type");
+    EXPECT_FALSE(v.empty()) << name;
+    return v;
   }
   // The array's values, converted to T.
   template <typename T>
   std::vector<T> Array(const std::string& name) const {
-    std::smatch m;
-    std::regex re("Name=\"" + name + "\"[^>]*offset=\"(\\d+)\"");
-    EXPECT_TRUE(std::regex_search(head_, m, re)) << name;
-    if (m.empty()) return {};
-    const size_t at = data_ + std::stoull(m[1]);
+    const std::string offset = ArrayAttribute(name, "offset");
+    EXPECT_FALSE(offset.empty()) << name;
+    if (offset.empty()) return {};
+    const size_t at = data_ + std::stoull(offset);
     uint64_t bytes = 0;
     std::memcpy(&bytes, text_.data() + at, 8);
     const std::string type = TypeOf(name);
@@ -85,6 +82,27 @@ class VtuFile {
   }
 
  private:
+  // The value of the first ` attr="..."` in text[from, to), or "".
+  static std::string Value(const std::string& text, size_t from, size_t to,
+                           const std::string& attr) {
+    const std::string needle = " " + attr + "=\"";
+    const size_t at = text.find(needle, from);
+    if (at == std::string::npos || at >= to) return "";
+    const size_t begin = at + needle.size(), end = text.find('"', begin);
+    return end == std::string::npos || end > to ? "" : text.substr(begin, end - begin);
+  }
+  static std::string Value(const std::string& text, size_t from, const std::string& attr) {
+    return Value(text, from, text.size(), attr);
+  }
+  // attr of the element (tag) that has Name="name", or "".
+  std::string ArrayAttribute(const std::string& name, const std::string& attr) const {
+    const size_t at = head_.find("Name=\"" + name + "\"");
+    if (at == std::string::npos) return "";
+    const size_t begin = head_.rfind('<', at), end = head_.find('>', at);
+    if (begin == std::string::npos || end == std::string::npos) return "";
+    return Value(head_, begin, end, attr);
+  }
+
   std::string text_;
   std::string head_;
   size_t data_ = 0;

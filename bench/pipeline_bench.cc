@@ -363,7 +363,8 @@ int main(int argc, char** argv) {
         "Sigma_p %lld, Sigma_d %lld, isosurface %lld triangles, max cube error %.3g%% of range\n",
         r.N, static_cast<long long>((int64_t{1} << r.N) + 1), r.eps,
         static_cast<long long>(r.cubes), static_cast<long long>(r.balanced),
-        double(r.balanced) / double(r.samples), static_cast<long long>(r.tets_h), static_cast<long long>(r.tets_p),
+        double(r.balanced) / double(r.samples), static_cast<long long>(r.tets_h),
+        static_cast<long long>(r.tets_p),
         static_cast<long long>(r.tets_d), static_cast<long long>(r.iso_triangles),
         100 * r.max_error_fraction);
   }

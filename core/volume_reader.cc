@@ -40,12 +40,13 @@ bool IsGzipMagic(const unsigned char* p, size_t n) {
 }
 
 // Reads is to its end and passes the bytes to sink(const unsigned char*,
-// size_t) in pieces, inflating them when they are gzip data (kAuto: when
-// they start with the gzip magic). [out] gzip: whether they were.
+// size_t) in pieces of at most [in] chunk_bytes, inflating them when they
+// are gzip data (kAuto: when they start with the gzip magic). [out] gzip:
+// whether they were.
 template <typename Sink>
-absl::Status ReadStream(std::istream& is, std::string_view source,
-                        Compression mode, Sink&& sink, bool* gzip) {
-  std::vector<unsigned char> in(kChunkBytes);
+absl::Status ReadStream(std::istream& is, std::string_view source, Compression mode,
+                        size_t chunk_bytes, Sink&& sink, bool* gzip) {
+  std::vector<unsigned char> in(chunk_bytes);
   auto read_chunk = [&](size_t* n) -> absl::Status {
     is.read(reinterpret_cast<char*>(in.data()), static_cast<std::streamsize>(in.size()));
     *n = static_cast<size_t>(is.gcount());
@@ -78,7 +79,7 @@ absl::Status ReadStream(std::istream& is, std::string_view source,
     z_stream* z;
     ~Ender() { inflateEnd(z); }
   } ender{&zs};
-  std::vector<unsigned char> out(kChunkBytes);
+  std::vector<unsigned char> out(chunk_bytes);
   bool member_done = false;
   int members = 1;
   for (;;) {
@@ -210,7 +211,12 @@ absl::StatusOr<ScalarField> ReadSamples(std::istream& is, std::string_view sourc
     }
   };
   bool gzip = false;
-  if (absl::Status st = ReadStream(is, source, mode, sink, &gzip); !st.ok()) return st;
+  // A small volume gets a small buffer: a whole 1 MiB chunk would be
+  // zero-filled (and faulted in) for a few KiB. One byte over the
+  // expected size lets a single read also see the end of the stream.
+  const size_t chunk = static_cast<size_t>(
+      std::clamp<int64_t>(expected + byte_skip + 1, 4096, int64_t{kChunkBytes}));
+  if (absl::Status st = ReadStream(is, source, mode, chunk, sink, &gzip); !st.ok()) return st;
   if (got != expected || skipped < byte_skip) {
     std::string how;
     if (gzip) how = " after gzip decompression";

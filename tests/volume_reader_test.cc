@@ -149,6 +149,29 @@ TEST(RawVolume, ByteCountMismatch) {
             "vol.raw: expected 12 bytes (2x3x2 uint8), got 13 after gzip decompression");
 }
 
+TEST(RawVolume, InputLargerThanItsBufferIsReadInPieces) {
+  // The read buffer is the expected size plus one byte (at least 4 KiB),
+  // so longer inputs take several pieces: incompressible data whose gzip
+  // form is longer than the samples, and inputs longer than expected.
+  std::string noise(6000, '\0');
+  uint32_t x = 12345;
+  for (char& c : noise) {
+    x = x * 1664525u + 1013904223u;
+    c = static_cast<char>(x >> 24);
+  }
+  const std::string gz = Gzip(noise);
+  ASSERT_GT(gz.size(), noise.size() + 1);
+  absl::StatusOr<ScalarField> f = Raw(gz, {{60, 100}, SampleType::kUint8});
+  ASSERT_TRUE(f.ok()) << f.status();
+  EXPECT_EQ(f->values[0], static_cast<unsigned char>(noise[0]));
+  EXPECT_EQ(f->values[5999], static_cast<unsigned char>(noise[5999]));
+  const std::string four = noise + noise + noise + noise;
+  EXPECT_EQ(ErrorOf(Raw(four, {{60, 100}, SampleType::kUint8})),
+            "vol.raw: expected 6000 bytes (60x100 uint8), got 24000");
+  EXPECT_EQ(ErrorOf(Raw(Gzip(four), {{60, 100}, SampleType::kUint8})),
+            "vol.raw: expected 6000 bytes (60x100 uint8), got 24000 after gzip decompression");
+}
+
 TEST(RawVolume, CorruptAndTruncatedGzip) {
   const std::string gz = Gzip(std::string(1000, 'x'));
   EXPECT_EQ(ErrorOf(Raw(gz.substr(0, gz.size() / 2), {{10, 100}, SampleType::kUint8})),

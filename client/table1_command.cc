@@ -54,7 +54,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
-#include <limits>
 #include <memory>
 #include <optional>
 #include <sstream>
@@ -192,10 +191,6 @@ CubeRefinement CountRefinedInCubes(const CubeMesh& mesh, bool every_centre) {
   r.corners = static_cast<int64_t>(cache.size());
   return r;
 }
-
-// ------------------------------------------------------------ the search
-
-// SearchEpsilonForCubes (core/epsilon_search.h) finds the threshold.
 
 // ------------------------------------------------------------ reporting
 

@@ -34,7 +34,7 @@ class VtuFile {
   const std::string& head() const { return head_; }
 
   uint64_t Attribute(const std::string& name) const {
-    const std::string v = Value(head_, 0, name);
+    const std::string v = Value(head_, 0, head_.size(), name);
     EXPECT_FALSE(v.empty()) << name;
     return v.empty() ? 0 : std::stoull(v);
   }
@@ -90,9 +90,6 @@ class VtuFile {
     if (at == std::string::npos || at >= to) return "";
     const size_t begin = at + needle.size(), end = text.find('"', begin);
     return end == std::string::npos || end > to ? "" : text.substr(begin, end - begin);
-  }
-  static std::string Value(const std::string& text, size_t from, const std::string& attr) {
-    return Value(text, from, text.size(), attr);
   }
   // attr of the element (tag) that has Name="name", or "".
   std::string ArrayAttribute(const std::string& name, const std::string& attr) const {

@@ -6,9 +6,11 @@
 //     is timed, min of 3 runs each; the outputs are compared octant by octant.
 //     The figure is the throughput ratio diamesh/p4est, both measured in this
 //     run. Skipped, saying so, when the build did not find p4est.
-//  2. Scaling: time per output cube of Balance on meshes refined around two
-//     concentric spheres (ShellsMesh), 1.0e4 to 1.17e7 output cubes, all
-//     sizes measured round-robin, fastest run of each; PASS when
+//  2. Scaling: time per output cube of Balance on the two mesh families of
+//     ScalingFamilies (ShellsMesh levels 5 to 10, 1.0e4 to 1.17e7 output
+//     cubes; 1 to 1000 copies of ShellsMesh(5), 1.0e4 to 1.0e7), all sizes
+//     of a family measured round-robin, the mean of the fastest round of
+//     each (at least 0.1 s of runs per round); PASS when
 //     max/min <= 1.3.
 //
 // Usage: balance_bench [--quick] [--scaling]
@@ -148,6 +150,27 @@ bool CompareWithP4est(const CubeMesh& input, int reps) {
 }
 #endif
 
+// Section 2, one mesh family (its unbalanced meshes are the inputs).
+void Scaling(const ScalingFamily& family, int rounds) {
+  std::vector<CubeMesh> inputs;
+  for (int p : family.params) inputs.push_back(family.make(p, false));
+  std::vector<CubeMesh> outs(inputs.size());
+  std::vector<TimedJob> jobs;
+  for (size_t i = 0; i < inputs.size(); ++i) {
+    jobs.push_back({[&, i] { outs[i] = Balance(inputs[i], Connectivity::kEdge); },
+                    [&, i] { outs[i] = {}; }});
+  }
+  const std::vector<RunStats> best = FastestInRounds(jobs, rounds);
+  std::vector<ScalingRow> rows;
+  for (size_t i = 0; i < inputs.size(); ++i) {
+    rows.push_back({family.params[i], outs[i].cubes.size(), best[i]});
+  }
+  std::printf("\n%s: %d rounds over all sizes; the fastest round of each (mean of >= 0.1 s "
+              "of runs)\n", family.name, rounds);
+  std::printf("(cubes = output cubes; the input is the family's unbalanced mesh)\n");
+  PrintScaling("Balance", family, rows, 1.3);
+}
+
 int Main(int argc, char** argv) {
   const bool quick = HasFlag(argc, argv, "--quick");
   const int compare_level = quick ? 6 : 10;
@@ -173,26 +196,7 @@ int Main(int argc, char** argv) {
   std::printf("\n== Balance scaling ==\n");
   std::printf("first touch of fresh 4 KiB pages on this machine: %.2f us/page\n",
               FirstTouchMicrosPerPage());
-  const int lo = quick ? 3 : 5, hi = quick ? 6 : 10;
-  std::vector<CubeMesh> inputs;
-  for (int level = lo; level <= hi; ++level) {
-    inputs.push_back(ShellsMesh(level, false));
-  }
-  std::vector<CubeMesh> outs(inputs.size());
-  std::vector<TimedJob> jobs;
-  for (size_t i = 0; i < inputs.size(); ++i) {
-    jobs.push_back({[&, i] { outs[i] = Balance(inputs[i], Connectivity::kEdge); },
-                    [&, i] { outs[i] = {}; }});
-  }
-  const int rounds = quick ? 2 : 5;
-  const std::vector<RunStats> best = FastestInRounds(jobs, rounds);
-  std::vector<ScalingRow> rows;
-  for (size_t i = 0; i < inputs.size(); ++i) {
-    rows.push_back({lo + static_cast<int>(i), outs[i].cubes.size(), best[i]});
-  }
-  std::printf("%d rounds over all levels; fastest run of each\n", rounds);
-  std::printf("(cubes = output cubes; input is the unbalanced two-sphere mesh)\n");
-  PrintScaling("Balance", rows, 1.3);
+  for (const ScalingFamily& family : ScalingFamilies(quick)) Scaling(family, quick ? 2 : 5);
   return ok ? 0 : 1;
 }
 

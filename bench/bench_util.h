@@ -96,6 +96,61 @@ inline CubeMesh ShellsMesh(int level, bool balanced) {
   return balanced ? Balance(m, Connectivity::kEdge) : m;
 }
 
+// The scaling family with a fixed mix of cubes: `tiles` copies of the
+// unbalanced ShellsMesh(base_level), each in one cell of the level-k grid
+// (k the least with 8^k >= tiles), the first `tiles` cells in Morton order;
+// the other cells stay single cubes; then edge-balanced when `balanced`.
+// ShellsMesh's levels also change its mix (level 5, 1.0e4 cubes, has 9.34
+// simplices per cube, the larger levels 10.6 to 10.8); copies of one
+// pattern change only the size (9.34 to 9.37 simplices per cube), which
+// is what a scaling goal asks about.
+// [in] tiles in [1, 8^k] with base_level + k <= MaxLevel(3).
+inline CubeMesh TiledShellsMesh(int tiles, bool balanced, int base_level = 5) {
+  const CubeMesh base = ShellsMesh(base_level, false);
+  int k = 0;
+  while ((int64_t{1} << (3 * k)) < tiles) ++k;
+  CubeMesh m;
+  m.dim = 3;
+  for (int64_t t = 0; t < (int64_t{1} << (3 * k)); ++t) {
+    const Point box = MortonDecode(3, k, static_cast<uint64_t>(t));
+    if (t >= tiles) {
+      m.cubes.push_back(Cube{k, box});
+      continue;
+    }
+    for (const Cube& c : base.cubes) {
+      Cube placed{c.level + k, c.pos};
+      for (int a = 0; a < 3; ++a) placed.pos[a] += box[a] << c.level;
+      m.cubes.push_back(placed);
+    }
+  }
+  return balanced ? Balance(m, Connectivity::kEdge) : m;
+}
+
+// The mesh families of the scaling sections, each from about 10^4 to 10^7
+// cubes (--quick: a few thousand at most).
+struct ScalingFamily {
+  const char* name;   // for the tables
+  const char* param;  // the name of the size parameter
+  std::vector<int> params;
+  std::function<CubeMesh(int param, bool balanced)> make;
+};
+
+inline std::vector<ScalingFamily> ScalingFamilies(bool quick) {
+  std::vector<ScalingFamily> f;
+  f.push_back({"two spheres refined to a level (ShellsMesh)", "level",
+               quick ? std::vector<int>{3, 4, 5, 6} : std::vector<int>{5, 6, 7, 8, 9, 10},
+               [](int level, bool balanced) { return ShellsMesh(level, balanced); }});
+  const int base = quick ? 3 : 5;
+  f.push_back({quick ? "copies of ShellsMesh(3) (TiledShellsMesh)"
+                     : "copies of ShellsMesh(5) (TiledShellsMesh)",
+               "tiles",
+               quick ? std::vector<int>{1, 4, 16, 64} : std::vector<int>{1, 4, 16, 64, 256, 1000},
+               [base](int tiles, bool balanced) {
+                 return TiledShellsMesh(tiles, balanced, base);
+               }});
+  return f;
+}
+
 // A field of /proc/self/status in bytes ("VmRSS", "VmHWM"), or -1.
 inline long long ProcStatusBytes(const char* field) {
   std::ifstream in("/proc/self/status");
@@ -209,23 +264,33 @@ struct TimedJob {
   std::function<void()> untimed = [] {};
 };
 
-// The fastest run of each job, measured round-robin: `rounds` times over
+// The fastest round of each job, measured round-robin: `rounds` times over
 // all jobs, each running for at least min_round seconds (and at least
-// once) per round. On a shared machine a burst of other load then slows
-// one round of every size rather than all runs of one size, so the minima
-// compare sizes fairly.
+// once) per round; a round's figure is the mean of its runs. On a shared
+// machine a burst of other load then slows one round of every size rather
+// than all runs of one size. Every size gets `rounds` samples, each of at
+// least min_round seconds of work: the minimum of single runs would favour
+// the small sizes, whose hundreds of short runs include some that no other
+// load touched.
 inline std::vector<RunStats> FastestInRounds(const std::vector<TimedJob>& jobs, int rounds,
                                              double min_round = 0.1) {
   std::vector<RunStats> best(jobs.size());
   for (int r = 0; r < rounds; ++r) {
     for (size_t j = 0; j < jobs.size(); ++j) {
-      double total = 0;
+      RunStats sum{0, 0, 0, 0};
+      int runs = 0;
       do {
         jobs[j].untimed();
         const RunStats s = Measure(jobs[j].run);
-        total += s.wall;
-        if (s.wall < best[j].wall) best[j] = s;
-      } while (total < min_round);
+        sum.wall += s.wall;
+        sum.user += s.user;
+        sum.sys += s.sys;
+        sum.minor_faults += s.minor_faults;
+        ++runs;
+      } while (sum.wall < min_round);
+      const RunStats mean{sum.wall / runs, sum.user / runs, sum.sys / runs,
+                          sum.minor_faults / runs};
+      if (mean.wall < best[j].wall) best[j] = mean;
     }
   }
   return best;
@@ -251,9 +316,9 @@ inline double FirstTouchMicrosPerPage() {
 
 // One row of a scaling table.
 struct ScalingRow {
-  int level;
+  int param;  // the family's size parameter
   size_t cubes;
-  RunStats run;        // the fastest run
+  RunStats run;        // the fastest round's mean run
   size_t outputs = 0;  // output items (simplices), when they are to be shown
 };
 
@@ -261,10 +326,10 @@ struct ScalingRow {
 // whether it is within `limit`. With outputs, also the outputs per cube
 // and the time per output: a mesh family whose cubes carry more output at
 // some sizes than at others shows it there.
-inline bool PrintScaling(const char* what, const std::vector<ScalingRow>& rows,
-                         double limit) {
-  std::printf("%s scaling (3D, two spheres, balanced for edges; fastest run):\n", what);
-  std::printf("  %5s %10s %10s %9s %8s %8s %12s %12s\n", "level", "cubes", "seconds",
+inline bool PrintScaling(const char* what, const ScalingFamily& family,
+                         const std::vector<ScalingRow>& rows, double limit) {
+  std::printf("%s scaling (3D, %s, balanced for edges; fastest round):\n", what, family.name);
+  std::printf("  %5s %10s %10s %9s %8s %8s %12s %12s\n", family.param, "cubes", "seconds",
               "ns/cube", "user s", "sys s", "cpu ns/cube", "faults/cube");
   double lo = std::numeric_limits<double>::infinity(), hi = 0;
   double cpu_lo = lo, cpu_hi = 0;
@@ -280,10 +345,10 @@ inline bool PrintScaling(const char* what, const std::vector<ScalingRow>& rows,
     if (r.run.user + r.run.sys >= 0.02) {
       cpu_lo = std::min(cpu_lo, cpu_ns);
       cpu_hi = std::max(cpu_hi, cpu_ns);
-      if (cpu_first < 0) cpu_first = r.level;
-      cpu_last = r.level;
+      if (cpu_first < 0) cpu_first = r.param;
+      cpu_last = r.param;
     }
-    std::printf("  %5d %10zu %10.6f %9.1f %8.3f %8.3f %12.1f %12.4f", r.level, r.cubes,
+    std::printf("  %5d %10zu %10.6f %9.1f %8.3f %8.3f %12.1f %12.4f", r.param, r.cubes,
                 r.run.wall, ns, r.run.user, r.run.sys, cpu_ns,
                 static_cast<double>(r.run.minor_faults) / r.cubes);
     if (r.outputs > 0) {
@@ -303,9 +368,9 @@ inline bool PrintScaling(const char* what, const std::vector<ScalingRow>& rows,
                 "target is per cube)\n", what, out_hi / out_lo);
   }
   if (cpu_hi > 0) {
-    std::printf("  %s CPU (user+sys) time per cube max/min over levels %d-%d (runs >= "
+    std::printf("  %s CPU (user+sys) time per cube max/min over %s %d-%d (runs >= "
                 "0.02 s CPU; less sensitive to other load) = %.2f: %s\n",
-                what, cpu_first, cpu_last, cpu_hi / cpu_lo, PassFail(cpu_hi / cpu_lo <= limit));
+                what, family.param, cpu_first, cpu_last, cpu_hi / cpu_lo, PassFail(cpu_hi / cpu_lo <= limit));
   }
   return ok;
 }

@@ -26,10 +26,10 @@
 // searches each size's epsilon (untimed) for |C| within 1% of R times the
 // samples, so that every size does the same work per sample. It prints the
 // CPU nanoseconds per sample of every stage and of the whole pipeline, warm
-// (memory reused: the fewest over 4 round-robin rounds of all sizes) and
-// cold (the first run), the largest over the smallest per-sample time
-// across sizes (goal: within 1.3), and the ratio of Sigma_p's build time to
-// Sigma_h's.
+// (memory reused: the fastest of 4 round-robin rounds of all sizes, as the
+// mean of the round's runs) and cold (the first run), the largest over the
+// smallest per-sample time across sizes (goal: within 1.3), and the ratio
+// of Sigma_p's build time to Sigma_h's.
 #include <malloc.h>
 #include <sys/resource.h>
 #include <sys/stat.h>
@@ -139,22 +139,22 @@ SizeState Prepare(SyntheticKind kind, int N, double eps_factor, double cubes_per
 }
 
 // Runs stage k of one size once, replacing that stage's output (freed
-// untimed first), and keeps its CPU time: the first run as cold, the
-// fewest of the others as warm.
-void RunStage(SizeState& st, int k) {
+// untimed first), and returns its CPU seconds; the first run of each stage
+// is also kept as its cold figure. Sets `cold` when this was that run.
+double RunStage(SizeState& st, int k, bool& cold) {
   Row& row = st.row;
   const int N = row.N;
+  double t = 0;
   auto timed = [&](auto&& free_previous, auto&& run) {
     free_previous();
     const double t0 = CpuSeconds();
     run();
-    const double t = CpuSeconds() - t0;
-    if (st.first[k]) {
+    t = CpuSeconds() - t0;
+    cold = st.first[k];
+    if (cold) {
       row.cold[k] = t;
       row.seconds[k] = 1e300;
       st.first[k] = false;
-    } else {
-      row.seconds[k] = std::min(row.seconds[k], t);
     }
   };
   switch (k) {
@@ -225,25 +225,32 @@ void RunStage(SizeState& st, int k) {
       break;
     }
   }
+  return t;
 }
 
 // Round-robin: every round runs the whole pipeline of every size (each
 // stage at least once and for at least min_round CPU seconds), so that a
 // burst of another tenant's load slows one round of every size rather
-// than every run of one size; the warm minima then compare sizes fairly.
-// Round 0's first runs are the cold figures.
+// than every run of one size. A stage's warm figure is the fastest round's
+// mean run: every size then gets `rounds` samples of at least min_round
+// seconds each (the fastest of single runs would favour the small sizes,
+// whose many short runs include some that no other load touched).
+// Round 0's first runs are the cold figures, and are not in its mean.
 void MeasureInRounds(std::vector<SizeState>& sizes, int rounds, double min_round) {
   for (int r = 0; r < rounds; ++r) {
     for (SizeState& st : sizes) {
       for (int k = 0; k < kStages; ++k) {
-        double spent = 0;
-        int runs = 0;
+        double warm = 0;
+        int warm_runs = 0;
         do {
-          const double t0 = CpuSeconds();
-          RunStage(st, k);
-          spent += CpuSeconds() - t0;
-          ++runs;
-        } while (spent < min_round || (r == 0 && runs < 2));  // round 0: cold + one warm
+          bool cold = false;
+          const double t = RunStage(st, k, cold);
+          if (!cold) {
+            warm += t;
+            ++warm_runs;
+          }
+        } while (warm < min_round || warm_runs == 0);
+        st.row.seconds[k] = std::min(st.row.seconds[k], warm / warm_runs);
       }
     }
   }
@@ -370,7 +377,8 @@ int main(int argc, char** argv) {
   }
   rmdir(dir);
 
-  PrintTable("warm: fewest CPU seconds of the repeated runs", rows, &Row::seconds);
+  PrintTable("warm: CPU seconds of the repeated runs (mean of the fastest round)", rows,
+             &Row::seconds);
   PrintTable("cold: CPU seconds of the first run (fresh pages)", rows, &Row::cold);
   const double warm = PerSampleSpread(rows, &Row::seconds);
   const double cold = PerSampleSpread(rows, &Row::cold);

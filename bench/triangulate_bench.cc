@@ -13,12 +13,15 @@
 //     output arrays (size and capacity) per simplex.
 //  2. Against CGAL's Delaunay_triangulation_3 (Epick, range insert, which
 //     sorts spatially) of the same vertex set: 3D sphere level 8.
-//  3. Scaling: time per cube on 3D meshes refined around two concentric
-//     spheres (ShellsMesh), 1.0e4 to 1.17e7 cubes, cold (a fresh
-//     Triangulator and output per run) and warm (both reused); all sizes
-//     measured round-robin, fastest run of each. PASS when max/min <= 1.3.
+//  3. Scaling: time per cube on two 3D mesh families (ScalingFamilies):
+//     ShellsMesh levels 5 to 10 (1.0e4 to 1.17e7 cubes, whose mix of cubes
+//     changes with the level) and 1 to 1000 copies of ShellsMesh(5) (1.0e4
+//     to 1.0e7 cubes, one mix), cold (a fresh Triangulator and output per
+//     run) and warm (both reused); all sizes of a family measured
+//     round-robin, the mean of the fastest round of each (at least 0.1 s
+//     of runs per round). PASS when max/min <= 1.3.
 //
-// All timings are the min of several runs (at least 3).
+// Sections 1 and 2: the min of several runs (at least 3).
 // Usage: triangulate_bench [--quick] [--scaling]
 //   --quick: small sizes, a few seconds; --scaling: section 3 only
 #include <malloc.h>
@@ -224,6 +227,38 @@ void CompareWithCgal(int level, int reps) {
 #endif
 }
 
+// Section 3, one mesh family: its meshes, outputs and Triangulators
+// first; then cold and warm runs of every size, round-robin.
+void Scaling(const ScalingFamily& family, int rounds) {
+  std::vector<CubeMesh> meshes;
+  for (int p : family.params) meshes.push_back(family.make(p, true));
+  std::vector<SimplexMesh> outs(meshes.size()), warm_outs(meshes.size());
+  std::vector<Triangulator> warm_state(meshes.size());
+  std::vector<TimedJob> jobs;
+  for (size_t i = 0; i < meshes.size(); ++i) {
+    jobs.push_back({[&, i] { outs[i] = Run(meshes[i], false); }, [&, i] { outs[i] = {}; }});
+  }
+  for (size_t i = 0; i < meshes.size(); ++i) {
+    jobs.push_back({[&, i] {
+      if (!warm_state[i].Run(meshes[i], Options(false), warm_outs[i]).ok()) std::exit(2);
+    }});
+  }
+  const std::vector<RunStats> best = FastestInRounds(jobs, rounds);
+  std::vector<ScalingRow> cold, warm;
+  for (size_t i = 0; i < meshes.size(); ++i) {
+    const size_t simplices = warm_outs[i].num_simplices();
+    cold.push_back({family.params[i], meshes[i].cubes.size(), best[i], simplices});
+    warm.push_back({family.params[i], meshes[i].cubes.size(), best[meshes.size() + i], simplices});
+  }
+  std::printf("\n%s: %d rounds over all sizes, cold then warm; the fastest round of each "
+              "(mean of >= 0.1 s of runs)\n",
+              family.name, rounds);
+  std::printf("cold: a fresh Triangulator and output per run\n");
+  PrintScaling("Triangulate (cold)", family, cold, 1.3);
+  std::printf("warm: one Triangulator and output reused\n");
+  PrintScaling("Triangulate (warm)", family, warm, 1.3);
+}
+
 int Main(int argc, char** argv) {
   const bool quick = HasFlag(argc, argv, "--quick");
   if (!HasFlag(argc, argv, "--scaling")) {
@@ -239,36 +274,7 @@ int Main(int argc, char** argv) {
   std::printf("\n== Triangulate scaling (validate=false, cell_data=false) ==\n");
   std::printf("first touch of fresh 4 KiB pages on this machine: %.2f us/page\n",
               FirstTouchMicrosPerPage());
-  // Meshes, outputs and Triangulators of every level first; then cold and
-  // warm runs of every level, round-robin.
-  const int lo = quick ? 3 : 5, hi = quick ? 6 : 10;
-  std::vector<CubeMesh> meshes;
-  for (int level = lo; level <= hi; ++level) meshes.push_back(ShellsMesh(level, true));
-  std::vector<SimplexMesh> outs(meshes.size()), warm_outs(meshes.size());
-  std::vector<Triangulator> warm_state(meshes.size());
-  std::vector<TimedJob> jobs;
-  for (size_t i = 0; i < meshes.size(); ++i) {
-    jobs.push_back({[&, i] { outs[i] = Run(meshes[i], false); }, [&, i] { outs[i] = {}; }});
-  }
-  for (size_t i = 0; i < meshes.size(); ++i) {
-    jobs.push_back({[&, i] {
-      if (!warm_state[i].Run(meshes[i], Options(false), warm_outs[i]).ok()) std::exit(2);
-    }});
-  }
-  const std::vector<RunStats> best = FastestInRounds(jobs, quick ? 2 : 5);
-  std::vector<ScalingRow> cold, warm;
-  for (size_t i = 0; i < meshes.size(); ++i) {
-    const size_t simplices = warm_outs[i].num_simplices();
-    cold.push_back({lo + static_cast<int>(i), meshes[i].cubes.size(), best[i], simplices});
-    warm.push_back(
-        {lo + static_cast<int>(i), meshes[i].cubes.size(), best[meshes.size() + i], simplices});
-  }
-  std::printf("%d rounds over all levels, cold then warm; fastest run of each\n",
-              quick ? 2 : 5);
-  std::printf("cold: a fresh Triangulator and output per run\n");
-  PrintScaling("Triangulate (cold)", cold, 1.3);
-  std::printf("warm: one Triangulator and output reused\n");
-  PrintScaling("Triangulate (warm)", warm, 1.3);
+  for (const ScalingFamily& family : ScalingFamilies(quick)) Scaling(family, quick ? 2 : 5);
   return 0;
 }
 

@@ -332,7 +332,7 @@ inline bool PrintScaling(const char* what, const ScalingFamily& family,
   std::printf("  %5s %10s %10s %9s %8s %8s %12s %12s\n", family.param, "cubes", "seconds",
               "ns/cube", "user s", "sys s", "cpu ns/cube", "faults/cube");
   double lo = std::numeric_limits<double>::infinity(), hi = 0;
-  double cpu_lo = lo, cpu_hi = 0;
+  double cpu_lo = lo, cpu_hi = 0, user_lo = lo, user_hi = 0;
   int cpu_first = -1, cpu_last = -1;
   double out_lo = lo, out_hi = 0;
   for (const ScalingRow& r : rows) {
@@ -345,6 +345,9 @@ inline bool PrintScaling(const char* what, const ScalingFamily& family,
     if (r.run.user + r.run.sys >= 0.02) {
       cpu_lo = std::min(cpu_lo, cpu_ns);
       cpu_hi = std::max(cpu_hi, cpu_ns);
+      const double user_ns = r.run.user / static_cast<double>(r.cubes) * 1e9;
+      user_lo = std::min(user_lo, user_ns);
+      user_hi = std::max(user_hi, user_ns);
       if (cpu_first < 0) cpu_first = r.param;
       cpu_last = r.param;
     }
@@ -370,7 +373,12 @@ inline bool PrintScaling(const char* what, const ScalingFamily& family,
   if (cpu_hi > 0) {
     std::printf("  %s CPU (user+sys) time per cube max/min over %s %d-%d (runs >= "
                 "0.02 s CPU; less sensitive to other load) = %.2f: %s\n",
-                what, family.param, cpu_first, cpu_last, cpu_hi / cpu_lo, PassFail(cpu_hi / cpu_lo <= limit));
+                what, family.param, cpu_first, cpu_last, cpu_hi / cpu_lo,
+                PassFail(cpu_hi / cpu_lo <= limit));
+    // System time is the kernel's (and on a VM the host's) work of
+    // providing fresh pages; user time is the computation's.
+    std::printf("  %s user time per cube max/min over the same runs = %.2f\n", what,
+                user_hi / user_lo);
   }
   return ok;
 }

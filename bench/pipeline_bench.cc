@@ -73,6 +73,7 @@ struct Row {
   double eps = 0;
   double seconds[kStages] = {};  // warm CPU seconds
   double cold[kStages] = {};     // first-run CPU seconds
+  double cold_user[kStages] = {};  // of which user (not kernel) seconds
   int64_t cubes = 0, balanced = 0, tets_h = 0, tets_p = 0, tets_d = 0, iso_triangles = 0;
   double max_error_fraction = 0;
 };
@@ -83,6 +84,14 @@ double CpuSeconds() {
   rusage r;
   getrusage(RUSAGE_SELF, &r);
   return bench::TvSeconds(r.ru_utime) + bench::TvSeconds(r.ru_stime);
+}
+
+// The user part of CpuSeconds: the kernel's work of providing fresh pages
+// is system time.
+double UserSeconds() {
+  rusage r;
+  getrusage(RUSAGE_SELF, &r);
+  return bench::TvSeconds(r.ru_utime);
 }
 
 // One size's inputs and the latest output of every stage.
@@ -147,12 +156,13 @@ double RunStage(SizeState& st, int k, bool& cold) {
   double t = 0;
   auto timed = [&](auto&& free_previous, auto&& run) {
     free_previous();
-    const double t0 = CpuSeconds();
+    const double t0 = CpuSeconds(), u0 = UserSeconds();
     run();
     t = CpuSeconds() - t0;
     cold = st.first[k];
     if (cold) {
       row.cold[k] = t;
+      row.cold_user[k] = UserSeconds() - u0;
       row.seconds[k] = 1e300;
       st.first[k] = false;
     }
@@ -386,6 +396,12 @@ int main(int argc, char** argv) {
               "(goal <= 1.30: warm %s, cold %s)\n",
               static_cast<int>(rows.size()), warm, cold, bench::PassFail(warm <= 1.30),
               bench::PassFail(cold <= 1.30));
+  std::printf("cold, user time only (without the kernel's fresh pages), ns/sample:");
+  for (const Row& r : rows) {
+    std::printf("%s %.1f", &r == &rows[0] ? "" : ",",
+                Total(r, &Row::cold_user) / r.samples * 1e9);
+  }
+  std::printf(" (max/min %.2f)\n", PerSampleSpread(rows, &Row::cold_user));
   std::printf("Sigma_p build time / Sigma_h build time, warm: ");
   for (const Row& r : rows) {
     std::printf("%s%.2f", &r == &rows[0] ? "" : ", ", r.seconds[5] / r.seconds[4]);

@@ -3,12 +3,16 @@
 #include <algorithm>
 #include <charconv>
 #include <cstring>
+#include <memory>
 
 #include "absl/strings/str_cat.h"
 
 namespace diamesh {
 namespace {
 
+// Reads go in chunks of up to 1 MiB. The buffer is not zero-filled, so a
+// small file touches only the pages its bytes land on (a zero-filled
+// megabyte was 256 fresh pages, about 1 ms on this project's VM).
 constexpr size_t kChunk = size_t{1} << 20;
 
 bool IsBlank(char c) {
@@ -18,19 +22,27 @@ bool IsBlank(char c) {
 }  // namespace
 
 LineReader::LineReader(std::istream& is, std::string_view source_name)
-    : is_(is), source_(source_name), buf_(kChunk) {
+    : is_(is),
+      source_(source_name),
+      buf_(std::make_unique_for_overwrite<char[]>(kChunk)),
+      capacity_(kChunk) {
   if (!is_) failed_ = eof_ = true;
 }
 
 bool LineReader::Fill() {
   if (eof_) return false;
   if (begin_ > 0) {
-    std::memmove(buf_.data(), buf_.data() + begin_, end_ - begin_);
+    std::memmove(buf_.get(), buf_.get() + begin_, end_ - begin_);
     end_ -= begin_;
     begin_ = 0;
   }
-  if (buf_.size() - end_ < kChunk / 2) buf_.resize(buf_.size() * 2);
-  is_.read(buf_.data() + end_, static_cast<std::streamsize>(buf_.size() - end_));
+  if (capacity_ - end_ < kChunk / 2) {  // a line longer than half a chunk
+    auto bigger = std::make_unique_for_overwrite<char[]>(capacity_ * 2);
+    std::memcpy(bigger.get(), buf_.get(), end_);
+    buf_ = std::move(bigger);
+    capacity_ *= 2;
+  }
+  is_.read(buf_.get() + end_, static_cast<std::streamsize>(capacity_ - end_));
   const size_t n = static_cast<size_t>(is_.gcount());
   end_ += n;
   if (is_.bad()) failed_ = true;
@@ -41,7 +53,7 @@ bool LineReader::Fill() {
 bool LineReader::NextPhysical() {
   size_t scanned = begin_;
   while (true) {
-    const char* base = buf_.data();
+    const char* base = buf_.get();
     const void* nl = std::memchr(base + scanned, '\n', end_ - scanned);
     if (nl != nullptr) {
       const size_t pos = static_cast<const char*>(nl) - base;

@@ -11,9 +11,9 @@
 
 #include <cstdint>
 #include <istream>
+#include <memory>
 #include <string>
 #include <string_view>
-#include <vector>
 
 #include "absl/status/status.h"
 
@@ -56,7 +56,8 @@ class LineReader {
 
   std::istream& is_;
   std::string source_;
-  std::vector<char> buf_;
+  std::unique_ptr<char[]> buf_;  // capacity_ bytes, the first end_ of them read
+  size_t capacity_ = 0;
   size_t begin_ = 0;  // start of the unread data in buf_
   size_t end_ = 0;    // end of the data in buf_
   bool eof_ = false;

@@ -15,7 +15,7 @@ diamesh_test(diamond_encoding_test)
 diamesh_test(field_interpolation_test)
 # I/O and CLI tests: named "<binary>.<Suite>.<Test>" so that
 # `ctest -R 'format|vtu|cli'` selects them.
-foreach(t cubes_format_test simplices_format_test vtu_writer_test)
+foreach(t line_reader_test cubes_format_test simplices_format_test vtu_writer_test)
   add_executable(${t} ${t}.cc)
   target_link_libraries(${t} PRIVATE diamesh_core GTest::gtest_main GTest::gmock)
   gtest_discover_tests(${t} TEST_PREFIX "${t}." DISCOVERY_TIMEOUT 60)

@@ -10,11 +10,13 @@
 //     ScalingFamilies (ShellsMesh levels 5 to 10, 1.0e4 to 1.17e7 output
 //     cubes; 1 to 1000 copies of ShellsMesh(5), 1.0e4 to 1.0e7), all sizes
 //     of a family measured round-robin, the mean of the fastest round of
-//     each (at least 0.1 s of runs per round); PASS when
-//     max/min <= 1.3.
+//     each (at least 0.1 s of runs per round), and each size's time over
+//     the smallest size's, measured right after it in every round
+//     (median); both spreads are printed against 1.3.
 //
-// Usage: balance_bench [--quick] [--scaling]
-//   --quick: small sizes, a few seconds; --scaling: section 2 only
+// Usage: balance_bench [--quick] [--scaling] [--rounds R]
+//   --quick: small sizes, a few seconds; --scaling: section 2 only;
+//   --rounds: of the scaling section (default 5, --quick 2)
 #include <cstdint>
 #include <cstdio>
 #include <tuple>
@@ -160,10 +162,12 @@ void Scaling(const ScalingFamily& family, int rounds) {
     jobs.push_back({[&, i] { outs[i] = Balance(inputs[i], Connectivity::kEdge); },
                     [&, i] { outs[i] = {}; }});
   }
-  const std::vector<RunStats> best = FastestInRounds(jobs, rounds);
+  const std::vector<RoundFigures> fig =
+      MeasureInRounds(jobs, std::vector<size_t>(jobs.size(), 0), rounds);
   std::vector<ScalingRow> rows;
   for (size_t i = 0; i < inputs.size(); ++i) {
-    rows.push_back({family.params[i], outs[i].cubes.size(), best[i]});
+    rows.push_back({family.params[i], outs[i].cubes.size(), fig[i].best, 0,
+                    fig[i].ratio_to_reference});
   }
   std::printf("\n%s: %d rounds over all sizes; the fastest round of each (mean of >= 0.1 s "
               "of runs)\n", family.name, rounds);
@@ -173,6 +177,7 @@ void Scaling(const ScalingFamily& family, int rounds) {
 
 int Main(int argc, char** argv) {
   const bool quick = HasFlag(argc, argv, "--quick");
+  const int rounds = IntFlag(argc, argv, "--rounds", quick ? 2 : 5, 1, 1000);
   const int compare_level = quick ? 6 : 10;
   bool ok = true;
 
@@ -196,7 +201,7 @@ int Main(int argc, char** argv) {
   std::printf("\n== Balance scaling ==\n");
   std::printf("first touch of fresh 4 KiB pages on this machine: %.2f us/page\n",
               FirstTouchMicrosPerPage());
-  for (const ScalingFamily& family : ScalingFamilies(quick)) Scaling(family, quick ? 2 : 5);
+  for (const ScalingFamily& family : ScalingFamilies(quick)) Scaling(family, rounds);
   return ok ? 0 : 1;
 }
 

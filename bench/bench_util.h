@@ -231,6 +231,23 @@ inline bool HasFlag(int argc, char** argv, std::string_view flag) {
   return false;
 }
 
+// The value of "--name N" as an integer in [lo, hi], or `fallback` when the
+// flag is absent; exits with a message when it is malformed.
+inline int IntFlag(int argc, char** argv, std::string_view flag, int fallback, int lo, int hi) {
+  for (int i = 1; i < argc; ++i) {
+    if (flag != argv[i]) continue;
+    char* end = nullptr;
+    const long v = i + 1 < argc ? std::strtol(argv[i + 1], &end, 10) : 0;
+    if (i + 1 >= argc || *end != '\0' || end == argv[i + 1] || v < lo || v > hi) {
+      std::fprintf(stderr, "%.*s takes an integer in [%d, %d]\n",
+                   static_cast<int>(flag.size()), flag.data(), lo, hi);
+      std::exit(2);
+    }
+    return static_cast<int>(v);
+  }
+  return fallback;
+}
+
 inline const char* PassFail(bool ok) { return ok ? "PASS" : "FAIL"; }
 
 // Wall, user and system time and minor page faults of one call.
@@ -264,36 +281,62 @@ struct TimedJob {
   std::function<void()> untimed = [] {};
 };
 
-// The fastest round of each job, measured round-robin: `rounds` times over
-// all jobs, each running for at least min_round seconds (and at least
-// once) per round; a round's figure is the mean of its runs. On a shared
-// machine a burst of other load then slows one round of every size rather
-// than all runs of one size. Every size gets `rounds` samples, each of at
-// least min_round seconds of work: the minimum of single runs would favour
-// the small sizes, whose hundreds of short runs include some that no other
-// load touched.
-inline std::vector<RunStats> FastestInRounds(const std::vector<TimedJob>& jobs, int rounds,
-                                             double min_round = 0.1) {
-  std::vector<RunStats> best(jobs.size());
+// The mean of one job's runs, run for at least min_round seconds (and at
+// least once).
+inline RunStats MeanOfRuns(const TimedJob& job, double min_round) {
+  RunStats sum{0, 0, 0, 0};
+  long runs = 0;
+  do {
+    job.untimed();
+    const RunStats s = Measure(job.run);
+    sum.wall += s.wall;
+    sum.user += s.user;
+    sum.sys += s.sys;
+    sum.minor_faults += s.minor_faults;
+    ++runs;
+  } while (sum.wall < min_round);
+  return {sum.wall / runs, sum.user / runs, sum.sys / runs, sum.minor_faults / runs};
+}
+
+// What MeasureInRounds gives per job.
+struct RoundFigures {
+  RunStats best;  // the fastest round's mean run
+  // The median over the rounds of this job's mean time over its reference
+  // job's, measured right after it in the same round (1 for a reference).
+  double ratio_to_reference = 1;
+};
+
+// Measures the jobs round-robin: `rounds` times over all jobs, each for
+// at least min_round seconds per round (MeanOfRuns). On a shared machine a
+// burst of other load then slows one round of every size rather than all
+// runs of one size, and every size gets `rounds` samples of equal weight
+// (the fastest of single runs would favour the small sizes, whose hundreds
+// of short runs include some that no other load touched). The machine's
+// speed also drifts over the seconds a round takes; the ratio to a
+// reference measured right after each job cancels that drift.
+// [in] reference: per job, the index of its reference job (itself for none).
+inline std::vector<RoundFigures> MeasureInRounds(const std::vector<TimedJob>& jobs,
+                                                 const std::vector<size_t>& reference,
+                                                 int rounds, double min_round = 0.1) {
+  std::vector<RoundFigures> out(jobs.size());
+  std::vector<std::vector<double>> ratios(jobs.size());
   for (int r = 0; r < rounds; ++r) {
     for (size_t j = 0; j < jobs.size(); ++j) {
-      RunStats sum{0, 0, 0, 0};
-      int runs = 0;
-      do {
-        jobs[j].untimed();
-        const RunStats s = Measure(jobs[j].run);
-        sum.wall += s.wall;
-        sum.user += s.user;
-        sum.sys += s.sys;
-        sum.minor_faults += s.minor_faults;
-        ++runs;
-      } while (sum.wall < min_round);
-      const RunStats mean{sum.wall / runs, sum.user / runs, sum.sys / runs,
-                          sum.minor_faults / runs};
-      if (mean.wall < best[j].wall) best[j] = mean;
+      const RunStats mean = MeanOfRuns(jobs[j], min_round);
+      if (mean.wall < out[j].best.wall) out[j].best = mean;
+      if (reference[j] != j) {
+        ratios[j].push_back(mean.wall / MeanOfRuns(jobs[reference[j]], min_round).wall);
+      }
     }
   }
-  return best;
+  for (size_t j = 0; j < jobs.size(); ++j) {
+    std::vector<double>& v = ratios[j];
+    if (v.empty()) continue;
+    std::sort(v.begin(), v.end());
+    const size_t m = v.size() / 2;
+    out[j].ratio_to_reference = v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
+  }
+  return out;
 }
 
 // The cost of first touching fresh anonymous 4 KiB pages (no huge-page
@@ -320,22 +363,31 @@ struct ScalingRow {
   size_t cubes;
   RunStats run;        // the fastest round's mean run
   size_t outputs = 0;  // output items (simplices), when they are to be shown
+  // Median over rounds of this size's time over the first row's, measured
+  // right after it (1 for the first row).
+  double ratio_to_first = 1;
 };
 
-// Prints the time per cube of each row, and the spread max/min; returns
-// whether it is within `limit`. With outputs, also the outputs per cube
+// Prints the time per cube of each row, and the spread max/min, of the
+// fastest rounds and of the paired ratios, each against `limit`; returns
+// whether the paired spread is within it. With outputs, also the outputs per cube
 // and the time per output: a mesh family whose cubes carry more output at
 // some sizes than at others shows it there.
 inline bool PrintScaling(const char* what, const ScalingFamily& family,
                          const std::vector<ScalingRow>& rows, double limit) {
   std::printf("%s scaling (3D, %s, balanced for edges; fastest round):\n", what, family.name);
-  std::printf("  %5s %10s %10s %9s %8s %8s %12s %12s\n", family.param, "cubes", "seconds",
-              "ns/cube", "user s", "sys s", "cpu ns/cube", "faults/cube");
+  std::printf("  %5s %10s %10s %9s %8s %8s %12s %12s %9s\n", family.param, "cubes", "seconds",
+              "ns/cube", "user s", "sys s", "cpu ns/cube", "faults/cube", "paired");
   double lo = std::numeric_limits<double>::infinity(), hi = 0;
   double cpu_lo = lo, cpu_hi = 0, user_lo = lo, user_hi = 0;
   int cpu_first = -1, cpu_last = -1;
-  double out_lo = lo, out_hi = 0;
+  double out_lo = lo, out_hi = 0, pair_lo = lo, pair_hi = 0;
   for (const ScalingRow& r : rows) {
+    // Per cube, relative to the first row's per-cube time in the same round.
+    const double paired = r.ratio_to_first * static_cast<double>(rows[0].cubes) /
+                          static_cast<double>(r.cubes);
+    pair_lo = std::min(pair_lo, paired);
+    pair_hi = std::max(pair_hi, paired);
     const double ns = r.run.wall / static_cast<double>(r.cubes) * 1e9;
     const double cpu_ns = (r.run.user + r.run.sys) / static_cast<double>(r.cubes) * 1e9;
     lo = std::min(lo, ns);
@@ -351,9 +403,9 @@ inline bool PrintScaling(const char* what, const ScalingFamily& family,
       if (cpu_first < 0) cpu_first = r.param;
       cpu_last = r.param;
     }
-    std::printf("  %5d %10zu %10.6f %9.1f %8.3f %8.3f %12.1f %12.4f", r.param, r.cubes,
+    std::printf("  %5d %10zu %10.6f %9.1f %8.3f %8.3f %12.1f %12.4f %9.2f", r.param, r.cubes,
                 r.run.wall, ns, r.run.user, r.run.sys, cpu_ns,
-                static_cast<double>(r.run.minor_faults) / r.cubes);
+                static_cast<double>(r.run.minor_faults) / r.cubes, paired);
     if (r.outputs > 0) {
       const double ns_out = r.run.wall / static_cast<double>(r.outputs) * 1e9;
       out_lo = std::min(out_lo, ns_out);
@@ -363,9 +415,15 @@ inline bool PrintScaling(const char* what, const ScalingFamily& family,
     }
     std::printf("\n");
   }
-  const bool ok = hi / lo <= limit;
   std::printf("  %s wall time per cube max/min = %.2f (target <= %.2f): %s\n", what,
-              hi / lo, limit, PassFail(ok));
+              hi / lo, limit, PassFail(hi / lo <= limit));
+  // The smallest size is measured right after every other size in every
+  // round, so the machine's drift over a round (other tenants come and go)
+  // cancels in the ratio; the noise within a pair does not.
+  const bool ok = pair_hi / pair_lo <= limit;
+  std::printf("  %s wall time per cube, paired with the smallest size in every round "
+              "(median ratio; column 'paired'): max/min = %.2f (target <= %.2f): %s\n",
+              what, pair_hi / pair_lo, limit, PassFail(ok));
   if (out_hi > 0) {
     std::printf("  %s wall time per output simplex max/min = %.2f (for comparison; the "
                 "target is per cube)\n", what, out_hi / out_lo);

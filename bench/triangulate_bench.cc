@@ -19,11 +19,14 @@
 //     to 1.0e7 cubes, one mix), cold (a fresh Triangulator and output per
 //     run) and warm (both reused); all sizes of a family measured
 //     round-robin, the mean of the fastest round of each (at least 0.1 s
-//     of runs per round). PASS when max/min <= 1.3.
+//     of runs per round), and each size's time over the smallest size's,
+//     measured right after it in every round (median). Both spreads
+//     are printed against 1.3 (max/min).
 //
 // Sections 1 and 2: the min of several runs (at least 3).
-// Usage: triangulate_bench [--quick] [--scaling]
-//   --quick: small sizes, a few seconds; --scaling: section 3 only
+// Usage: triangulate_bench [--quick] [--scaling] [--rounds R]
+//   --quick: small sizes, a few seconds; --scaling: section 3 only;
+//   --rounds: of the scaling section (default 5, --quick 2)
 #include <malloc.h>
 
 #include <cstdint>
@@ -243,12 +246,19 @@ void Scaling(const ScalingFamily& family, int rounds) {
       if (!warm_state[i].Run(meshes[i], Options(false), warm_outs[i]).ok()) std::exit(2);
     }});
   }
-  const std::vector<RunStats> best = FastestInRounds(jobs, rounds);
+  // Cold sizes are paired with the smallest cold one, warm with the warm.
+  std::vector<size_t> reference(jobs.size());
+  for (size_t j = 0; j < jobs.size(); ++j) reference[j] = j < meshes.size() ? 0 : meshes.size();
+  const std::vector<RoundFigures> fig = MeasureInRounds(jobs, reference, rounds);
   std::vector<ScalingRow> cold, warm;
   for (size_t i = 0; i < meshes.size(); ++i) {
     const size_t simplices = warm_outs[i].num_simplices();
-    cold.push_back({family.params[i], meshes[i].cubes.size(), best[i], simplices});
-    warm.push_back({family.params[i], meshes[i].cubes.size(), best[meshes.size() + i], simplices});
+    const RoundFigures& c = fig[i];
+    const RoundFigures& w = fig[meshes.size() + i];
+    cold.push_back({family.params[i], meshes[i].cubes.size(), c.best, simplices,
+                    c.ratio_to_reference});
+    warm.push_back({family.params[i], meshes[i].cubes.size(), w.best, simplices,
+                    w.ratio_to_reference});
   }
   std::printf("\n%s: %d rounds over all sizes, cold then warm; the fastest round of each "
               "(mean of >= 0.1 s of runs)\n",
@@ -261,6 +271,7 @@ void Scaling(const ScalingFamily& family, int rounds) {
 
 int Main(int argc, char** argv) {
   const bool quick = HasFlag(argc, argv, "--quick");
+  const int rounds = IntFlag(argc, argv, "--rounds", quick ? 2 : 5, 1, 1000);
   if (!HasFlag(argc, argv, "--scaling")) {
     std::printf("== Triangulate throughput (one core, validate=false)%s ==\n",
                 quick ? " (--quick)" : "");
@@ -274,7 +285,7 @@ int Main(int argc, char** argv) {
   std::printf("\n== Triangulate scaling (validate=false, cell_data=false) ==\n");
   std::printf("first touch of fresh 4 KiB pages on this machine: %.2f us/page\n",
               FirstTouchMicrosPerPage());
-  for (const ScalingFamily& family : ScalingFamilies(quick)) Scaling(family, quick ? 2 : 5);
+  for (const ScalingFamily& family : ScalingFamilies(quick)) Scaling(family, rounds);
   return 0;
 }
 

@@ -8,7 +8,8 @@
 //     run. Skipped, saying so, when the build did not find p4est.
 //  2. Scaling: time per output cube of Balance on the two mesh families of
 //     ScalingFamilies (ShellsMesh levels 5 to 10, 1.0e4 to 1.17e7 output
-//     cubes; 1 to 1000 copies of ShellsMesh(5), 1.0e4 to 1.0e7), all sizes
+//     cubes; 1 to 1000 copies of ShellsMesh(5), 1.0e4 to 1.0e7), cold (a
+//     fresh output per run) and warm (a Balancer and output reused); sizes
 //     of a family measured round-robin, the mean of the fastest round of
 //     each (at least 0.1 s of runs per round), and each size's time over
 //     the smallest size's, measured right after it in every round
@@ -152,27 +153,45 @@ bool CompareWithP4est(const CubeMesh& input, int reps) {
 }
 #endif
 
-// Section 2, one mesh family (its unbalanced meshes are the inputs).
+// Section 2, one mesh family (its unbalanced meshes are the inputs): cold
+// (a fresh output per run) and warm (one Balancer and output reused per
+// size), round-robin.
 void Scaling(const ScalingFamily& family, int rounds) {
   std::vector<CubeMesh> inputs;
   for (int p : family.params) inputs.push_back(family.make(p, false));
-  std::vector<CubeMesh> outs(inputs.size());
+  const size_t n = inputs.size();
+  std::vector<CubeMesh> outs(n), warm_outs(n);
+  std::vector<Balancer> balancers(n);
   std::vector<TimedJob> jobs;
-  for (size_t i = 0; i < inputs.size(); ++i) {
+  for (size_t i = 0; i < n; ++i) {
     jobs.push_back({[&, i] { outs[i] = Balance(inputs[i], Connectivity::kEdge); },
                     [&, i] { outs[i] = {}; }});
   }
-  const std::vector<RoundFigures> fig =
-      MeasureInRounds(jobs, std::vector<size_t>(jobs.size(), 0), rounds);
-  std::vector<ScalingRow> rows;
-  for (size_t i = 0; i < inputs.size(); ++i) {
-    rows.push_back({family.params[i], outs[i].cubes.size(), fig[i].best, 0,
-                    fig[i].ratio_to_reference});
+  for (size_t i = 0; i < n; ++i) {
+    jobs.push_back({[&, i] { balancers[i].Run(inputs[i], Connectivity::kEdge, warm_outs[i]); }});
   }
-  std::printf("\n%s: %d rounds over all sizes; the fastest round of each (mean of >= 0.1 s "
-              "of runs)\n", family.name, rounds);
+  std::vector<size_t> reference(jobs.size());
+  for (size_t j = 0; j < jobs.size(); ++j) reference[j] = j < n ? 0 : n;
+  const std::vector<RoundFigures> fig = MeasureInRounds(jobs, reference, rounds);
+  std::vector<ScalingRow> cold, warm;
+  for (size_t i = 0; i < n; ++i) {
+    if (warm_outs[i].cubes != outs[i].cubes) {
+      std::fprintf(stderr, "Balancer and Balance differ at %s %d\n", family.param,
+                   family.params[i]);
+      std::exit(2);
+    }
+    cold.push_back({family.params[i], outs[i].cubes.size(), fig[i].best, 0,
+                    fig[i].ratio_to_reference});
+    warm.push_back({family.params[i], outs[i].cubes.size(), fig[n + i].best, 0,
+                    fig[n + i].ratio_to_reference});
+  }
+  std::printf("\n%s: %d rounds over all sizes, cold then warm; the fastest round of each "
+              "(mean of >= 0.1 s of runs)\n", family.name, rounds);
   std::printf("(cubes = output cubes; the input is the family's unbalanced mesh)\n");
-  PrintScaling("Balance", family, rows, 1.3);
+  std::printf("cold: a fresh output per run (Balance)\n");
+  PrintScaling("Balance (cold)", family, cold, 1.3);
+  std::printf("warm: one Balancer and output reused\n");
+  PrintScaling("Balance (warm)", family, warm, 1.3);
 }
 
 int Main(int argc, char** argv) {

@@ -155,12 +155,20 @@ void EmitLeaves(int d, const std::vector<Level>& split, std::vector<size_t>& cur
 }  // namespace
 
 CubeMesh Balance(const CubeMesh& mesh, Connectivity connect) {
+  CubeMesh out;
+  Balancer().Run(mesh, connect, out);
+  return out;
+}
+
+void Balancer::Run(const CubeMesh& mesh, Connectivity connect, CubeMesh& out) {
   const int d = mesh.dim;
   const int max_level = MaxLevelOf(mesh);
   const int max_axes = MaxOffsetAxes(d, connect);
   // split[l]: the level-l split nodes, first the leaves' parents (their
   // repeats are consecutive in Morton order).
-  std::vector<Level> split(std::max(max_level, 1));
+  std::vector<Level>& split = split_;
+  split.resize(std::max(max_level, 1));
+  for (Level& v : split) v.clear();  // keeps the capacity
   for (const Cube& c : mesh.cubes) {
     if (c.level > 0) {
       const uint64_t parent = MortonEncode(d, c.level, c.pos) >> d;
@@ -172,22 +180,19 @@ CubeMesh Balance(const CubeMesh& mesh, Connectivity connect) {
   // its coarser neighbours. Those arrive mostly near each other, so a
   // cache of recent codes drops most repeats before the radix sort merges
   // the rest.
-  RecentKeys<uint64_t> recent;
-  HugeBuffer<uint64_t> scratch;
-  Level spare;
   for (int l = max_level - 1; l >= 0; --l) {
     Level& here = split[l];
     // The finest level holds only leaf parents: sorted already when the
     // leaves are in Morton order.
     if (l < max_level - 1 || !std::is_sorted(here.begin(), here.end(), std::less_equal<>())) {
-      SortUnique(d * l, here, scratch, spare);
+      SortUnique(d * l, here, scratch_, spare_);
     }
     if (l == 0) break;
     Level& coarser = split[l - 1];
     const AxisMasks masks(d, l - 1);
-    recent.Reset(here.size() * 2, ~uint64_t{0});
+    recent_.Reset(here.size() * 2, ~uint64_t{0});
     auto add = [&](uint64_t q) {
-      uint64_t& seen = recent.Slot(q);
+      uint64_t& seen = recent_.Slot(q);
       if (seen != q) {
         seen = q;
         coarser.push_back(q);
@@ -201,7 +206,8 @@ CubeMesh Balance(const CubeMesh& mesh, Connectivity connect) {
   // Each split node replaces one leaf by 2^d.
   size_t leaves = 1;
   for (const Level& v : split) leaves += v.size() * ((size_t{1} << d) - 1);
-  CubeMesh out{d, {}};
+  out.dim = d;
+  out.cubes.clear();
   ReserveOnHugePages(out.cubes, leaves);
   if (split[0].empty()) {
     out.cubes.push_back(Cube{0, Point{}});
@@ -210,7 +216,6 @@ CubeMesh Balance(const CubeMesh& mesh, Connectivity connect) {
     cursor[0] = 1;
     EmitLeaves(d, split, cursor, 0, 0, Point{}, out.cubes);
   }
-  return out;
 }
 
 std::optional<std::string> FindUnbalancedPair(const CubeMesh& mesh,

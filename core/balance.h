@@ -14,12 +14,16 @@
 #ifndef DIAMESH_CORE_BALANCE_H_
 #define DIAMESH_CORE_BALANCE_H_
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "absl/status/statusor.h"
 #include "core/cube_mesh.h"
+#include "core/huge_page_vector.h"
+#include "core/recent_keys.h"
 
 namespace diamesh {
 
@@ -31,6 +35,24 @@ std::optional<Connectivity> ParseConnectivity(std::string_view name);
 // [in] mesh: a valid mesh (ValidateCubeMesh). Returns the coarsest balanced
 // refinement, in Morton order. The result refines every cube of the input.
 CubeMesh Balance(const CubeMesh& mesh, Connectivity connect);
+
+// Balance with its working sets, and the caller's output, kept between
+// calls: a pipeline or a server that balances many meshes then reuses
+// memory it has touched instead of getting fresh pages from the kernel
+// each time (at 10^7 cubes clearing them is a fifth of the time). Not
+// thread-safe; use one per thread.
+class Balancer {
+ public:
+  // As Balance. [in] mesh: not `out`. [out] out: replaced, its capacity
+  // reused.
+  void Run(const CubeMesh& mesh, Connectivity connect, CubeMesh& out);
+
+ private:
+  std::vector<std::vector<uint64_t>> split_;  // per level, the split nodes
+  std::vector<uint64_t> spare_;
+  HugeBuffer<uint64_t> scratch_;
+  RecentKeys<uint64_t> recent_;
+};
 
 // [in] mesh: a valid mesh. Returns nullopt when balanced; otherwise a message
 // naming two neighbouring cubes whose levels differ by two or more.

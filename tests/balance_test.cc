@@ -441,6 +441,40 @@ TEST(Balance, ConnectivitiesDiffer) {
   EXPECT_FALSE(IsBalanced(ef, Connectivity::kEdge));
 }
 
+// One Balancer over a sequence of meshes of changing dimension, depth and
+// size (larger, then smaller: its kept working sets and the reused output
+// hold stale data) gives what Balance gives for each.
+TEST(Balancer, ReusedOverChangingMeshesMatchesBalance) {
+  struct Input {
+    int d;
+    GeneratorKind kind;
+    int level;
+    uint64_t seed;
+    Connectivity connect;
+  };
+  const Input inputs[] = {
+      {3, GeneratorKind::kSphere, 6, 0, Connectivity::kEdge},
+      {3, GeneratorKind::kPoint, 8, 0, Connectivity::kVertex},
+      {2, GeneratorKind::kRandom, 7, 11, Connectivity::kFace},
+      {4, GeneratorKind::kRandom, 4, 12, Connectivity::kEdge},
+      {3, GeneratorKind::kUniform, 0, 0, Connectivity::kEdge},  // one cube
+      {2, GeneratorKind::kPoint, 12, 0, Connectivity::kEdge},
+      {3, GeneratorKind::kRandom, 5, 13, Connectivity::kEdge},
+  };
+  Balancer balancer;
+  CubeMesh out;
+  for (const Input& in : inputs) {
+    absl::StatusOr<CubeMesh> m = GenerateCubeMesh(in.d, in.kind, in.level, in.seed);
+    ASSERT_TRUE(m.ok()) << m.status();
+    balancer.Run(*m, in.connect, out);
+    const CubeMesh expected = Balance(*m, in.connect);
+    EXPECT_EQ(out.dim, expected.dim);
+    ASSERT_EQ(out.cubes.size(), expected.cubes.size()) << "d=" << in.d << " level=" << in.level;
+    EXPECT_TRUE(out.cubes == expected.cubes) << "d=" << in.d << " level=" << in.level;
+    EXPECT_TRUE(IsBalanced(out, in.connect));
+  }
+}
+
 TEST(FindUnbalancedPair, AgreesWithReference) {
   int unbalanced_seen = 0, balanced_seen = 0;
   for (const Input& in : SmallInputs()) {

@@ -106,6 +106,7 @@ struct SizeState {
   // it: its scratch is 2 MiB-aligned huge-page memory, which the heap
   // would otherwise hand back and fault in afresh on every call.
   Triangulator triangulator;
+  Balancer balancer;  // likewise: its working sets and st.cubes are reused
   SimplexMesh sigma_h, sigma_p, sigma_d;
   TriangleMesh surface;
   bool first[kStages];
@@ -190,7 +191,7 @@ double RunStage(SizeState& st, int k, bool& cold) {
       row.cubes = static_cast<int64_t>(st.refined.cubes.size());
       break;
     case 2:
-      timed([&] { st.cubes = {}; }, [&] { st.cubes = Balance(st.refined, Connectivity::kEdge); });
+      timed([] {}, [&] { st.balancer.Run(st.refined, Connectivity::kEdge, st.cubes); });
       row.balanced = static_cast<int64_t>(st.cubes.cubes.size());
       break;
     case 3:

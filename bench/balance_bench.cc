@@ -162,28 +162,22 @@ void Scaling(const ScalingFamily& family, int rounds) {
   const size_t n = inputs.size();
   std::vector<CubeMesh> outs(n), warm_outs(n);
   std::vector<Balancer> balancers(n);
-  std::vector<TimedJob> jobs;
+  std::vector<TimedJob> cold_jobs, warm_jobs;
   for (size_t i = 0; i < n; ++i) {
-    jobs.push_back({[&, i] { outs[i] = Balance(inputs[i], Connectivity::kEdge); },
-                    [&, i] { outs[i] = {}; }});
+    cold_jobs.push_back({[&, i] { outs[i] = Balance(inputs[i], Connectivity::kEdge); },
+                         [&, i] { outs[i] = {}; }});
+    warm_jobs.push_back(
+        {[&, i] { balancers[i].Run(inputs[i], Connectivity::kEdge, warm_outs[i]); }});
   }
-  for (size_t i = 0; i < n; ++i) {
-    jobs.push_back({[&, i] { balancers[i].Run(inputs[i], Connectivity::kEdge, warm_outs[i]); }});
-  }
-  std::vector<size_t> reference(jobs.size());
-  for (size_t j = 0; j < jobs.size(); ++j) reference[j] = j < n ? 0 : n;
-  const std::vector<RoundFigures> fig = MeasureInRounds(jobs, reference, rounds);
   std::vector<ScalingRow> cold, warm;
+  MeasureColdAndWarm(family, cold_jobs, warm_jobs, rounds, cold, warm);
   for (size_t i = 0; i < n; ++i) {
     if (warm_outs[i].cubes != outs[i].cubes) {
       std::fprintf(stderr, "Balancer and Balance differ at %s %d\n", family.param,
                    family.params[i]);
       std::exit(2);
     }
-    cold.push_back({family.params[i], outs[i].cubes.size(), fig[i].best, 0,
-                    fig[i].ratio_to_reference});
-    warm.push_back({family.params[i], outs[i].cubes.size(), fig[n + i].best, 0,
-                    fig[n + i].ratio_to_reference});
+    cold[i].cubes = warm[i].cubes = outs[i].cubes.size();  // per output cube
   }
   std::printf("\n%s: %d rounds over all sizes, cold then warm; the fastest round of each "
               "(mean of >= 0.1 s of runs)\n", family.name, rounds);

@@ -369,11 +369,11 @@ struct ScalingRow {
 };
 
 // Prints the time per cube of each row, and the spread max/min, of the
-// fastest rounds and of the paired ratios, each against `limit`; returns
-// whether the paired spread is within it. With outputs, also the outputs per cube
-// and the time per output: a mesh family whose cubes carry more output at
-// some sizes than at others shows it there.
-inline bool PrintScaling(const char* what, const ScalingFamily& family,
+// fastest rounds and of the paired ratios, each against `limit`. With
+// outputs, also the outputs per cube and the time per output: a mesh
+// family whose cubes carry more output at some sizes than at others shows
+// it there.
+inline void PrintScaling(const char* what, const ScalingFamily& family,
                          const std::vector<ScalingRow>& rows, double limit) {
   std::printf("%s scaling (3D, %s, balanced for edges; fastest round):\n", what, family.name);
   std::printf("  %5s %10s %10s %9s %8s %8s %12s %12s %9s\n", family.param, "cubes", "seconds",
@@ -420,10 +420,9 @@ inline bool PrintScaling(const char* what, const ScalingFamily& family,
   // The smallest size is measured right after every other size in every
   // round, so the machine's drift over a round (other tenants come and go)
   // cancels in the ratio; the noise within a pair does not.
-  const bool ok = pair_hi / pair_lo <= limit;
   std::printf("  %s wall time per cube, paired with the smallest size in every round "
               "(median ratio; column 'paired'): max/min = %.2f (target <= %.2f): %s\n",
-              what, pair_hi / pair_lo, limit, PassFail(ok));
+              what, pair_hi / pair_lo, limit, PassFail(pair_hi / pair_lo <= limit));
   if (out_hi > 0) {
     std::printf("  %s wall time per output simplex max/min = %.2f (for comparison; the "
                 "target is per cube)\n", what, out_hi / out_lo);
@@ -438,7 +437,29 @@ inline bool PrintScaling(const char* what, const ScalingFamily& family,
     std::printf("  %s user time per cube max/min over the same runs = %.2f\n", what,
                 user_hi / user_lo);
   }
-  return ok;
+}
+
+// The scaling measurement shared by the benchmarks: per size (in the
+// family's order), a cold job and a warm one, all measured round-robin by
+// MeasureInRounds, each cold size paired with the smallest cold one and
+// each warm size with the smallest warm one. Fills [out] cold and warm,
+// except their cubes and outputs, which the caller knows once the jobs
+// have run.
+inline void MeasureColdAndWarm(const ScalingFamily& family, std::vector<TimedJob> cold_jobs,
+                               const std::vector<TimedJob>& warm_jobs, int rounds,
+                               std::vector<ScalingRow>& cold, std::vector<ScalingRow>& warm) {
+  const size_t n = cold_jobs.size();
+  std::vector<TimedJob>& jobs = cold_jobs;
+  jobs.insert(jobs.end(), warm_jobs.begin(), warm_jobs.end());
+  std::vector<size_t> reference(jobs.size());
+  for (size_t j = 0; j < jobs.size(); ++j) reference[j] = j < n ? 0 : n;
+  const std::vector<RoundFigures> fig = MeasureInRounds(jobs, reference, rounds);
+  cold.clear();
+  warm.clear();
+  for (size_t i = 0; i < n; ++i) {
+    cold.push_back({family.params[i], 0, fig[i].best, 0, fig[i].ratio_to_reference});
+    warm.push_back({family.params[i], 0, fig[n + i].best, 0, fig[n + i].ratio_to_reference});
+  }
 }
 
 }  // namespace diamesh::bench

@@ -39,6 +39,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -164,7 +165,6 @@ double RunStage(SizeState& st, int k, bool& cold) {
     if (cold) {
       row.cold[k] = t;
       row.cold_user[k] = UserSeconds() - u0;
-      row.seconds[k] = 1e300;
       st.first[k] = false;
     }
   };
@@ -247,7 +247,10 @@ double RunStage(SizeState& st, int k, bool& cold) {
 // seconds each (the fastest of single runs would favour the small sizes,
 // whose many short runs include some that no other load touched).
 // Round 0's first runs are the cold figures, and are not in its mean.
-void MeasureInRounds(std::vector<SizeState>& sizes, int rounds, double min_round) {
+void MeasureStagesInRounds(std::vector<SizeState>& sizes, int rounds, double min_round) {
+  for (SizeState& st : sizes) {
+    std::fill_n(st.row.seconds, kStages, std::numeric_limits<double>::infinity());
+  }
   for (int r = 0; r < rounds; ++r) {
     for (SizeState& st : sizes) {
       for (int k = 0; k < kStages; ++k) {
@@ -369,7 +372,7 @@ int main(int argc, char** argv) {
   for (int N = n_lo; N <= n_hi; ++N) {
     sizes.push_back(Prepare(kind, N, eps_factor, cubes_per_sample, dir));
   }
-  MeasureInRounds(sizes, quick ? 2 : 4, 0.05);
+  MeasureStagesInRounds(sizes, quick ? 2 : 4, 0.05);
   std::vector<Row> rows;
   for (SizeState& st : sizes) {
     unlink(st.path.c_str());

@@ -235,30 +235,21 @@ void CompareWithCgal(int level, int reps) {
 void Scaling(const ScalingFamily& family, int rounds) {
   std::vector<CubeMesh> meshes;
   for (int p : family.params) meshes.push_back(family.make(p, true));
-  std::vector<SimplexMesh> outs(meshes.size()), warm_outs(meshes.size());
-  std::vector<Triangulator> warm_state(meshes.size());
-  std::vector<TimedJob> jobs;
-  for (size_t i = 0; i < meshes.size(); ++i) {
-    jobs.push_back({[&, i] { outs[i] = Run(meshes[i], false); }, [&, i] { outs[i] = {}; }});
-  }
-  for (size_t i = 0; i < meshes.size(); ++i) {
-    jobs.push_back({[&, i] {
+  const size_t n = meshes.size();
+  std::vector<SimplexMesh> outs(n), warm_outs(n);
+  std::vector<Triangulator> warm_state(n);
+  std::vector<TimedJob> cold_jobs, warm_jobs;
+  for (size_t i = 0; i < n; ++i) {
+    cold_jobs.push_back({[&, i] { outs[i] = Run(meshes[i], false); }, [&, i] { outs[i] = {}; }});
+    warm_jobs.push_back({[&, i] {
       if (!warm_state[i].Run(meshes[i], Options(false), warm_outs[i]).ok()) std::exit(2);
     }});
   }
-  // Cold sizes are paired with the smallest cold one, warm with the warm.
-  std::vector<size_t> reference(jobs.size());
-  for (size_t j = 0; j < jobs.size(); ++j) reference[j] = j < meshes.size() ? 0 : meshes.size();
-  const std::vector<RoundFigures> fig = MeasureInRounds(jobs, reference, rounds);
   std::vector<ScalingRow> cold, warm;
-  for (size_t i = 0; i < meshes.size(); ++i) {
-    const size_t simplices = warm_outs[i].num_simplices();
-    const RoundFigures& c = fig[i];
-    const RoundFigures& w = fig[meshes.size() + i];
-    cold.push_back({family.params[i], meshes[i].cubes.size(), c.best, simplices,
-                    c.ratio_to_reference});
-    warm.push_back({family.params[i], meshes[i].cubes.size(), w.best, simplices,
-                    w.ratio_to_reference});
+  MeasureColdAndWarm(family, cold_jobs, warm_jobs, rounds, cold, warm);
+  for (size_t i = 0; i < n; ++i) {
+    cold[i].cubes = warm[i].cubes = meshes[i].cubes.size();
+    cold[i].outputs = warm[i].outputs = warm_outs[i].num_simplices();
   }
   std::printf("\n%s: %d rounds over all sizes, cold then warm; the fastest round of each "
               "(mean of >= 0.1 s of runs)\n",

@@ -274,7 +274,7 @@ RunStats Measure(F&& f) {
   return s;
 }
 
-// One size's measurement for FastestInRounds: run() is timed, untimed()
+// One size's measurement for MeasureInRounds: run() is timed, untimed()
 // runs before it (e.g. to free the previous result).
 struct TimedJob {
   std::function<void()> run;

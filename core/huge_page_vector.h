@@ -40,10 +40,11 @@ class HugeBuffer {
 
  public:
   // Below this many bytes a buffer is plain heap memory. Measured on this
-  // project's VM: a first-touch 4 KiB fault costs about 2.7 us, a 2 MiB
-  // huge-page fault 0.2 ms (memory the host has backed before) to 1.5 ms,
-  // so huge pages only pay from a few hundred KiB.
-  static constexpr size_t kSmall = size_t{256} << 10;
+  // project's VM: a first-touch 4 KiB fault costs 2.7-4 us, a 2 MiB
+  // huge-page fault 0.26 ms (memory the host has backed before) to 2 ms
+  // (memory it took back), so a huge page pays from about 1 MiB, less
+  // for buffers that are only partly written (Triangulate's items).
+  static constexpr size_t kSmall = size_t{1} << 20;
 
   HugeBuffer() = default;
   explicit HugeBuffer(size_t n) : size_(n) {

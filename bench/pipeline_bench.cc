@@ -27,7 +27,8 @@
 // samples, so that every size does the same work per sample. It prints the
 // CPU nanoseconds per sample of every stage and of the whole pipeline, warm
 // (memory reused: the fastest of 4 round-robin rounds of all sizes, as the
-// mean of the round's runs) and cold (the first run), the largest over the
+// mean of the round's runs) and cold (one run in a fresh child process, the
+// fastest of 3), the largest over the
 // smallest per-sample time across sizes (goal: within 1.3), and the ratio
 // of Sigma_p's build time to Sigma_h's.
 #include <malloc.h>
@@ -42,6 +43,7 @@
 #include <limits>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "bench/bench_util.h"
@@ -73,7 +75,7 @@ struct Row {
   int64_t samples = 0;
   double eps = 0;
   double seconds[kStages] = {};  // warm CPU seconds
-  double cold[kStages] = {};     // first-run CPU seconds
+  double cold[kStages] = {};     // CPU seconds in a fresh process (MeasureColdInChildren)
   double cold_user[kStages] = {};  // of which user (not kernel) seconds
   int64_t cubes = 0, balanced = 0, tets_h = 0, tets_p = 0, tets_d = 0, iso_triangles = 0;
   double max_error_fraction = 0;
@@ -149,24 +151,26 @@ SizeState Prepare(SyntheticKind kind, int N, double eps_factor, double cubes_per
   return st;
 }
 
+// One run of one stage: CPU and user seconds, and whether it was the
+// stage's first run in this process.
+struct StageRun {
+  double cpu = 0, user = 0;
+  bool first = false;
+};
+
 // Runs stage k of one size once, replacing that stage's output (freed
-// untimed first), and returns its CPU seconds; the first run of each stage
-// is also kept as its cold figure. Sets `cold` when this was that run.
-double RunStage(SizeState& st, int k, bool& cold) {
+// untimed first).
+StageRun RunStage(SizeState& st, int k) {
   Row& row = st.row;
   const int N = row.N;
-  double t = 0;
+  StageRun t;
   auto timed = [&](auto&& free_previous, auto&& run) {
     free_previous();
     const double t0 = CpuSeconds(), u0 = UserSeconds();
     run();
-    t = CpuSeconds() - t0;
-    cold = st.first[k];
-    if (cold) {
-      row.cold[k] = t;
-      row.cold_user[k] = UserSeconds() - u0;
-      st.first[k] = false;
-    }
+    t.cpu = CpuSeconds() - t0;
+    t.user = UserSeconds() - u0;
+    t.first = std::exchange(st.first[k], false);
   };
   switch (k) {
     case 0: {
@@ -246,7 +250,8 @@ double RunStage(SizeState& st, int k, bool& cold) {
 // mean run: every size then gets `rounds` samples of at least min_round
 // seconds each (the fastest of single runs would favour the small sizes,
 // whose many short runs include some that no other load touched).
-// Round 0's first runs are the cold figures, and are not in its mean.
+// First runs are not in the means (MeasureColdInChildren has the cold
+// figures).
 void MeasureStagesInRounds(std::vector<SizeState>& sizes, int rounds, double min_round) {
   for (SizeState& st : sizes) {
     std::fill_n(st.row.seconds, kStages, std::numeric_limits<double>::infinity());
@@ -257,14 +262,50 @@ void MeasureStagesInRounds(std::vector<SizeState>& sizes, int rounds, double min
         double warm = 0;
         int warm_runs = 0;
         do {
-          bool cold = false;
-          const double t = RunStage(st, k, cold);
-          if (!cold) {
-            warm += t;
+          const StageRun t = RunStage(st, k);
+          if (!t.first) {
+            warm += t.cpu;
             ++warm_runs;
           }
         } while (warm < min_round || warm_runs == 0);
         st.row.seconds[k] = std::min(st.row.seconds[k], warm / warm_runs);
+      }
+    }
+  }
+}
+
+// The cold figures: each size's whole pipeline once, in a forked child
+// whose heap is emptied first (malloc_trim) and given back glibc's default
+// mmap thresholds, so that every size meets fresh pages and the first use
+// of its code and tables, as a user's one-off run does. (Until session 8
+// the cold figures were this process's first runs, in order of size,
+// which charged the smallest size alone with the process's first uses.)
+// Rounds of all sizes, `repeats` of them; the child with the smallest
+// total is kept, since one 10 ms run is at the mercy of other tenants.
+void MeasureColdInChildren(std::vector<SizeState>& sizes, int repeats) {
+  std::vector<double> best(sizes.size(), std::numeric_limits<double>::infinity());
+  for (int r = 0; r < repeats; ++r) {
+    for (size_t i = 0; i < sizes.size(); ++i) {
+      SizeState& st = sizes[i];
+      const std::vector<double> v = bench::RunInChild([&] {
+        mallopt(M_MMAP_MAX, 65536);
+        mallopt(M_MMAP_THRESHOLD, 128 << 10);
+        mallopt(M_TRIM_THRESHOLD, 128 << 10);
+        malloc_trim(0);
+        std::vector<double> out(2 * kStages);
+        for (int k = 0; k < kStages; ++k) {
+          const StageRun t = RunStage(st, k);
+          out[k] = t.cpu;
+          out[kStages + k] = t.user;
+        }
+        return out;
+      });
+      double total = 0;
+      for (int k = 0; k < kStages; ++k) total += v[k];
+      if (total < best[i]) {
+        best[i] = total;
+        std::copy_n(v.begin(), kStages, st.row.cold);
+        std::copy_n(v.begin() + kStages, kStages, st.row.cold_user);
       }
     }
   }
@@ -372,6 +413,8 @@ int main(int argc, char** argv) {
   for (int N = n_lo; N <= n_hi; ++N) {
     sizes.push_back(Prepare(kind, N, eps_factor, cubes_per_sample, dir));
   }
+  const int cold_repeats = quick ? 1 : 3;
+  MeasureColdInChildren(sizes, cold_repeats);
   MeasureStagesInRounds(sizes, quick ? 2 : 4, 0.05);
   std::vector<Row> rows;
   for (SizeState& st : sizes) {
@@ -393,19 +436,32 @@ int main(int argc, char** argv) {
 
   PrintTable("warm: CPU seconds of the repeated runs (mean of the fastest round)", rows,
              &Row::seconds);
-  PrintTable("cold: CPU seconds of the first run (fresh pages)", rows, &Row::cold);
+  const std::string cold_title = "cold: CPU seconds of one run in a fresh child process (the "
+                                 "fastest of " + std::to_string(cold_repeats) + ")";
+  PrintTable(cold_title.c_str(), rows, &Row::cold);
   const double warm = PerSampleSpread(rows, &Row::seconds);
   const double cold = PerSampleSpread(rows, &Row::cold);
   std::printf("\ntime per sample, whole pipeline, max/min over %d sizes: warm %.2f, cold %.2f "
               "(goal <= 1.30: warm %s, cold %s)\n",
               static_cast<int>(rows.size()), warm, cold, bench::PassFail(warm <= 1.30),
               bench::PassFail(cold <= 1.30));
-  std::printf("cold, user time only (without the kernel's fresh pages), ns/sample:");
+  // The kernel (tick accounting, 250 Hz here) keeps the CPU time exact
+  // but splits it into user and system time by 4 ms tick samples, so one
+  // run's split means little below a few tenths of a second.
+  constexpr double kSplitMin = 0.2;
+  std::printf("cold, user time only (without the kernel's fresh pages), ns/sample, for runs "
+              "of at least %.1f CPU s:", kSplitMin);
+  std::vector<Row> long_rows;
   for (const Row& r : rows) {
-    std::printf("%s %.1f", &r == &rows[0] ? "" : ",",
+    if (Total(r, &Row::cold) < kSplitMin) continue;
+    std::printf("%s %lld: %.1f", long_rows.empty() ? "" : ",", static_cast<long long>(r.samples),
                 Total(r, &Row::cold_user) / r.samples * 1e9);
+    long_rows.push_back(r);
   }
-  std::printf(" (max/min %.2f)\n", PerSampleSpread(rows, &Row::cold_user));
+  if (long_rows.size() >= 2) {
+    std::printf(" (max/min %.2f)", PerSampleSpread(long_rows, &Row::cold_user));
+  }
+  std::printf("\n");
   std::printf("Sigma_p build time / Sigma_h build time, warm: ");
   for (const Row& r : rows) {
     std::printf("%s%.2f", &r == &rows[0] ? "" : ", ", r.seconds[5] / r.seconds[4]);

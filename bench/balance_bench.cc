@@ -8,10 +8,11 @@
 //     run. Skipped, saying so, when the build did not find p4est.
 //  2. Scaling: time per output cube of Balance on the two mesh families of
 //     ScalingFamilies (ShellsMesh levels 5 to 10, 1.0e4 to 1.17e7 output
-//     cubes; 1 to 1000 copies of ShellsMesh(5), 1.0e4 to 1.0e7), cold (a
-//     fresh output per run) and warm (a Balancer and output reused); sizes
-//     of a family measured round-robin, the mean of the fastest round of
-//     each (at least 0.1 s of runs per round), and each size's time over
+//     cubes; 1 to 1000 copies of ShellsMesh(5), 1.0e4 to 1.0e7), cold (each
+//     run in a fresh process, one per round) and warm (a Balancer and
+//     output reused); sizes of a family measured round-robin, the fastest
+//     round of each (warm: the mean of at least 0.1 s of runs per round),
+//     and each size's time over
 //     the smallest size's, measured right after it in every round
 //     (median); both spreads are printed against 1.3.
 //
@@ -172,6 +173,7 @@ void Scaling(const ScalingFamily& family, int rounds) {
   std::vector<ScalingRow> cold, warm;
   MeasureColdAndWarm(family, cold_jobs, warm_jobs, rounds, cold, warm);
   for (size_t i = 0; i < n; ++i) {
+    outs[i] = Balance(inputs[i], Connectivity::kEdge);  // the cold runs' are in their children
     if (warm_outs[i].cubes != outs[i].cubes) {
       std::fprintf(stderr, "Balancer and Balance differ at %s %d\n", family.param,
                    family.params[i]);
@@ -180,9 +182,10 @@ void Scaling(const ScalingFamily& family, int rounds) {
     cold[i].cubes = warm[i].cubes = outs[i].cubes.size();  // per output cube
   }
   std::printf("\n%s: %d rounds over all sizes, cold then warm; the fastest round of each "
-              "(mean of >= 0.1 s of runs)\n", family.name, rounds);
+              "(warm: mean of >= 0.1 s of runs; cold: one run in a fresh process)\n",
+              family.name, rounds);
   std::printf("(cubes = output cubes; the input is the family's unbalanced mesh)\n");
-  std::printf("cold: a fresh output per run (Balance)\n");
+  std::printf("cold: each run in a fresh process (Balance)\n");
   PrintScaling("Balance (cold)", family, cold, 1.3);
   std::printf("warm: one Balancer and output reused\n");
   PrintScaling("Balance (warm)", family, warm, 1.3);

@@ -3,6 +3,7 @@
 #ifndef DIAMESH_BENCH_BENCH_UTIL_H_
 #define DIAMESH_BENCH_BENCH_UTIL_H_
 
+#include <malloc.h>
 #include <sys/mman.h>
 #include <sys/resource.h>
 #include <sys/time.h>
@@ -275,10 +276,12 @@ RunStats Measure(F&& f) {
 }
 
 // One size's measurement for MeasureInRounds: run() is timed, untimed()
-// runs before it (e.g. to free the previous result).
+// runs before it (e.g. to free the previous result). A fresh_process job
+// runs once per round, in a forked child (FreshProcessRun).
 struct TimedJob {
   std::function<void()> run;
   std::function<void()> untimed = [] {};
+  bool fresh_process = false;
 };
 
 // The mean of one job's runs, run for at least min_round seconds (and at
@@ -296,6 +299,29 @@ inline RunStats MeanOfRuns(const TimedJob& job, double min_round) {
     ++runs;
   } while (sum.wall < min_round);
   return {sum.wall / runs, sum.user / runs, sum.sys / runs, sum.minor_faults / runs};
+}
+
+// One run in a forked child whose inherited heap is emptied first
+// (malloc_trim), so that it meets fresh pages and no memory of an earlier
+// run, at any size, as a one-off process does. (Runs in one process get
+// recycled heap memory below glibc's mmap threshold and fresh pages above
+// it, which favours the small sizes.) One run, not min_round seconds of
+// them: each fork copies the page tables of this process, whose warm
+// state takes gigabytes, and hundreds of forks per round for the small
+// sizes cost minutes of system time (measured: 4.4 of balance_bench's 5
+// minutes) and disturbed the warm runs beside them.
+inline RunStats FreshProcessRun(const TimedJob& job) {
+  const std::vector<double> v = RunInChild([&] {
+    malloc_trim(0);
+    job.untimed();
+    const RunStats s = Measure(job.run);
+    return std::vector<double>{s.wall, s.user, s.sys, static_cast<double>(s.minor_faults)};
+  });
+  return {v[0], v[1], v[2], static_cast<long>(v[3])};
+}
+
+inline RunStats MeanOfJobRuns(const TimedJob& job, double min_round) {
+  return job.fresh_process ? FreshProcessRun(job) : MeanOfRuns(job, min_round);
 }
 
 // What MeasureInRounds gives per job.
@@ -322,10 +348,10 @@ inline std::vector<RoundFigures> MeasureInRounds(const std::vector<TimedJob>& jo
   std::vector<std::vector<double>> ratios(jobs.size());
   for (int r = 0; r < rounds; ++r) {
     for (size_t j = 0; j < jobs.size(); ++j) {
-      const RunStats mean = MeanOfRuns(jobs[j], min_round);
+      const RunStats mean = MeanOfJobRuns(jobs[j], min_round);
       if (mean.wall < out[j].best.wall) out[j].best = mean;
       if (reference[j] != j) {
-        ratios[j].push_back(mean.wall / MeanOfRuns(jobs[reference[j]], min_round).wall);
+        ratios[j].push_back(mean.wall / MeanOfJobRuns(jobs[reference[j]], min_round).wall);
       }
     }
   }
@@ -442,13 +468,15 @@ inline void PrintScaling(const char* what, const ScalingFamily& family,
 // The scaling measurement shared by the benchmarks: per size (in the
 // family's order), a cold job and a warm one, all measured round-robin by
 // MeasureInRounds, each cold size paired with the smallest cold one and
-// each warm size with the smallest warm one. Fills [out] cold and warm,
-// except their cubes and outputs, which the caller knows once the jobs
-// have run.
+// each warm size with the smallest warm one. Cold jobs run in fresh
+// processes (FreshProcessRun), so their results stay in the children.
+// Fills [out] cold and warm, except their cubes and outputs, which the
+// caller knows once the jobs have run.
 inline void MeasureColdAndWarm(const ScalingFamily& family, std::vector<TimedJob> cold_jobs,
                                const std::vector<TimedJob>& warm_jobs, int rounds,
                                std::vector<ScalingRow>& cold, std::vector<ScalingRow>& warm) {
   const size_t n = cold_jobs.size();
+  for (TimedJob& job : cold_jobs) job.fresh_process = true;
   std::vector<TimedJob>& jobs = cold_jobs;
   jobs.insert(jobs.end(), warm_jobs.begin(), warm_jobs.end());
   std::vector<size_t> reference(jobs.size());

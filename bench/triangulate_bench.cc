@@ -16,22 +16,28 @@
 //  3. Scaling: time per cube on two 3D mesh families (ScalingFamilies):
 //     ShellsMesh levels 5 to 10 (1.0e4 to 1.17e7 cubes, whose mix of cubes
 //     changes with the level) and 1 to 1000 copies of ShellsMesh(5) (1.0e4
-//     to 1.0e7 cubes, one mix), cold (a fresh Triangulator and output per
-//     run) and warm (both reused); all sizes of a family measured
-//     round-robin, the mean of the fastest round of each (at least 0.1 s
-//     of runs per round), and each size's time over the smallest size's,
+//     to 1.0e7 cubes, one mix), cold (one run per round in a fresh process:
+//     a fresh Triangulator, output and heap) and warm (all reused); all
+//     sizes of a family measured round-robin, the fastest round of each
+//     (warm: the mean of at least 0.1 s of runs per round), and each
+//     size's time over the smallest size's,
 //     measured right after it in every round (median). Both spreads
 //     are printed against 1.3 (max/min).
 //
 // Sections 1 and 2: the min of several runs (at least 3).
 // Usage: triangulate_bench [--quick] [--scaling] [--rounds R]
+//        triangulate_bench --once level|tiles P
 //   --quick: small sizes, a few seconds; --scaling: section 3 only;
-//   --rounds: of the scaling section (default 5, --quick 2)
+//   --rounds: of the scaling section (default 5, --quick 2);
+//   --once: one Triangulator run on one scaling mesh (ShellsMesh(P) or
+//     TiledShellsMesh(P)), nothing else, for counting its instructions
+//     under callgrind (scripts/triangulate-instructions.sh)
 #include <malloc.h>
 
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <string_view>
 #include <vector>
 
 #include "bench/bench_util.h"
@@ -236,7 +242,7 @@ void Scaling(const ScalingFamily& family, int rounds) {
   std::vector<CubeMesh> meshes;
   for (int p : family.params) meshes.push_back(family.make(p, true));
   const size_t n = meshes.size();
-  std::vector<SimplexMesh> outs(n), warm_outs(n);
+  std::vector<SimplexMesh> outs(n), warm_outs(n);  // outs: in the cold runs' children
   std::vector<Triangulator> warm_state(n);
   std::vector<TimedJob> cold_jobs, warm_jobs;
   for (size_t i = 0; i < n; ++i) {
@@ -252,15 +258,40 @@ void Scaling(const ScalingFamily& family, int rounds) {
     cold[i].outputs = warm[i].outputs = warm_outs[i].num_simplices();
   }
   std::printf("\n%s: %d rounds over all sizes, cold then warm; the fastest round of each "
-              "(mean of >= 0.1 s of runs)\n",
+              "(warm: mean of >= 0.1 s of runs; cold: one run in a fresh process)\n",
               family.name, rounds);
-  std::printf("cold: a fresh Triangulator and output per run\n");
+  std::printf("cold: each run in a fresh process (a fresh Triangulator, output and heap)\n");
   PrintScaling("Triangulate (cold)", family, cold, 1.3);
   std::printf("warm: one Triangulator and output reused\n");
   PrintScaling("Triangulate (warm)", family, warm, 1.3);
 }
 
+// --once: builds the mesh, then runs Triangulator::Run once and prints the
+// counts. Returns the exit status.
+int RunOnce(int argc, char** argv) {
+  std::string_view family_param;
+  for (int i = 1; i + 1 < argc; ++i) {
+    if (std::string_view(argv[i]) == "--once") family_param = argv[i + 1];
+  }
+  for (const ScalingFamily& family : ScalingFamilies(false)) {
+    if (family_param != family.param) continue;
+    const int lo = family.params.front(), hi = family.params.back();
+    // IntFlag reads the number after the family's name.
+    const int p = IntFlag(argc, argv, family.param, lo, lo, hi);
+    const CubeMesh mesh = family.make(p, true);
+    Triangulator t;
+    SimplexMesh out;
+    CheckOk(t.Run(mesh, Options(false), out), "Triangulate");
+    std::printf("%s %d: cubes %zu simplices %zu\n", family.param, p, mesh.cubes.size(),
+                out.num_simplices());
+    return 0;
+  }
+  std::fprintf(stderr, "--once takes 'level P' (ShellsMesh) or 'tiles P' (TiledShellsMesh)\n");
+  return 2;
+}
+
 int Main(int argc, char** argv) {
+  if (HasFlag(argc, argv, "--once")) return RunOnce(argc, argv);
   const bool quick = HasFlag(argc, argv, "--quick");
   const int rounds = IntFlag(argc, argv, "--rounds", quick ? 2 : 5, 1, 1000);
   if (!HasFlag(argc, argv, "--scaling")) {

@@ -1269,9 +1269,11 @@ TEST_F(ServiceTest, TlsWithTheServersCertificate) {
   ASSERT_OK_AND_ASSIGN(SimplexSet s, ExtractSet("m"));
   EXPECT_EQ(s.size(), 6u);
   // A plaintext client gets nowhere. (Options set by member: g++ 12 warns
-  // on designated initializers that skip members.)
+  // on designated initializers that skip members.) The deadline is far
+  // beyond the refusal's time: a 3 s one lost the race once under ASan on
+  // a loaded machine (DEADLINE_EXCEEDED instead of UNAVAILABLE).
   client::ClientOptions plaintext;
-  plaintext.deadline = std::chrono::seconds(3);
+  plaintext.deadline = std::chrono::seconds(30);
   ASSERT_OK_AND_ASSIGN(MeshClient plain, MeshClient::Connect(server_.address(), plaintext));
   EXPECT_CODE(plain.GetMesh("m"), kUnavailable);
   // The CLI with --tls-ca.

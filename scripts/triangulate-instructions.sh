@@ -7,14 +7,14 @@
 #
 #   scripts/triangulate-instructions.sh [tiles|level] [P ...]
 #
-# Defaults: tiles 1 4 16 64 256 (1.0e4 to 2.6e6 cubes, about 8 minutes;
-# 1000 tiles takes about 15 more). Needs build-bench (README) and valgrind.
+# Defaults: tiles 1 4 16 64 256 1000 (1.0e4 to 1.0e7 cubes, about 8
+# minutes here). Needs build-bench (README) and valgrind.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 family=${1:-tiles}
 shift || true
 case "$family" in
-  tiles) sizes=${*:-1 4 16 64 256} ;;
+  tiles) sizes=${*:-1 4 16 64 256 1000} ;;
   level) sizes=${*:-5 6 7 8 9} ;;
   *) echo "usage: $0 [tiles|level] [P ...]" >&2; exit 2 ;;
 esac

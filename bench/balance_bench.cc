@@ -155,8 +155,8 @@ bool CompareWithP4est(const CubeMesh& input, int reps) {
 #endif
 
 // Section 2, one mesh family (its unbalanced meshes are the inputs): cold
-// (a fresh output per run) and warm (one Balancer and output reused per
-// size), round-robin.
+// (each run in a fresh process) and warm (one Balancer and output reused
+// per size), round-robin.
 void Scaling(const ScalingFamily& family, int rounds) {
   std::vector<CubeMesh> inputs;
   for (int p : family.params) inputs.push_back(family.make(p, false));

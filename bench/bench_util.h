@@ -225,6 +225,17 @@ std::vector<double> RunInChild(F&& f) {
   return v;
 }
 
+// As RunInChild, but the child first empties the heap it inherits
+// (malloc_trim), so that f meets fresh pages and no memory of this
+// process's earlier runs, as a one-off process does.
+template <typename F>
+std::vector<double> RunInFreshChild(F&& f) {
+  return RunInChild([&] {
+    malloc_trim(0);
+    return f();
+  });
+}
+
 inline bool HasFlag(int argc, char** argv, std::string_view flag) {
   for (int i = 1; i < argc; ++i) {
     if (flag == argv[i]) return true;
@@ -301,18 +312,15 @@ inline RunStats MeanOfRuns(const TimedJob& job, double min_round) {
   return {sum.wall / runs, sum.user / runs, sum.sys / runs, sum.minor_faults / runs};
 }
 
-// One run in a forked child whose inherited heap is emptied first
-// (malloc_trim), so that it meets fresh pages and no memory of an earlier
-// run, at any size, as a one-off process does. (Runs in one process get
-// recycled heap memory below glibc's mmap threshold and fresh pages above
-// it, which favours the small sizes.) One run, not min_round seconds of
+// One run in a fresh child (RunInFreshChild), at any size. (Runs in one
+// process get recycled heap memory below glibc's mmap threshold and fresh
+// pages above it, which favours the small sizes.) One run, not min_round seconds of
 // them: each fork copies the page tables of this process, whose warm
 // state takes gigabytes, and hundreds of forks per round for the small
 // sizes cost minutes of system time (measured: 4.4 of balance_bench's 5
 // minutes) and disturbed the warm runs beside them.
 inline RunStats FreshProcessRun(const TimedJob& job) {
-  const std::vector<double> v = RunInChild([&] {
-    malloc_trim(0);
+  const std::vector<double> v = RunInFreshChild([&] {
     job.untimed();
     const RunStats s = Measure(job.run);
     return std::vector<double>{s.wall, s.user, s.sys, static_cast<double>(s.minor_faults)};
@@ -320,7 +328,8 @@ inline RunStats FreshProcessRun(const TimedJob& job) {
   return {v[0], v[1], v[2], static_cast<long>(v[3])};
 }
 
-inline RunStats MeanOfJobRuns(const TimedJob& job, double min_round) {
+// A job's figure for one round: MeanOfRuns, or one FreshProcessRun.
+inline RunStats MeasureJobRound(const TimedJob& job, double min_round) {
   return job.fresh_process ? FreshProcessRun(job) : MeanOfRuns(job, min_round);
 }
 
@@ -333,7 +342,7 @@ struct RoundFigures {
 };
 
 // Measures the jobs round-robin: `rounds` times over all jobs, each for
-// at least min_round seconds per round (MeanOfRuns). On a shared machine a
+// at least min_round seconds per round (MeasureJobRound). On a shared machine a
 // burst of other load then slows one round of every size rather than all
 // runs of one size, and every size gets `rounds` samples of equal weight
 // (the fastest of single runs would favour the small sizes, whose hundreds
@@ -348,10 +357,10 @@ inline std::vector<RoundFigures> MeasureInRounds(const std::vector<TimedJob>& jo
   std::vector<std::vector<double>> ratios(jobs.size());
   for (int r = 0; r < rounds; ++r) {
     for (size_t j = 0; j < jobs.size(); ++j) {
-      const RunStats mean = MeanOfJobRuns(jobs[j], min_round);
+      const RunStats mean = MeasureJobRound(jobs[j], min_round);
       if (mean.wall < out[j].best.wall) out[j].best = mean;
       if (reference[j] != j) {
-        ratios[j].push_back(mean.wall / MeanOfJobRuns(jobs[reference[j]], min_round).wall);
+        ratios[j].push_back(mean.wall / MeasureJobRound(jobs[reference[j]], min_round).wall);
       }
     }
   }

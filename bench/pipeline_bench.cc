@@ -274,9 +274,8 @@ void MeasureStagesInRounds(std::vector<SizeState>& sizes, int rounds, double min
   }
 }
 
-// The cold figures: each size's whole pipeline once, in a forked child
-// whose heap is emptied first (malloc_trim) and given back glibc's default
-// mmap thresholds, so that every size meets fresh pages and the first use
+// The cold figures: each size's whole pipeline once, in a fresh child
+// (RunInFreshChild) given back glibc's default mmap thresholds, so that every size meets fresh pages and the first use
 // of its code and tables, as a user's one-off run does. (Until session 8
 // the cold figures were this process's first runs, in order of size,
 // which charged the smallest size alone with the process's first uses.)
@@ -287,11 +286,10 @@ void MeasureColdInChildren(std::vector<SizeState>& sizes, int repeats) {
   for (int r = 0; r < repeats; ++r) {
     for (size_t i = 0; i < sizes.size(); ++i) {
       SizeState& st = sizes[i];
-      const std::vector<double> v = bench::RunInChild([&] {
+      const std::vector<double> v = bench::RunInFreshChild([&] {
         mallopt(M_MMAP_MAX, 65536);
         mallopt(M_MMAP_THRESHOLD, 128 << 10);
         mallopt(M_TRIM_THRESHOLD, 128 << 10);
-        malloc_trim(0);
         std::vector<double> out(2 * kStages);
         for (int k = 0; k < kStages; ++k) {
           const StageRun t = RunStage(st, k);

@@ -182,7 +182,7 @@ void Scaling(const ScalingFamily& family, int rounds) {
     cold[i].cubes = warm[i].cubes = outs[i].cubes.size();  // per output cube
   }
   std::printf("\n%s: %d rounds over all sizes, cold then warm; the fastest round of each "
-              "(warm: mean of >= 0.1 s of runs; cold: one run in a fresh process)\n",
+              "(warm: mean of >= 0.1 s of runs after an untimed one; cold: one run in a fresh process)\n",
               family.name, rounds);
   std::printf("(cubes = output cubes; the input is the family's unbalanced mesh)\n");
   std::printf("cold: each run in a fresh process (Balance)\n");

@@ -296,8 +296,14 @@ struct TimedJob {
 };
 
 // The mean of one job's runs, run for at least min_round seconds (and at
-// least once).
+// least once), after one untimed run. That run takes the write faults a
+// fork leaves behind: after FreshProcessRun's fork every page of this
+// process is copy-on-write, so the first write to each page of a warm
+// buffer faults even once the child is gone (measured, tiles 16: 1335
+// faults and 1.74x the time of the next run).
 inline RunStats MeanOfRuns(const TimedJob& job, double min_round) {
+  job.untimed();
+  job.run();
   RunStats sum{0, 0, 0, 0};
   long runs = 0;
   do {

@@ -258,7 +258,7 @@ void Scaling(const ScalingFamily& family, int rounds) {
     cold[i].outputs = warm[i].outputs = warm_outs[i].num_simplices();
   }
   std::printf("\n%s: %d rounds over all sizes, cold then warm; the fastest round of each "
-              "(warm: mean of >= 0.1 s of runs; cold: one run in a fresh process)\n",
+              "(warm: mean of >= 0.1 s of runs after an untimed one; cold: one run in a fresh process)\n",
               family.name, rounds);
   std::printf("cold: each run in a fresh process (a fresh Triangulator, output and heap)\n");
   PrintScaling("Triangulate (cold)", family, cold, 1.3);

@@ -164,6 +164,15 @@ void RefinedFaces(const CubeTemplate& tpl, const EdgeNeighbourhood& nb, SplitNod
   if (!any && refine_centre) refined[tpl.centre >> 6] |= uint64_t{1} << (tpl.centre & 63);
 }
 
+// [out] dst[s * W + t] = ids[pts[s * W + t]] for the count simplices of W
+// vertices each: a group's template points mapped to the cube's vertex ids.
+template <int W>
+void CopyVertexIds(const uint16_t* pts, const uint32_t* ids, uint32_t count, uint32_t* dst) {
+  for (uint32_t s = 0; s < count; ++s, pts += W, dst += W) {
+    for (int t = 0; t < W; ++t) dst[t] = ids[pts[t]];
+  }
+}
+
 }  // namespace
 
 absl::StatusOr<SimplexMesh> Triangulate(const CubeMesh& mesh,
@@ -317,14 +326,24 @@ absl::Status Triangulator::Run(const CubeMesh& mesh, const TriangulateOptions& o
       }
     }
     auto emit = [&](const CubeTemplate::Group& g) {
+      // Locals, not g's fields: the stores through dst could alias them,
+      // which made the compiler reload the bound on every index.
+      const uint32_t count = g.count, indices = count * width;
       const uint16_t* pts = &tpl.points[size_t{g.first} * width];
+      const uint32_t* ids_of = local.data();
       uint32_t* dst = &out.simplices[cursor * width];
-      for (uint32_t t = 0; t < g.count * width; ++t) dst[t] = local[pts[t]];
-      if (options.cell_data) {
-        std::fill_n(&out.level[cursor], g.count, static_cast<uint8_t>(cube.level));
-        std::fill_n(&out.diamond_class[cursor], g.count, static_cast<uint8_t>(g.cls));
+      switch (width) {  // a constant width unrolls each simplex's copy
+        case 3: CopyVertexIds<3>(pts, ids_of, count, dst); break;
+        case 4: CopyVertexIds<4>(pts, ids_of, count, dst); break;
+        case 5: CopyVertexIds<5>(pts, ids_of, count, dst); break;
+        default:
+          for (uint32_t t = 0; t < indices; ++t) dst[t] = ids_of[pts[t]];
       }
-      cursor += g.count;
+      if (options.cell_data) {
+        std::fill_n(&out.level[cursor], count, static_cast<uint8_t>(cube.level));
+        std::fill_n(&out.diamond_class[cursor], count, static_cast<uint8_t>(g.cls));
+      }
+      cursor += count;
     };
     auto is_refined = [&](int idx) { return (refined[idx >> 6] >> (idx & 63)) & 1u; };
     if (!is_refined(tpl.centre)) {

@@ -371,6 +371,15 @@ grpc::Status MeshServiceImpl::Refine(
         st = m.status();
       }
       last_name = req.name();
+      if (!st.ok()) {
+        // The call itself is over: its code ends the stream (the client
+        // could race an OK stream status past its own deadline), and the
+        // failed request changed nothing.
+        if (absl::Status over = interrupt(); !over.ok()) {
+          ++failed;
+          return ToGrpc(over);
+        }
+      }
       resp.set_request_id(req.request_id());
       resp.mutable_status()->set_code(static_cast<int>(st.code()));
       if (!st.ok()) {

@@ -139,7 +139,9 @@ int RunCheck(const CheckFlags& o) {
   }
   report.Status("conforming", CheckConforming(*mesh),
                 "every interior facet is shared by exactly two simplices");
-  report.Status("volume", CheckVolume(*mesh), "the volumes sum to exactly 1");
+  report.Status("orientation", CheckOrientation(*mesh),
+                "every simplex is positively oriented (exact det > 0)");
+  report.Status("volume", CheckVolume(*mesh), "the signed volumes sum to exactly 1");
   if (const int64_t t = FindPointSimplex(*mesh); t >= 0) {
     report.Line(false, "shape classes",
                 absl::StrCat("simplex ", t, " collapses to a point"));

@@ -525,6 +525,7 @@ int RunTable1(const Table1Flags& o) {
   }
   auto check_mesh = [&](const std::string& name, const SimplexMesh& m) {
     checks.push_back({name, "conforming", CheckConforming(m)});
+    checks.push_back({name, "orientation", CheckOrientation(m)});
     checks.push_back({name, "volume", CheckVolume(m)});
   };
   auto expect_eq = [&](const std::string& name, const std::string& what, int64_t got,

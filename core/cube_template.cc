@@ -80,6 +80,10 @@ std::unique_ptr<CubeTemplate> BuildTemplate(int d) {
                           static_cast<uint32_t>(simplices.size())};
     for (const SimplexPoints& s : simplices) {
       for (int v = 0; v <= d; ++v) t->points.push_back(static_cast<uint16_t>(index_of(s[v])));
+      for (int v = 0; v <= d; ++v) {
+        const int from = v == 0 ? d - cls : (v == d - cls ? 0 : v);
+        t->mirrored_points.push_back(static_cast<uint16_t>(index_of(s[from])));
+      }
     }
     return g;
   };

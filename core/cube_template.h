@@ -8,7 +8,9 @@
 // Tables are built once per d in the canonical orientation: a cube whose
 // position is even on every axis. A cube with odd position on axis k is the
 // mirror image on that axis (the spine rule in diamond.h depends only on
-// that parity), so callers flip rho_k for those axes.
+// that parity), so callers flip rho_k for those axes. Each mirror reverses
+// orientation, so a cube with an odd number of odd axes takes its simplices
+// from mirrored_points, where the spine's ends are swapped.
 #ifndef DIAMESH_CORE_CUBE_TEMPLATE_H_
 #define DIAMESH_CORE_CUBE_TEMPLATE_H_
 
@@ -52,7 +54,18 @@ struct CubeTemplate {
   std::vector<LocalSet> faces_containing_edge;   // per entry of edges
   Group kuhn;                                    // the d! Kuhn simplices
   std::vector<Group> groups;                     // all other groups
-  std::vector<uint16_t> points;  // (d+1) local point indices per simplex (3^6 > 255)
+  // (d+1) local point indices per simplex (3^6 > 255), positively oriented
+  // in the canonical orientation.
+  std::vector<uint16_t> points;
+  // points with each simplex's spine ends (0 and d - cls) swapped: positive
+  // in the mirror image on an odd number of axes.
+  std::vector<uint16_t> mirrored_points;
+  // The table for a cube at position pos: points or mirrored_points.
+  const std::vector<uint16_t>& PointsFor(const Cube& cube) const {
+    unsigned odd = 0;
+    for (int k = 0; k < dim; ++k) odd += cube.pos[k] & 1u;
+    return (odd & 1u) ? mirrored_points : points;
+  }
   // Refining the face centred at a point of weight_masks[c] adds weights[c]
   // simplices ((d-k)! k! for a k-face), so a cube with refined set R has
   // d! + sum_c weights[c] |R & weight_masks[c]| simplices.

@@ -21,6 +21,15 @@
 // For class 0 the d! Kuhn simplices of the cube are split among its d
 // parents by the first step of the path.
 //
+// Orientation. With consecutive differences as columns, the path steps are
+// -2^(s+1) tau_k e_k and, after subtracting them, the walk's steps are
+// +-2^s e_k, so det(v_1 - v_0, ..., v_d - v_0) has the sign
+//   (-1)^(d-i) * prod_{k in O} tau_k * prod_{k in E} sigma_k * sgn(pi),
+// sigma the sector's side per even axis and pi the axes in the order the
+// path and then the walk take them. ForEachSimplex swaps the spine's two
+// ends (vertices 0 and d-i) when that sign is negative, so every simplex it
+// gives is positively oriented; ForEachPathSimplex keeps the path order.
+//
 // Relations (interior diamonds; boundary ones lose what leaves the domain):
 //   parents:  class 0: d, the corners of the cube next to c + 2^s tau;
 //             class i > 0: 2i, c +- 2^s e_k for k in E (class i-1);
@@ -90,8 +99,11 @@ class Diamond {
     return Factorial(d - i) * Factorial(i) * (int64_t{1} << i);
   }
 
-  // Calls f(parent, sector, simplex) for every simplex inside the domain.
-  // parent indexes Parents(); sector is the sector cube's centre.
+  // Calls f(parent, sector, simplex) for every simplex inside the domain,
+  // positively oriented: its vertices are those of the file comment, with
+  // the spine's ends (vertices 0 and d - cls) swapped where the path order
+  // is negatively oriented. parent indexes Parents(); sector is the sector
+  // cube's centre.
   template <typename F>
   void ForEachSimplex(F&& f) const {
     ForEachSimplexUntil([&](int parent, const Point& sector, const SimplexPoints& simplex) {
@@ -103,7 +115,22 @@ class Diamond {
   // true. Returns whether it stopped (the error scans stop at the first
   // simplex that exceeds their threshold).
   template <typename F>
-  bool ForEachSimplexUntil(F&& f) const;
+  bool ForEachSimplexUntil(F&& f) const {
+    return EnumerateUntil([&](int parent, const Point& sector, SimplexPoints& s, bool negative) {
+      if (negative) std::swap(s[0], s[d_ - cls_]);
+      return f(parent, sector, static_cast<const SimplexPoints&>(s));
+    });
+  }
+  // As ForEachSimplex, but every simplex in the path order of the file
+  // comment (y_0 = c + 2^s tau first), whatever its orientation: for walks
+  // that bisect simplices along their paths.
+  template <typename F>
+  void ForEachPathSimplex(F&& f) const {
+    EnumerateUntil([&](int parent, const Point& sector, SimplexPoints& s, bool) {
+      f(parent, sector, static_cast<const SimplexPoints&>(s));
+      return false;
+    });
+  }
 
   std::vector<SimplexPoints> Simplices() const;
 
@@ -116,11 +143,25 @@ class Diamond {
   int tau(int k) const { return ((tau_up_ >> k) & 1u) ? 1 : -1; }
 
   bool InDomain(int64_t v) const { return v >= 0 && v <= (int64_t{1} << grid_); }
+  // Calls f(parent, sector, simplex, negative) for every simplex in path
+  // order, negative telling that order's orientation, until f returns true;
+  // returns whether it did.
+  template <typename F>
+  bool EnumerateUntil(F&& f) const;
   // Emits the spine paths for fixed m_1..m_i, with parent index and sector,
-  // until f returns true; returns whether it did.
+  // until f returns true; returns whether it did. [in] parity: the parity of
+  // the orientation sign's factors other than the odd axes' order.
   template <typename F>
   bool EmitPaths(const SimplexPoints& prefix_m, int parent, const Point& sector,
-                 F&& f) const;
+                 unsigned parity, F&& f) const;
+  // The number of inversions of p[0..n), mod 2.
+  static unsigned InversionParity(const int* p, int n) {
+    unsigned inv = 0;
+    for (int a = 0; a < n; ++a) {
+      for (int b = a + 1; b < n; ++b) inv += p[a] > p[b];
+    }
+    return inv & 1u;
+  }
 };
 
 // Inline: the refinement, closure and encoding loops call it for every
@@ -223,7 +264,7 @@ void Diamond::ForEachChild(F&& f) const {
 
 template <typename F>
 bool Diamond::EmitPaths(const SimplexPoints& m, int parent, const Point& sector,
-                        F&& f) const {
+                        unsigned parity, F&& f) const {
   const int d = d_;
   const int i = cls_;
   const int64_t h = int64_t{1} << s_;
@@ -246,16 +287,24 @@ bool Diamond::EmitPaths(const SimplexPoints& m, int parent, const Point& sector,
       s[step + 1] = y;
     }
     for (int j = 0; j < i; ++j) s[n + 1 + j] = m[j];
-    if (f(parent, sector, static_cast<const SimplexPoints&>(s))) return true;
+    if (f(parent, sector, s, ((parity ^ InversionParity(axes, n)) & 1u) != 0)) return true;
   } while (std::next_permutation(axes, axes + n));
   return false;
 }
 
 template <typename F>
-bool Diamond::ForEachSimplexUntil(F&& f) const {
+bool Diamond::EnumerateUntil(F&& f) const {
   const int d = d_;
   const int i = cls_;
   const int64_t h = int64_t{1} << s_;
+  // The sign's factors fixed by the diamond: (-1)^(d-i), the odd axes' tau,
+  // and the pairs (odd axis, even axis) that pi takes out of order.
+  unsigned base = static_cast<unsigned>(d - i);
+  for (int k = 0; k < d; ++k) {
+    if (!((odd_ >> k) & 1u)) continue;
+    base += !((tau_up_ >> k) & 1u);
+    base += static_cast<unsigned>(std::popcount(~odd_ & ((1u << k) - 1)));
+  }
   if (i == 0) {
     // Kuhn simplices, grouped by the axis of the first step from
     // c + 2^s tau, which is the parent that made them.
@@ -273,7 +322,9 @@ bool Diamond::ForEachSimplexUntil(F&& f) const {
         y[k] = static_cast<uint32_t>(c_[k] - h * tau(k));
         s[step + 1] = y;
       }
-      if (f(root ? -1 : axes[0], sector, static_cast<const SimplexPoints&>(s))) return true;
+      if (f(root ? -1 : axes[0], sector, s, ((base ^ InversionParity(axes, d)) & 1u) != 0)) {
+        return true;
+      }
     } while (std::next_permutation(axes, axes + d));
     return false;
   }
@@ -303,6 +354,9 @@ bool Diamond::ForEachSimplexUntil(F&& f) const {
       sector[even[e]] = static_cast<uint32_t>(v);
     }
     if (!inside) continue;
+    // sigma_k = -1 on the even axes where the sector lies below c.
+    const unsigned sector_parity =
+        base + static_cast<unsigned>(ne - std::popcount(signs));
     int order[kMaxDim];
     for (int e = 0; e < ne; ++e) order[e] = e;
     do {
@@ -314,7 +368,12 @@ bool Diamond::ForEachSimplexUntil(F&& f) const {
         m[j] = p;
       }
       const int first = order[0];
-      if (EmitPaths(m, parent_index[first][(signs >> first) & 1u], sector, f)) return true;
+      // pi's even part is the even axes in walk order; they are increasing
+      // in e, so its inversions are order's.
+      if (EmitPaths(m, parent_index[first][(signs >> first) & 1u], sector,
+                    sector_parity ^ InversionParity(order, ne), f)) {
+        return true;
+      }
     } while (std::next_permutation(order, order + ne));
   }
   return false;

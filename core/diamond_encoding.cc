@@ -32,13 +32,24 @@ int64_t SimplicesPerMaskBit(int d, int cls) {
 namespace {
 
 // The mask bit of a simplex of the diamond centred at c, from its vertices
-// in the order of diamond.h.
+// in the order of diamond.h, the spine's ends (vertices 0 and d - cls) in
+// either order.
 int MaskBitOfSimplex(int d, int cls, const Point& c, const SimplexPoints& s) {
   if (cls == 0) {
+    // The first step of the path leaves the spine end c + 2^s tau, which
+    // vertex 1 follows on one axis.
+    uint32_t all = 0;
+    for (int k = 0; k < d; ++k) all |= c[k];
+    const int scale = std::countr_zero(all | (uint32_t{1} << 31));
+    const int64_t h = int64_t{1} << scale;
+    int axis = -1;
     for (int k = 0; k < d; ++k) {
-      if (s[1][k] != s[0][k]) return k;
+      const int64_t top = ((c[k] >> (scale + 1)) & 1u) ? int64_t{c[k]} + h : int64_t{c[k]} - h;
+      if (s[1][k] == top) continue;
+      if (axis >= 0) return -1;
+      axis = k;
     }
-    return -1;
+    return axis;
   }
   const Point& m1 = s[d - cls + 1];
   const Point& sector = s[d];
@@ -74,14 +85,17 @@ int MaskBitOfSimplex(int d, int cls, const Point& c, const SimplexPoints& s) {
 // Per dimension: the simplices of each mask bit for each set of odd axes,
 // as offsets rho in {-1,0,1}^d from the centre in units of 2^s, for a
 // diamond whose spine ends c + 2^s tau have tau = -1 on every odd axis.
-// Other diamonds mirror the odd axes where tau = +1.
+// Other diamonds mirror the odd axes where tau = +1; an odd number of
+// mirrors reverses orientation, so they take mirrored_rho, where every
+// simplex has its spine's ends swapped.
 struct DecodeTable {
   struct Group {
     uint32_t first;  // first vertex in rho
     uint32_t count;  // simplices
   };
   std::vector<std::vector<Group>> groups;        // [odd axes][bit]
-  std::vector<std::array<int8_t, kMaxDim>> rho;  // (d+1) per simplex
+  std::vector<std::array<int8_t, kMaxDim>> rho;  // (d+1) per simplex, positive
+  std::vector<std::array<int8_t, kMaxDim>> mirrored_rho;
   // Morton key byte p with value v, as a packed point contribution.
   std::array<std::array<uint64_t, 256>, 8> morton_to_packed{};
 };
@@ -116,13 +130,18 @@ std::unique_ptr<DecodeTable> BuildDecodeTable(int d) {
     for (const auto& simplices : by_bit) {
       DecodeTable::Group g{static_cast<uint32_t>(t->rho.size()),
                            static_cast<uint32_t>(simplices.size())};
+      const int spine_end = d - dm.cls();
       for (const SimplexPoints& s : simplices) {
-        for (int v = 0; v <= d; ++v) {
+        auto offset = [&](int v) {
           std::array<int8_t, kMaxDim> r{};
           for (int k = 0; k < d; ++k) {
             r[k] = static_cast<int8_t>(static_cast<int>(s[v][k]) - static_cast<int>(c[k]));
           }
-          t->rho.push_back(r);
+          return r;
+        };
+        for (int v = 0; v <= d; ++v) {
+          t->rho.push_back(offset(v));
+          t->mirrored_rho.push_back(offset(v == 0 ? spine_end : (v == spine_end ? 0 : v)));
         }
       }
       groups.push_back(g);
@@ -145,6 +164,7 @@ struct RecordFrame {
   uint64_t centre;         // packed point
   unsigned odd;            // odd axes
   int cls;
+  bool mirrored;            // an odd number of mirrored axes
   int64_t off[kMaxDim][3];  // packed offset of rho_k = -1, 0, +1
 };
 
@@ -163,16 +183,19 @@ RecordFrame FrameOfKey(int d, const DecodeTable& t, uint64_t key) {
   }
   const int s = std::countr_zero(all | (uint32_t{1} << 31));
   f.odd = 0;
+  unsigned mirrors = 0;
   for (int k = 0; k < d; ++k) {
     const int64_t step = int64_t{1} << (s + bits * k);
     const bool odd = (coord[k] >> s) & 1u;
     const bool mirror = odd && ((coord[k] >> (s + 1)) & 1u);  // tau = +1
     f.odd |= static_cast<unsigned>(odd) << k;
+    mirrors += mirror;
     f.off[k][0] = mirror ? step : -step;
     f.off[k][1] = 0;
     f.off[k][2] = mirror ? -step : step;
   }
   f.cls = d - std::popcount(f.odd);
+  f.mirrored = (mirrors & 1u) != 0;
   return f;
 }
 
@@ -333,6 +356,8 @@ size_t DecodeChunkD(const DiamondRecords& records, size_t& next, size_t end,
   for (; r < end; ++r) {
     const RecordFrame f = FrameOfKey(D, t, records.keys[r]);
     const auto& groups = t.groups[f.odd];
+    const std::array<int8_t, kMaxDim>* const rho_table =
+        f.mirrored ? t.mirrored_rho.data() : t.rho.data();
     const uint8_t* mask = &records.masks[r * mask_bytes];
     int ones = 0;
     for (int byte = 0; byte < mask_bytes; ++byte) ones += std::popcount(mask[byte]);
@@ -340,7 +365,7 @@ size_t DecodeChunkD(const DiamondRecords& records, size_t& next, size_t end,
     for (int byte = 0; byte < mask_bytes; ++byte) {
       for (unsigned m = mask[byte]; m != 0; m &= m - 1) {
         const DecodeTable::Group& g = groups[byte * 8 + std::countr_zero(m)];
-        const std::array<int8_t, kMaxDim>* rho = &t.rho[g.first];
+        const std::array<int8_t, kMaxDim>* rho = rho_table + g.first;
         uint64_t* dst = out + written * kWidth;
         for (uint32_t n = 0; n < g.count * kWidth; ++n, ++rho) {
           uint64_t key = f.centre;

@@ -59,13 +59,14 @@ Point CentreOfKey(int d, uint64_t key);
 // for class 0.
 int64_t SimplicesPerMaskBit(int d, int cls);
 
-// The mask bit of simplex s (vertices in the order of diamond.h) of the
-// class-cls diamond centred at centre, or -1 if s is not one of its RSB
-// simplices in that order.
+// The mask bit of simplex s (vertices in the order of diamond.h, the
+// spine's two ends in either order) of the class-cls diamond centred at
+// centre, or -1 if s is not one of its RSB simplices in that order.
 int MaskBitOf(int d, int cls, const Point& centre, const SimplexPoints& s);
 
-// [in] mesh: simplices in the vertex order of diamond.h (as Triangulate and
-// the hierarchy produce them), with diamond_class. Returns the records, or
+// [in] mesh: simplices in the vertex order of diamond.h, the spine's ends
+// in either order (as Triangulate and the hierarchy produce them), with
+// diamond_class. Returns the records, or
 // INVALID_ARGUMENT if some simplex is not an RSB simplex of its diamond or
 // the mesh holds only part of some (parent, sector) group.
 absl::StatusOr<DiamondRecords> EncodeSimplices(const SimplexMesh& mesh);

@@ -377,7 +377,8 @@ Point DiamondHierarchy::LocateLeaf(const std::array<double, kMaxDim>& x) const {
   const Diamond root = *Diamond::FromCentre(d, grid_, Root());
   SimplexPoints s{};
   bool found = false;
-  root.ForEachSimplex([&](int, const Point&, const SimplexPoints& t) {
+  // Path order: the bisection below splits a path at its spine.
+  root.ForEachPathSimplex([&](int, const Point&, const SimplexPoints& t) {
     if (!found && contains(t)) {
       s = t;
       found = true;

@@ -10,9 +10,11 @@
 namespace diamesh {
 
 // Vertex v is the point coords[v*dim .. v*dim+dim) / 2^grid. Simplex t has
-// the vertex indices simplices[t*(dim+1) .. t*(dim+1)+dim]. When a simplex
-// comes from a diamond, its vertices are in the order of Diamond's file
-// comment, so its spine is (vertex 0, vertex dim - class).
+// the vertex indices simplices[t*(dim+1) .. t*(dim+1)+dim]. Every mesh
+// diamesh makes is positively oriented: det(v_1 - v_0, ..., v_d - v_0) > 0.
+// When a simplex comes from a diamond, its vertices are in the order of
+// Diamond's file comment with the spine's ends possibly swapped (the
+// orientation), so its spine is {vertex 0, vertex dim - class}.
 struct SimplexMesh {
   int dim = 0;
   int grid = 0;

@@ -318,6 +318,7 @@ absl::Status Triangulator::Run(const CubeMesh& mesh, const TriangulateOptions& o
   for (size_t i = 0; i < n; ++i) {
     const Cube& cube = mesh.cubes[i];
     const uint64_t* refined = &refined_words[i * words];
+    const uint16_t* const points = tpl.PointsFor(cube).data();
     for (int w = 0; w < words; ++w) {
       uint64_t set = refined[w] | corners.w[w];
       if (w == (tpl.centre >> 6)) set &= ~(uint64_t{1} << (tpl.centre & 63));
@@ -329,7 +330,7 @@ absl::Status Triangulator::Run(const CubeMesh& mesh, const TriangulateOptions& o
       // Locals, not g's fields: the stores through dst could alias them,
       // which made the compiler reload the bound on every index.
       const uint32_t count = g.count, indices = count * width;
-      const uint16_t* pts = &tpl.points[size_t{g.first} * width];
+      const uint16_t* pts = points + size_t{g.first} * width;
       const uint32_t* ids_of = local.data();
       uint32_t* dst = &out.simplices[cursor * width];
       switch (width) {  // a constant width unrolls each simplex's copy

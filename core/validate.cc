@@ -44,7 +44,7 @@ bool OnDomainBoundary(const SimplexMesh& mesh, const Facet& f) {
 
 }  // namespace
 
-unsigned __int128 ScaledVolume(const SimplexMesh& mesh, size_t t) {
+__int128 SignedScaledVolume(const SimplexMesh& mesh, size_t t) {
   const int d = mesh.dim;
   const uint32_t* s = mesh.simplex(t);
   // Fraction-free Gaussian elimination (Bareiss): every intermediate is a
@@ -74,8 +74,37 @@ unsigned __int128 ScaledVolume(const SimplexMesh& mesh, size_t t) {
     }
     prev = a[k][k];
   }
-  __int128 det = a[d - 1][d - 1] * sign;
+  return a[d - 1][d - 1] * sign;
+}
+
+unsigned __int128 ScaledVolume(const SimplexMesh& mesh, size_t t) {
+  const __int128 det = SignedScaledVolume(mesh, t);
   return static_cast<unsigned __int128>(det < 0 ? -det : det);
+}
+
+absl::Status CheckOrientation(const SimplexMesh& mesh) {
+  const size_t nv = mesh.num_vertices();
+  size_t negative = 0, degenerate = 0, first = 0;
+  for (size_t t = 0; t < mesh.num_simplices(); ++t) {
+    const uint32_t* s = mesh.simplex(t);
+    if (std::any_of(s, s + mesh.dim + 1, [nv](uint32_t v) { return v >= nv; })) {
+      return absl::FailedPreconditionError(
+          absl::StrCat("simplex ", t, " has a vertex index out of range"));
+    }
+    const __int128 det = SignedScaledVolume(mesh, t);
+    if (det > 0) continue;
+    if (negative + degenerate == 0) first = t;
+    (det < 0 ? negative : degenerate) += 1;
+  }
+  if (negative + degenerate == 0) return absl::OkStatus();
+  std::vector<std::string> pts;
+  for (int v = 0; v <= mesh.dim; ++v) {
+    const Point p = mesh.vertex(mesh.simplex(first)[v]);
+    pts.push_back(absl::StrCat("(", absl::StrJoin(p.begin(), p.begin() + mesh.dim, " "), ")"));
+  }
+  return absl::FailedPreconditionError(absl::StrCat(
+      negative, " of ", mesh.num_simplices(), " simplices are negatively oriented and ",
+      degenerate, " degenerate; the first is simplex ", first, ": ", absl::StrJoin(pts, " ")));
 }
 
 absl::Status CheckConforming(const SimplexMesh& mesh) {
@@ -137,12 +166,11 @@ absl::Status CheckConforming(const SimplexMesh& mesh) {
 }
 
 absl::Status CheckVolume(const SimplexMesh& mesh) {
-  unsigned __int128 sum = 0;
-  for (size_t t = 0; t < mesh.num_simplices(); ++t) sum += ScaledVolume(mesh, t);
-  const unsigned __int128 expect =
-      static_cast<unsigned __int128>(Factorial(mesh.dim)) << (mesh.dim * mesh.grid);
+  __int128 sum = 0;
+  for (size_t t = 0; t < mesh.num_simplices(); ++t) sum += SignedScaledVolume(mesh, t);
+  const __int128 expect = static_cast<__int128>(Factorial(mesh.dim)) << (mesh.dim * mesh.grid);
   if (sum != expect) {
-    auto frac = [](unsigned __int128 v) { return static_cast<double>(v); };
+    auto frac = [](__int128 v) { return static_cast<double>(v); };
     return absl::FailedPreconditionError(absl::StrCat(
         "the simplices' volumes sum to ", frac(sum) / frac(expect),
         " of the domain, not exactly 1"));
@@ -284,6 +312,7 @@ int64_t ClosedFormSimplexCount(const CubeMesh& mesh,
 
 absl::Status CheckTriangulation(const SimplexMesh& mesh, size_t num_cubes) {
   if (absl::Status st = CheckConforming(mesh); !st.ok()) return st;
+  if (absl::Status st = CheckOrientation(mesh); !st.ok()) return st;
   if (absl::Status st = CheckVolume(mesh); !st.ok()) return st;
   const int classes = CountShapeClasses(mesh);
   if (classes > mesh.dim) {

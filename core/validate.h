@@ -15,9 +15,18 @@ namespace diamesh {
 // a face of the domain's boundary. FAILED_PRECONDITION names the facet.
 absl::Status CheckConforming(const SimplexMesh& mesh);
 
-// The simplices' volumes sum to exactly the volume of [0,1]^d, in exact
-// integer arithmetic (determinants on the integer grid).
+// The simplices' signed volumes sum to exactly the volume of [0,1]^d, in
+// exact integer arithmetic (determinants on the integer grid), as a
+// viewer's integration sees them: an inverted simplex subtracts.
 absl::Status CheckVolume(const SimplexMesh& mesh);
+
+// Every simplex is positively oriented: det(v_1 - v_0, ..., v_d - v_0) > 0,
+// exact. FAILED_PRECONDITION counts the others and names the first.
+absl::Status CheckOrientation(const SimplexMesh& mesh);
+
+// det(v_1 - v_0, ..., v_d - v_0) on the integer grid (d! times the signed
+// volume), exact.
+__int128 SignedScaledVolume(const SimplexMesh& mesh, size_t simplex);
 
 // d! times the volume of the simplex on the integer grid (|det|), exact.
 unsigned __int128 ScaledVolume(const SimplexMesh& mesh, size_t simplex);
@@ -45,7 +54,8 @@ absl::Status CheckTheorem51(const SimplexMesh& mesh, size_t num_cubes);
 int64_t ClosedFormSimplexCount(const CubeMesh& mesh,
                                bool refine_every_cube_centre = false);
 
-// All of the above that apply, plus the valence bound 2^d d!.
+// All of the above that apply (conformity, orientation, volume, shapes,
+// Theorem 5.1), plus the valence bound 2^d d!.
 absl::Status CheckTriangulation(const SimplexMesh& mesh, size_t num_cubes);
 
 }  // namespace diamesh

@@ -7,9 +7,13 @@ packages=(g++ cmake ninja-build pkg-config libabsl-dev libcli11-dev libfmt-dev
           libgtest-dev libgmock-dev libbenchmark-dev zlib1g-dev
           libzstd-dev liblz4-dev
           libgrpc++-dev protobuf-compiler protobuf-compiler-grpc libprotobuf-dev
-          grpc-proto librocksdb-dev libsnappy-dev)
+          grpc-proto librocksdb-dev libsnappy-dev
+          python3 python3-numpy python3-vtk9 python3-meshio libopenmpi-dev)
+# python3-vtk9 and python3-meshio read the written files back in the tests,
+# as ParaView and meshio users do. VTK brings Open MPI's runtime, and then
+# CMake's FindMPI needs the headers too (libopenmpi-dev).
 if [[ "${1:-}" == "--bench" ]]; then
-  packages+=(libp4est-dev libopenmpi-dev libcgal-dev valgrind)
+  packages+=(libp4est-dev libcgal-dev valgrind)
 fi
 missing=()
 for p in "${packages[@]}"; do

@@ -30,6 +30,7 @@ diamesh_test(diamond_hierarchy_test)
 diamesh_test(diamond_file_test)
 target_link_libraries(diamond_file_test PRIVATE GTest::gmock)
 diamesh_test(validate_test)
+diamesh_test(orientation_test)
 diamesh_test(cube_mesh_test)
 diamesh_test(cube_parts_test)
 # Scalar fields: readers, synthetic fields, vertex grids, interpolation error.
@@ -81,3 +82,13 @@ endforeach()
 add_executable(file_io_test file_io_test.cc)
 target_link_libraries(file_io_test PRIVATE diamesh_file_io GTest::gtest_main GTest::gmock)
 gtest_discover_tests(file_io_test TEST_PREFIX "file_io_test." DISCOVERY_TIMEOUT 60)
+
+# The .vtu files read back by VTK (ParaView's reader and Integrate Variables)
+# and meshio, with Debian's python3 (python3-vtk9, python3-meshio); skipped,
+# saying so, where VTK is missing.
+set(DIAMESH_SYSTEM_PYTHON /usr/bin/python3 CACHE FILEPATH
+    "the Python that has Debian's python3-vtk9 and python3-meshio")
+add_test(NAME vtu_readers_test
+         COMMAND ${DIAMESH_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/vtu_readers_test.py
+                 $<TARGET_FILE:diamesh> ${CMAKE_CURRENT_BINARY_DIR}/vtu_readers)
+set_tests_properties(vtu_readers_test PROPERTIES SKIP_RETURN_CODE 77)

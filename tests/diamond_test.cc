@@ -255,11 +255,12 @@ TEST_P(DiamondGrid, SimplicesTileTheDomain) {
     const auto [a, b] = dm.Spine();
     for (size_t t = 0; t < simplices.size(); ++t) {
       const SimplexPoints& s = simplices[t];
-      // The spine is (vertex 0, vertex d - i).
-      ASSERT_EQ(s[0], a) << what;
-      ASSERT_EQ(s[d - i], b) << what;
+      // The spine is {vertex 0, vertex d - i}, in the order that makes the
+      // simplex positively oriented.
+      ASSERT_TRUE((s[0] == a && s[d - i] == b) || (s[0] == b && s[d - i] == a)) << what;
+      ASSERT_GT(SignedScaledVolume(mesh, t), 0) << what << ": simplex " << t
+                                                << " is not positively oriented";
       const unsigned __int128 vol = ScaledVolume(mesh, t);
-      ASSERT_GT(vol, 0u) << what << ": degenerate simplex " << t;
       // Each simplex has (diamond volume) / (number of simplices).
       ASSERT_TRUE(vol * static_cast<unsigned __int128>(Diamond::SimplexCount(d, i)) ==
                   diamond_volume)

@@ -132,6 +132,21 @@ inline std::vector<SimplexKey> KeysOf(const v1::Simplices& w) {
   return out;
 }
 
+// The simplices of a wire message as they arrived, each with its own
+// vertices (for orientation checks, which a SimplexSet cannot make).
+inline SimplexMesh WireMesh(const v1::Simplices& w, int grid) {
+  SimplexMesh m;
+  m.dim = w.dim();
+  m.grid = grid;
+  if (m.dim == 0) return m;
+  const int per = (m.dim + 1) * m.dim;
+  const int whole = w.coords_size() / per * per;
+  m.coords.assign(w.coords().begin(), w.coords().begin() + whole);
+  m.simplices.resize(whole / m.dim);
+  for (size_t i = 0; i < m.simplices.size(); ++i) m.simplices[i] = static_cast<uint32_t>(i);
+  return m;
+}
+
 inline size_t WireCount(const v1::Simplices& w) {
   const int per = (w.dim() + 1) * w.dim();
   return per ? w.coords_size() / per : 0;
@@ -144,7 +159,14 @@ inline bool HasDuplicates(const SimplexSet& s) {
 // set := set - removed + added. An error if a removed simplex is not in the
 // set or an added one already is (the response does not describe a change
 // of this state).
+// Both lists must be positively oriented, as every output of diamesh.
 inline absl::Status ApplyDelta(SimplexSet& set, const v1::RefineResponse& r) {
+  for (const v1::Simplices* w : {&r.added(), &r.removed()}) {
+    if (absl::Status st = CheckOrientation(WireMesh(*w, 31)); !st.ok()) {
+      return absl::InternalError(absl::StrCat("request ", r.request_id(), " (version ",
+                                              r.version(), "): ", st.message()));
+    }
+  }
   std::vector<SimplexKey> removed = KeysOf(r.removed());
   std::vector<SimplexKey> added = KeysOf(r.added());
   std::sort(removed.begin(), removed.end());
@@ -172,12 +194,18 @@ inline absl::Status ApplyDelta(SimplexSet& set, const v1::RefineResponse& r) {
   return absl::OkStatus();
 }
 
-// A mesh from canonical keys (for CheckConforming etc.).
+// A mesh from canonical keys (for CheckConforming etc.). A set keeps no
+// orientation, so each simplex is put in positive order (its first two
+// vertices swapped where needed); orientation is checked on the wire form.
 inline SimplexMesh MeshOfSet(int d, int grid, const SimplexSet& s) {
   std::vector<uint64_t> expanded;
   expanded.reserve(s.size() * (d + 1));
   for (const SimplexKey& k : s) expanded.insert(expanded.end(), k.begin(), k.begin() + d + 1);
-  return IndexExpanded(d, grid, expanded);
+  SimplexMesh m = IndexExpanded(d, grid, expanded);
+  for (size_t t = 0; t < m.num_simplices(); ++t) {
+    if (SignedScaledVolume(m, t) < 0) std::swap(m.simplices[t * (d + 1)], m.simplices[t * (d + 1) + 1]);
+  }
+  return m;
 }
 
 // -------------------------------------------------------------- requests

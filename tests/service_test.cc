@@ -138,6 +138,7 @@ SimplexSet RootCubeSet(int d, int grid) {
 
 void ExpectConforming(const SimplexMesh& m) {
   EXPECT_OK(CheckConforming(m));
+  EXPECT_OK(CheckOrientation(m));
   EXPECT_OK(CheckVolume(m));
 }
 

@@ -178,8 +178,10 @@ void ExpectRsbSimplices(const CubeMesh& cubes, const SimplexMesh& t) {
     const std::optional<Diamond> dm = Diamond::FromCentre(d, t.grid, mid);
     ASSERT_TRUE(dm.has_value()) << "simplex " << s;
     ASSERT_EQ(dm->cls(), cls) << "simplex " << s;
-    ASSERT_EQ(dm->Spine().first, a) << "simplex " << s;
-    ASSERT_EQ(dm->Spine().second, b) << "simplex " << s;
+    // The spine's ends, in the order that orients the simplex positively.
+    const auto [top, bottom] = dm->Spine();
+    ASSERT_TRUE((top == a && bottom == b) || (top == b && bottom == a)) << "simplex " << s;
+    ASSERT_GT(SignedScaledVolume(t, s), 0) << "simplex " << s << " is negatively oriented";
     auto [it, inserted] = diamonds.try_emplace(PackPoint(d, mid));
     if (inserted) {
       dm->ForEachSimplex([&](int, const Point&, const SimplexPoints& sp) {

@@ -173,11 +173,19 @@ TEST(CheckVolume, ExactArithmetic) {
   const SimplexMesh t = TwoTriangles();
   EXPECT_EQ(ScaledVolume(t, 0), 4u);
   EXPECT_EQ(ScaledVolume(t, 1), 4u);
-  // Orientation does not matter.
+  EXPECT_TRUE(CheckOrientation(t).ok()) << CheckOrientation(t);
+  EXPECT_TRUE(CheckVolume(t).ok()) << CheckVolume(t);
+  // An inverted simplex keeps |det| but subtracts from the signed sum, as a
+  // viewer's integration sees it, and fails the orientation check.
   SimplexMesh flipped = t;
   std::swap(flipped.simplices[0], flipped.simplices[1]);
   EXPECT_EQ(ScaledVolume(flipped, 0), 4u);
-  EXPECT_TRUE(CheckVolume(flipped).ok());
+  EXPECT_EQ(SignedScaledVolume(flipped, 0), -4);
+  EXPECT_TRUE(Contains(CheckVolume(flipped), "0 of the domain")) << CheckVolume(flipped);
+  const absl::Status o = CheckOrientation(flipped);
+  EXPECT_TRUE(Contains(o, "1 of 2 simplices are negatively oriented")) << o;
+  EXPECT_TRUE(Contains(o, "simplex 0")) << o;
+  EXPECT_FALSE(CheckTriangulation(flipped, 0).ok());
   // A matrix that needs a row swap (zero pivot): (0,0,0), (0,1,0) -> the
   // first edge has a zero x component.
   SimplexMesh p;

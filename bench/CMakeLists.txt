@@ -74,3 +74,11 @@ add_executable(pipeline_bench pipeline_bench.cc)
 target_link_libraries(pipeline_bench PRIVATE diamesh_core)
 add_test(NAME bench_smoke_pipeline_bench COMMAND pipeline_bench --quick)
 set_tests_properties(bench_smoke_pipeline_bench PROPERTIES TIMEOUT 120 LABELS bench)
+
+# --- extract_bench: ExtractToMesh's client cost per simplex, 1e5 to 1e7 -------
+add_executable(extract_bench extract_bench.cc)
+target_include_directories(extract_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(extract_bench PRIVATE diamesh_client diamesh_core)
+add_dependencies(extract_bench diameshd)
+add_test(NAME bench_smoke_extract_bench COMMAND extract_bench --quick)
+set_tests_properties(bench_smoke_extract_bench PROPERTIES TIMEOUT 120 LABELS bench)

@@ -59,7 +59,7 @@ struct Figures {
 
 // The best of reps runs (after one untimed run) of ExtractToMesh.
 Figures TimeExtractToMesh(const client::MeshClient& c, const std::string& name,
-                          uint64_t hint, uint64_t expect, int reps) {
+                          const client::ExtractSizeHint& hint, uint64_t expect, int reps) {
   v1::ExtractRequest req;
   req.set_name(name);
   req.set_vertex_encoding(v1::VERTEX_ENCODING_PACKED);
@@ -160,8 +160,8 @@ int main(int argc, char** argv) {
     }
     const v1::Mesh m = Must(c.GetMesh(name), "GetMesh " + name);
     Row r{level, m.counts().simplices(), m.counts().vertices(), {}, {}};
-    r.hinted = TimeExtractToMesh(c, name, r.simplices, r.simplices, reps);
-    r.unhinted = TimeExtractToMesh(c, name, 0, r.simplices, reps);
+    r.hinted = TimeExtractToMesh(c, name, {r.simplices, r.vertices}, r.simplices, reps);
+    r.unhinted = TimeExtractToMesh(c, name, {}, r.simplices, reps);
     rows.push_back(r);
     if (absl::Status st = c.DeleteMesh(name); !st.ok()) Die("DeleteMesh: " + st.ToString());
   }

@@ -69,9 +69,11 @@ int RunExtract(const ExtractFlags& o) {
     return ReportLocalError(absl::InvalidArgumentError(absl::StrCat(
         "--out '", o.out, "': .vtu holds dim 2 or 3; the mesh has dim ", mesh->dim())));
   }
-  const uint64_t hint = (o.box.empty() && o.lod_error == 0 && o.version == 0)
-                            ? mesh->counts().simplices()
-                            : 0;
+  // The whole current mesh: GetMesh's counts size the arrays once.
+  client::ExtractSizeHint hint;
+  if (o.box.empty() && o.lod_error == 0 && o.version == 0) {
+    hint = {mesh->counts().simplices(), mesh->counts().vertices()};
+  }
   Progress progress("extracting simplices");
   absl::StatusOr<client::ExtractedMesh> got = c->ExtractToMesh(
       r, [&](uint64_t done, uint64_t total) { progress.Update(done, total); }, hint);

@@ -329,7 +329,7 @@ absl::StatusOr<uint64_t> MeshClient::Extract(
 
 absl::StatusOr<ExtractedMesh> MeshClient::ExtractToMesh(const v1::ExtractRequest& request,
                                                         const ProgressFn& progress,
-                                                        uint64_t total_hint) const {
+                                                        const ExtractSizeHint& hint) const {
   ExtractedMesh out;
   SimplexMesh& m = out.mesh;
   absl::flat_hash_map<uint64_t, uint32_t> index;
@@ -364,6 +364,16 @@ absl::StatusOr<ExtractedMesh> MeshClient::ExtractToMesh(const v1::ExtractRequest
     if (m.dim == 0) {
       m.dim = d;
       m.grid = s.grid();
+      // Once, from the hint: an exact reserve per message would copy the
+      // arrays again for every message (quadratic in the mesh's size).
+      // Vertex ids are 32-bit: no hint beyond that is believed.
+      const size_t cap = size_t{1} << 32;
+      const size_t simplices = std::min<uint64_t>(hint.simplices, cap);
+      const size_t vertices = std::min<uint64_t>(hint.vertices, cap);
+      m.simplices.reserve(simplices * (d + 1));
+      m.coords.reserve(vertices * d);
+      index.reserve(vertices);
+      if (req.with_values()) out.vertex_values.reserve(vertices);
     } else if (m.dim != d || m.grid != s.grid()) {
       return malformed("dim ", d, " grid ", s.grid(), " after dim ", m.dim, " grid ", m.grid);
     }
@@ -386,7 +396,6 @@ absl::StatusOr<ExtractedMesh> MeshClient::ExtractToMesh(const v1::ExtractRequest
     const int bits = PointKeyBits(d);
     const uint64_t field = (uint64_t{1} << bits) - 1;
     const size_t verts = n * (d + 1);
-    m.simplices.reserve(m.simplices.size() + verts);
     for (size_t v = 0; v < verts; ++v) {
       Point p{};
       uint64_t key = 0;
@@ -419,7 +428,7 @@ absl::StatusOr<ExtractedMesh> MeshClient::ExtractToMesh(const v1::ExtractRequest
     }
     out.max_chunk_simplices = std::max<uint64_t>(out.max_chunk_simplices, n);
     done += n;
-    if (progress) progress(done, total_hint);
+    if (progress) progress(done, hint.simplices);
     return absl::OkStatus();
   });
   if (!version.ok()) return version.status();

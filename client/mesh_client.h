@@ -83,6 +83,14 @@ class RefineSession {
   bool finished_ = false;
 };
 
+// What ExtractToMesh may expect to receive (GetMesh's counts for a whole
+// mesh at the current version); 0: unknown. A hint only: more or fewer
+// arrive correctly, at the cost of growing or of unused capacity.
+struct ExtractSizeHint {
+  uint64_t simplices = 0;
+  uint64_t vertices = 0;
+};
+
 // A mesh read by Extract, indexed.
 struct ExtractedMesh {
   // Vertices deduplicated, in order of first use; simplices in the order of
@@ -149,13 +157,15 @@ class MeshClient {
   absl::StatusOr<uint64_t> Extract(
       const v1::ExtractRequest& request,
       const std::function<absl::Status(const v1::ExtractResponse&)>& on_chunk) const;
-  // Extract into an indexed mesh. progress: simplices so far, total
-  // (total_hint, 0 when unknown). INTERNAL for a malformed response
-  // (inconsistent dim or grid, coordinates out of range, wrong lengths).
-  // An unspecified vertex_encoding is sent as PACKED; either is read.
+  // Extract into an indexed mesh, in time and memory linear in its size:
+  // the arrays are sized once from the hint and grow geometrically beyond
+  // it. progress: simplices so far, total (hint.simplices, 0 when unknown).
+  // INTERNAL for a malformed response (inconsistent dim or grid,
+  // coordinates out of range, wrong lengths). An unspecified
+  // vertex_encoding is sent as PACKED; either is read.
   absl::StatusOr<ExtractedMesh> ExtractToMesh(const v1::ExtractRequest& request,
                                               const ProgressFn& progress = {},
-                                              uint64_t total_hint = 0) const;
+                                              const ExtractSizeHint& hint = {}) const;
 
   absl::StatusOr<v1::StatsResponse> Stats(const std::string& name) const;
   absl::StatusOr<v1::StatsResponse> Stats(const v1::StatsRequest& request) const;

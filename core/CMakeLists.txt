@@ -28,6 +28,7 @@ add_library(diamesh_core
   interpolation_error.cc
   plantinga_vegter.cc
   isosurface.cc
+  size_estimate.cc
 )
 target_include_directories(diamesh_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(diamesh_core PUBLIC

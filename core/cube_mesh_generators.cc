@@ -1,5 +1,6 @@
 #include "core/cube_mesh_generators.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace diamesh {
@@ -35,37 +36,50 @@ bool CubeMeetsSphere(int d, const Cube& c, double radius) {
   return near <= r2 && far >= r2;
 }
 
-absl::StatusOr<CubeMesh> GenerateCubeMesh(int d, GeneratorKind kind, int level,
-                                          uint64_t seed) {
+std::array<double, kMaxDim> GeneratorPoint(int d, uint64_t seed) {
+  // Off every dyadic grid line (almost surely), so the cascade is generic.
+  std::array<double, kMaxDim> p{};
+  for (int k = 0; k < d; ++k) {
+    p[k] = 0.3 + 0.4 * static_cast<double>(Mix64(seed * 31 + k) >> 11) * 0x1p-53;
+  }
+  return p;
+}
+
+std::function<bool(const Cube&)> GeneratorRefineTest(int d, GeneratorKind kind, uint64_t seed) {
   switch (kind) {
     case GeneratorKind::kUniform:
-      return RefineWhile(d, level, [](const Cube&) { return true; });
+      return [](const Cube&) { return true; };
     case GeneratorKind::kSphere:
-      return RefineWhile(d, level, [d](const Cube& c) { return CubeMeetsSphere(d, c, 0.375); });
+      return [d](const Cube& c) { return CubeMeetsSphere(d, c, kGeneratorSphereRadius); };
     case GeneratorKind::kPoint: {
-      // A point off every dyadic grid line, so the cascade is generic.
-      double p[kMaxDim];
-      for (int k = 0; k < d; ++k) {
-        p[k] = 0.3 + 0.4 * static_cast<double>(Mix64(seed * 31 + k) >> 11) * 0x1p-53;
-      }
-      return RefineWhile(d, level, [d, p](const Cube& c) {
+      const std::array<double, kMaxDim> p = GeneratorPoint(d, seed);
+      return [d, p](const Cube& c) {
         const double side = std::ldexp(1.0, -c.level);
         for (int k = 0; k < d; ++k) {
           if (p[k] < c.pos[k] * side || p[k] > (c.pos[k] + 1) * side) return false;
         }
         return true;
-      });
+      };
     }
     case GeneratorKind::kRandom: {
       const double prob = std::min(1.0, 3.0 / static_cast<double>(1u << d));
-      return RefineWhile(d, level, [d, seed, prob](const Cube& c) {
+      return [d, seed, prob](const Cube& c) {
         if (c.level == 0) return true;
         const uint64_t h = Mix64(Mix64(seed) ^ Mix64(MortonEncode(d, c.level, c.pos) * 64 + c.level));
         return static_cast<double>(h >> 11) * 0x1p-53 < prob;
-      });
+      };
     }
   }
-  return absl::InvalidArgumentError("unknown generator kind");
+  return [](const Cube&) { return false; };
+}
+
+absl::StatusOr<CubeMesh> GenerateCubeMesh(int d, GeneratorKind kind, int level,
+                                          uint64_t seed) {
+  if (kind != GeneratorKind::kUniform && kind != GeneratorKind::kSphere &&
+      kind != GeneratorKind::kPoint && kind != GeneratorKind::kRandom) {
+    return absl::InvalidArgumentError("unknown generator kind");
+  }
+  return RefineWhile(d, level, GeneratorRefineTest(d, kind, seed));
 }
 
 }  // namespace diamesh

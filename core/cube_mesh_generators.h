@@ -2,7 +2,9 @@
 #ifndef DIAMESH_CORE_CUBE_MESH_GENERATORS_H_
 #define DIAMESH_CORE_CUBE_MESH_GENERATORS_H_
 
+#include <array>
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string_view>
 
@@ -20,6 +22,17 @@ enum class GeneratorKind {
 };
 
 std::optional<GeneratorKind> ParseGeneratorKind(std::string_view name);
+
+// kSphere's radius, about the domain's centre.
+inline constexpr double kGeneratorSphereRadius = 0.375;
+
+// GenerateCubeMesh's test: a cube below the level is split iff it returns
+// true. [in] d supported.
+std::function<bool(const Cube&)> GeneratorRefineTest(int d, GeneratorKind kind,
+                                                     uint64_t seed = 1);
+
+// kPoint's point for a seed, in (0.3, 0.7)^d (entries >= d are zero).
+std::array<double, kMaxDim> GeneratorPoint(int d, uint64_t seed);
 
 // [in] d, level: supported (MaxLevel). [in] seed: used by kRandom and to
 // place kPoint's point. The result is in Morton order; it is not balanced.

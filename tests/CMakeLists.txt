@@ -11,6 +11,7 @@ diamesh_test(triangulate_test)
 diamesh_test(radix_sort_test)
 diamesh_test(key_numbering_test)
 diamesh_test(balance_test)
+diamesh_test(size_estimate_test)
 diamesh_test(diamond_encoding_test)
 diamesh_test(field_interpolation_test)
 # I/O and CLI tests: named "<binary>.<Suite>.<Test>" so that

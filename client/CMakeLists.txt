@@ -11,6 +11,10 @@ find_library(LZ4_LIBRARY NAMES lz4 REQUIRED)
 add_library(diamesh_file_io file_io.cc)
 target_link_libraries(diamesh_file_io PUBLIC diamesh_core)
 
+# Memory limits of the commands (resource_limits.h); a library for its tests.
+add_library(diamesh_limits resource_limits.cc)
+target_link_libraries(diamesh_limits PUBLIC diamesh_core absl::status absl::strings absl::str_format)
+
 add_executable(diamesh
   main.cc
   generate_command.cc
@@ -23,7 +27,7 @@ add_executable(diamesh
   table1_command.cc
 )
 target_include_directories(diamesh PRIVATE ${ZSTD_INCLUDE_DIR} ${LZ4_INCLUDE_DIR})
-target_link_libraries(diamesh PRIVATE diamesh_core diamesh_file_io CLI11::CLI11 fmt::fmt
+target_link_libraries(diamesh PRIVATE diamesh_core diamesh_file_io diamesh_limits CLI11::CLI11 fmt::fmt
   ${ZSTD_LIBRARY} ${LZ4_LIBRARY})
 
 # The client library for diameshd (mesh_client.h) and the server subcommands.

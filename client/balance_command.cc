@@ -3,9 +3,12 @@
 #include <string>
 
 #include "client/commands.h"
+#include "absl/strings/str_cat.h"
 #include "client/file_io.h"
+#include "client/resource_limits.h"
 #include "core/balance.h"
 #include "core/cubes_format.h"
+#include "core/size_estimate.h"
 #include "fmt/core.h"
 
 namespace diamesh::cli {
@@ -15,6 +18,7 @@ struct BalanceOptions {
   std::string in;
   std::string out;
   std::string connect = "edge";
+  uint64_t max_cells = 0;
 };
 
 int RunBalance(const BalanceOptions& o) {
@@ -25,6 +29,17 @@ int RunBalance(const BalanceOptions& o) {
   }
   absl::StatusOr<CubeMesh> in = ReadCubesFile(o.in);
   if (!in.ok()) return ReportError(in.status());
+  // An upper bound (every connectivity); the closer one when it is over.
+  const CellLimit limit = ResolveCellLimit(o.max_cells, kBalanceBytesPerCube);
+  CountEstimate estimate{BalancedCubesBound(*in), CountEstimate::kAtMost};
+  if (estimate.count > limit.cells) estimate.count = BalancedCubesCloserBound(*in);
+  if (absl::Status st = CheckCellLimit(absl::StrCat("balancing '", o.in, "' (",
+                                                    in->cubes.size(), " cubes, dim ",
+                                                    in->dim, ")"),
+                                       estimate, "cubes", limit);
+      !st.ok()) {
+    return ReportError(st);
+  }
   const CubeMesh balanced = Balance(*in, *connect);
   absl::StatusOr<std::unique_ptr<OutputFile>> out = OutputFile::Create(o.out);
   if (!out.ok()) return ReportError(out.status());
@@ -46,6 +61,10 @@ Command AddBalanceCommand(CLI::App& app) {
   sub->add_option("--connect", o->connect, "neighbour kind: edge, face or vertex")
       ->check(CLI::IsMember({"edge", "face", "vertex"}))
       ->capture_default_str();
+  sub->add_option("--max-cells", o->max_cells,
+                  MaxCellsHelp("cubes", kBalanceBytesPerCube,
+                               "judged on an upper bound: at most 3^d times the input's "
+                               "split cubes per level"));
   return {sub, [o] { return RunBalance(*o); }};
 }
 

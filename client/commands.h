@@ -43,12 +43,25 @@ Command AddTable1Command(CLI::App& app);  // table1_command.cc
 absl::StatusOr<CubeMesh> EdgeBalancedCubes(CubeMesh in, const std::vector<int64_t>& lines,
                                            const std::string& path, bool no_balance);
 
+// Refusals of triangulate and encode before their work, against the limit
+// on simplices (--max-cells, or the memory default at SimplexBytes(d)):
+// InputFits before balancing (the input's d! simplices per cube are a lower
+// bound; balancing's cubes, an upper bound, against the memory default at
+// kBalanceBytesPerCube); BalancedFits before triangulating (Theorem 5.1's
+// bound, and when that is over, the exact closed form). RESOURCE_EXHAUSTED
+// naming the estimate, the limit and `path`.
+absl::Status CheckTriangulationInputFits(const CubeMesh& in, bool no_balance,
+                                         uint64_t max_cells, const std::string& path);
+absl::Status CheckTriangulationFits(const CubeMesh& balanced, uint64_t max_cells,
+                                    const std::string& path);
+
 // decode, also run by triangulate on a .diamonds input.
 struct DecodeFlags {
   std::string in;   // .diamonds
   std::string out;  // .simplices
   std::string vtu;  // optional .vtu (dim 2 or 3)
   bool json = false;
+  uint64_t max_cells = 0;  // 0: the memory default
 };
 int RunDecode(const DecodeFlags& o);
 

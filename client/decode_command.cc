@@ -9,8 +9,10 @@
 #include "absl/strings/str_cat.h"
 #include "client/commands.h"
 #include "client/file_io.h"
+#include "client/resource_limits.h"
 #include "core/diamond_encoding.h"
 #include "core/diamond_file.h"
+#include "core/size_estimate.h"
 #include "fmt/core.h"
 
 namespace diamesh::cli {
@@ -39,6 +41,16 @@ int RunDecode(const DecodeFlags& o) {
   }
   absl::StatusOr<MeshOutputFiles> outputs = CreateMeshOutputFiles(o.out, o.vtu);
   if (!outputs.ok()) return ReportError(outputs.status());
+  // The records give the exact count before any simplex is made.
+  const CountEstimate n{static_cast<uint64_t>(CountSimplices(records, 0, records.size())),
+                        CountEstimate::kExact};
+  if (absl::Status st = CheckCellLimit(absl::StrCat("decoding '", o.in, "' (", records.size(),
+                                                    " diamonds, dim ", d, ")"),
+                                       n, "simplices",
+                                       ResolveCellLimit(o.max_cells, SimplexBytes(d)));
+      !st.ok()) {
+    return ReportError(st);
+  }
   const Clock::time_point start = Clock::now();
   const SimplexMesh mesh = DecodeToMesh(records);  // records are valid (ParseDiamonds)
   const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
@@ -74,6 +86,8 @@ Command AddDecodeCommand(CLI::App& app) {
   sub->add_option("--vtu", o->vtu,
                   "also write a VTK .vtu file with diamond_class cell data (dim 2 or 3)");
   sub->add_flag("--json", o->json, "print the figures as one JSON object");
+  sub->add_option("--max-cells", o->max_cells,
+                  MaxCellsHelp("simplices", SimplexBytes(3), "that is in 3D, as triangulate"));
   return {sub, [o] { return RunDecode(*o); }};
 }
 

@@ -15,6 +15,7 @@
 #include "absl/strings/str_cat.h"
 #include "client/commands.h"
 #include "client/file_io.h"
+#include "client/resource_limits.h"
 #include "core/diamond_encoding.h"
 #include "core/diamond_file.h"
 #include "core/triangulate.h"
@@ -31,6 +32,7 @@ struct EncodeFlags {
   std::string in;
   std::string out;
   bool no_balance = false;
+  uint64_t max_cells = 0;
   bool json = false;
 };
 
@@ -96,9 +98,16 @@ int RunEncode(const EncodeFlags& o) {
   absl::StatusOr<std::unique_ptr<OutputFile>> out = OutputFile::Create(o.out);
   if (!out.ok()) return ReportError(out.status());
 
+  if (absl::Status st = CheckTriangulationInputFits(*in, o.no_balance, o.max_cells, o.in);
+      !st.ok()) {
+    return ReportError(st);
+  }
   const Clock::time_point start = Clock::now();
   absl::StatusOr<CubeMesh> cubes = EdgeBalancedCubes(std::move(*in), lines, o.in, o.no_balance);
   if (!cubes.ok()) return ReportError(cubes.status());
+  if (absl::Status st = CheckTriangulationFits(*cubes, o.max_cells, o.in); !st.ok()) {
+    return ReportError(st);
+  }
   TriangulateOptions topt;
   topt.validate = false;  // valid (ReadCubes) and edge-balanced
   absl::StatusOr<SimplexMesh> mesh = Triangulate(*cubes, topt);
@@ -206,6 +215,8 @@ Command AddEncodeCommand(CLI::App& app) {
   sub->add_flag("--no-balance", o->no_balance,
                 "do not balance: an input that is not edge-balanced is an error");
   sub->add_flag("--json", o->json, "print the figures as one JSON object");
+  sub->add_option("--max-cells", o->max_cells,
+                  MaxCellsHelp("simplices", SimplexBytes(3), "that is in 3D, as triangulate"));
   return {sub, [o] { return RunEncode(*o); }};
 }
 

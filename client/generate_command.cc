@@ -1,13 +1,15 @@
 // diamesh generate --dim D --kind uniform|sphere|point|random --level L
-//                  [--seed S] --out OUT.cubes
+//                  [--seed S] [--max-cells N] --out OUT.cubes
 #include <memory>
 #include <string>
 
 #include "absl/strings/str_cat.h"
 #include "client/commands.h"
 #include "client/file_io.h"
+#include "client/resource_limits.h"
 #include "core/cube_mesh_generators.h"
 #include "core/cubes_format.h"
+#include "core/size_estimate.h"
 #include "fmt/core.h"
 
 namespace diamesh::cli {
@@ -18,6 +20,7 @@ struct GenerateOptions {
   std::string kind;
   int level = 0;
   uint64_t seed = 1;
+  uint64_t max_cells = 0;
   std::string out;
 };
 
@@ -37,6 +40,20 @@ int RunGenerate(const GenerateOptions& o) {
         absl::StrCat("--level ", o.level, " is outside [0, ", MaxLevel(o.dim),
                      "], the supported range for dim ", o.dim)));
   }
+  // Refuse what cannot fit before making any of it. A bound over the limit
+  // is settled by counting (no cube stored), which stops past the limit.
+  const CellLimit limit = ResolveCellLimit(o.max_cells, kGenerateBytesPerCube);
+  CountEstimate estimate = EstimateGeneratedCubes(o.dim, *kind, o.level, o.seed);
+  if (estimate.kind != CountEstimate::kExact && estimate.count > limit.cells) {
+    const uint64_t n = CountGeneratedCubes(o.dim, *kind, o.level, o.seed, limit.cells);
+    estimate = {n, n > limit.cells ? CountEstimate::kAtLeast : CountEstimate::kExact};
+  }
+  if (absl::Status st = CheckCellLimit(absl::StrCat("generate --dim ", o.dim, " --kind ",
+                                                    o.kind, " --level ", o.level),
+                                       estimate, "cubes", limit);
+      !st.ok()) {
+    return ReportError(st);
+  }
   absl::StatusOr<CubeMesh> mesh = GenerateCubeMesh(o.dim, *kind, o.level, o.seed);
   if (!mesh.ok()) return ReportError(mesh.status());
   absl::StatusOr<std::unique_ptr<OutputFile>> out = OutputFile::Create(o.out);
@@ -46,6 +63,21 @@ int RunGenerate(const GenerateOptions& o) {
   fmt::print("generated {} cubes (dim {}, kind {}, level {}, seed {}) into {}\n",
              mesh->cubes.size(), o.dim, o.kind, o.level, o.seed, o.out);
   return kExitOk;
+}
+
+// "uniform levels that fit: d=2 <= 13, ...", for the help.
+std::string UniformLevelsThatFit() {
+  const uint64_t cells = ResolveCellLimit(0, kGenerateBytesPerCube).cells;
+  std::string s = "the finest uniform level that fits:";
+  for (int d = kMinDim; d <= kMaxDim; ++d) {
+    int l = 0;
+    while (l < MaxLevel(d) && EstimateGeneratedCubes(d, GeneratorKind::kUniform, l + 1).count <=
+                                  cells) {
+      ++l;
+    }
+    absl::StrAppend(&s, d > kMinDim ? "," : "", " d=", d, ": ", l);
+  }
+  return s;
 }
 
 }  // namespace
@@ -58,8 +90,13 @@ Command AddGenerateCommand(CLI::App& app) {
   sub->add_option("--kind", o->kind, "uniform, sphere, point or random")
       ->required()
       ->check(CLI::IsMember({"uniform", "sphere", "point", "random"}));
-  sub->add_option("--level", o->level, "finest level, 0..MaxLevel(D)")->required();
+  sub->add_option("--level", o->level,
+                  "finest level, 0..MaxLevel(D) (D=2: 30, 3: 19, 4: 14, 5: 10, 6: 8); uniform "
+                  "makes 2^(D L) cubes, see --max-cells for what fits")
+      ->required();
   sub->add_option("--seed", o->seed, "seed for random and point")->capture_default_str();
+  sub->add_option("--max-cells", o->max_cells,
+                  MaxCellsHelp("cubes", kGenerateBytesPerCube, UniformLevelsThatFit()));
   sub->add_option("--out", o->out, "output .cubes file")->required();
   return {sub, [o] { return RunGenerate(*o); }};
 }

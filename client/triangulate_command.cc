@@ -12,7 +12,9 @@
 #include "absl/strings/str_cat.h"
 #include "client/commands.h"
 #include "client/file_io.h"
+#include "client/resource_limits.h"
 #include "core/balance.h"
+#include "core/size_estimate.h"
 #include "core/triangulate.h"
 #include "core/validate.h"
 #include "fmt/core.h"
@@ -51,6 +53,7 @@ struct TriangulateFlags {
   std::string vtu;
   bool no_balance = false;
   bool json = false;
+  uint64_t max_cells = 0;
 };
 
 int RunTriangulate(const TriangulateFlags& o) {
@@ -66,7 +69,7 @@ int RunTriangulate(const TriangulateFlags& o) {
                  "decoding it; --no-balance is ignored\n",
                  o.in);
     }
-    return RunDecode({o.in, o.out, o.vtu, o.json});
+    return RunDecode({o.in, o.out, o.vtu, o.json, o.max_cells});
   }
   std::vector<int64_t> lines;
   absl::StatusOr<CubeMesh> in = ReadCubesFile(o.in, o.no_balance ? &lines : nullptr);
@@ -80,11 +83,18 @@ int RunTriangulate(const TriangulateFlags& o) {
   // Create the outputs first: a bad output path fails before the work.
   absl::StatusOr<MeshOutputFiles> outputs = CreateMeshOutputFiles(o.out, o.vtu);
   if (!outputs.ok()) return ReportError(outputs.status());
+  if (absl::Status st = CheckTriangulationInputFits(*in, o.no_balance, o.max_cells, o.in);
+      !st.ok()) {
+    return ReportError(st);
+  }
   const Clock::time_point start = Clock::now();
   absl::StatusOr<CubeMesh> balanced_mesh =
       EdgeBalancedCubes(std::move(*in), lines, o.in, o.no_balance);
   if (!balanced_mesh.ok()) return ReportError(balanced_mesh.status());
   CubeMesh cubes = std::move(*balanced_mesh);
+  if (absl::Status st = CheckTriangulationFits(cubes, o.max_cells, o.in); !st.ok()) {
+    return ReportError(st);
+  }
   const Clock::time_point balanced = Clock::now();
   // The input is valid (ReadCubes) and edge-balanced (checked or made so).
   TriangulateOptions topt;
@@ -125,6 +135,39 @@ int RunTriangulate(const TriangulateFlags& o) {
 
 }  // namespace
 
+absl::Status CheckTriangulationInputFits(const CubeMesh& in, bool no_balance,
+                                         uint64_t max_cells, const std::string& path) {
+  const int d = in.dim;
+  const CellLimit simplices = ResolveCellLimit(max_cells, SimplexBytes(d));
+  const CountEstimate least{SaturatingMul(in.cubes.size(), Factorial(d)),
+                            CountEstimate::kAtLeast};
+  if (absl::Status st = CheckCellLimit(absl::StrCat("triangulating '", path, "' (",
+                                                    in.cubes.size(), " cubes, dim ", d, ")"),
+                                       least, "simplices", simplices);
+      !st.ok() || no_balance) {
+    return st;
+  }
+  const CellLimit cubes = ResolveCellLimit(0, kBalanceBytesPerCube);
+  CountEstimate balanced{BalancedCubesBound(in), CountEstimate::kAtMost};
+  if (balanced.count > cubes.cells) balanced.count = BalancedCubesCloserBound(in);
+  return CheckCellLimit(absl::StrCat("edge-balancing '", path, "' (", in.cubes.size(),
+                                     " cubes, dim ", d, ")"),
+                        balanced, "cubes", cubes);
+}
+
+absl::Status CheckTriangulationFits(const CubeMesh& balanced, uint64_t max_cells,
+                                    const std::string& path) {
+  const int d = balanced.dim;
+  const CellLimit limit = ResolveCellLimit(max_cells, SimplexBytes(d));
+  CountEstimate n{SimplexCountBound(d, balanced.cubes.size()), CountEstimate::kAtMost};
+  if (n.count > limit.cells) {
+    n = {static_cast<uint64_t>(ClosedFormSimplexCount(balanced)), CountEstimate::kExact};
+  }
+  return CheckCellLimit(absl::StrCat("triangulating '", path, "' (", balanced.cubes.size(),
+                                     " edge-balanced cubes, dim ", d, ")"),
+                        n, "simplices", limit);
+}
+
 absl::StatusOr<CubeMesh> EdgeBalancedCubes(CubeMesh in, const std::vector<int64_t>& lines,
                                            const std::string& path, bool no_balance) {
   if (!no_balance) return Balance(in, Connectivity::kEdge);
@@ -149,6 +192,11 @@ Command AddTriangulateCommand(CLI::App& app) {
   sub->add_flag("--no-balance", o->no_balance,
                 "do not balance: an input that is not edge-balanced is an error");
   sub->add_flag("--json", o->json, "print the figures as one JSON object");
+  sub->add_option("--max-cells", o->max_cells,
+                  MaxCellsHelp("simplices", SimplexBytes(3),
+                               absl::StrCat("that is in 3D; per simplex d=2: ", SimplexBytes(2),
+                                            " bytes, d=6: ", SimplexBytes(6),
+                                            "; a cube makes d! to 2^d d! simplices")));
   return {sub, [o] { return RunTriangulate(*o); }};
 }
 

@@ -4,6 +4,8 @@
 #include <sys/wait.h>
 
 #include <algorithm>
+#include <chrono>
+#include <functional>
 #include <cstdint>
 #include <cstdlib>
 #include <filesystem>
@@ -630,6 +632,111 @@ TEST_F(CliTest, Table1FuelRow) {
   EXPECT_NEAR(RowField(r.out, "C", "primitives"), 15300, 153);
   EXPECT_NEAR(RowField(r.out, "sigma_h_centres", "simplices"), 218000, 2180);
   EXPECT_NEAR(RowField(r.out, "sigma_p", "simplices"), 206000, 6180);
+}
+
+// --- refusing what cannot fit (issue 17, part 5) ---
+
+// The number N in "LABEL N" of a command's output, or -1.
+long long OutputNumber(const std::string& out, const std::string& label) {
+  std::smatch m;
+  if (!std::regex_search(out, m, std::regex(label + " *([0-9]+)"))) return -1;
+  return std::stoll(m[1]);
+}
+
+double SecondsOf(const std::function<void()>& f) {
+  const auto t0 = std::chrono::steady_clock::now();
+  f();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+TEST_F(CliTest, GenerateRefusesWhatCannotFitAtOnce) {
+  // Each of these would take minutes and every byte of memory before
+  // failing; the default limit comes from the machine's memory.
+  for (const auto& [d, level] : {std::pair{3, 19}, std::pair{6, 8}, std::pair{2, 30}}) {
+    const std::string args = "generate --dim " + std::to_string(d) +
+                             " --kind uniform --level " + std::to_string(level) +
+                             " --out u.cubes";
+    const double s = SecondsOf([&] {
+      ExpectBadInput(args, {"would make " + std::to_string(uint64_t{1} << (d * level)) +
+                                " ",
+                            "cubes, over the limit of", "half of this machine's memory",
+                            "--max-cells"});
+    });
+    EXPECT_LT(s, 5.0) << args;
+    EXPECT_FALSE(fs::exists(P("u.cubes")));
+  }
+  // A random mesh is counted (nothing stored) until past the limit.
+  const double s = SecondsOf([&] {
+    ExpectBadInput("generate --dim 3 --kind random --level 19 --out r.cubes",
+                   {"would make at least", "over the limit of"});
+  });
+  EXPECT_LT(s, 30.0);
+}
+
+TEST_F(CliTest, GenerateMaxCellsIsExactForExactCounts) {
+  // 2^(3*3) = 512 cubes: 512 fits, 511 does not.
+  Result r = Run("generate --dim 3 --kind uniform --level 3 --max-cells 512 --out u.cubes");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(OutputNumber(r.out, "generated"), 512);
+  ExpectBadInput("generate --dim 3 --kind uniform --level 3 --max-cells 511 --out v.cubes",
+                 {"would make 512 cubes, over the limit of 511 cubes (--max-cells)"});
+  // Kinds with a bound are counted when the bound is over: the actual size
+  // fits exactly, one less does not.
+  for (const std::string kind : {"sphere", "random", "point"}) {
+    const std::string base = "generate --dim 4 --kind " + kind + " --level 4 --seed 3 ";
+    r = Run(base + "--out a.cubes");
+    ASSERT_EQ(r.status, 0) << r.err;
+    const long long n = OutputNumber(r.out, "generated");
+    ASSERT_GT(n, 1) << r.out;
+    r = Run(base + "--max-cells " + std::to_string(n) + " --out b.cubes");
+    EXPECT_EQ(r.status, 0) << kind << ": " << r.err;
+    EXPECT_EQ(Slurp(P("a.cubes")), Slurp(P("b.cubes"))) << kind;
+    ExpectBadInput(base + "--max-cells " + std::to_string(n - 1) + " --out c.cubes",
+                   {"over the limit of " + std::to_string(n - 1) + " cubes"});
+  }
+}
+
+TEST_F(CliTest, TriangulateDecodeAndBalanceRefuseOverMaxCells) {
+  ASSERT_EQ(Run("generate --dim 3 --kind sphere --level 4 --out s.cubes").status, 0);
+  Result r = Run("triangulate --in s.cubes --out s.simplices");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const long long simplices = OutputNumber(r.out, "simplices:");
+  ASSERT_GT(simplices, 0) << r.out;
+  // The exact count (closed form) decides: the actual size fits.
+  r = Run("triangulate --in s.cubes --out t.simplices --max-cells " + std::to_string(simplices));
+  EXPECT_EQ(r.status, 0) << r.err;
+  ExpectBadInput("triangulate --in s.cubes --out u.simplices --max-cells " +
+                     std::to_string(simplices - 1),
+                 {"would make " + std::to_string(simplices) + " simplices, over the limit of " +
+                  std::to_string(simplices - 1)});
+  EXPECT_FALSE(fs::exists(P("u.simplices")));
+  // encode triangulates the same way; decode knows its count from the records.
+  ASSERT_EQ(Run("encode --in s.cubes --out s.diamonds").status, 0);
+  ExpectBadInput("encode --in s.cubes --out e.diamonds --max-cells 10",
+                 {"over the limit of 10 simplices"});
+  r = Run("decode --in s.diamonds --out d.simplices --max-cells " + std::to_string(simplices));
+  EXPECT_EQ(r.status, 0) << r.err;
+  ExpectBadInput("decode --in s.diamonds --out f.simplices --max-cells " +
+                     std::to_string(simplices - 1),
+                 {"decoding", "would make " + std::to_string(simplices) + " simplices"});
+  // balance judges an upper bound, never below the input's own size.
+  r = Run("balance --in s.cubes --out b.cubes");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const long long in = OutputNumber(r.out, "cubes in:");
+  ASSERT_GT(in, 1) << r.out;
+  ExpectBadInput("balance --in s.cubes --out c.cubes --max-cells " + std::to_string(in - 1),
+                 {"balancing", "would make up to", "(an upper bound)"});
+  r = Run("balance --in s.cubes --out c.cubes --max-cells " + std::to_string(100 * in));
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(Slurp(P("b.cubes")), Slurp(P("c.cubes")));
+}
+
+TEST_F(CliTest, HelpSaysWhatFits) {
+  const Result r = Run("generate --help");
+  EXPECT_EQ(r.status, 0);
+  EXPECT_THAT(r.out, AllOf(HasSubstr("--max-cells"), HasSubstr("half of this machine's memory"),
+                           HasSubstr("the finest uniform level that fits: d=2:")));
+  EXPECT_THAT(Run("triangulate --help").out, HasSubstr("simplices"));
 }
 
 }  // namespace

@@ -1,0 +1,101 @@
+#!/usr/bin/env bash
+# Builds the benchmarks (Release, build-bench/) and runs each one's headline
+# mode, then prints the figures that docs/performance.md reports, one block
+# per benchmark. Every figure is a ratio against a baseline measured in the
+# same run, or a rate next to its goal (PASS/FAIL), as the benchmark prints it.
+#
+#   bash scripts/bench.sh [--quick] [--instructions] [--no-build] [BENCH ...]
+#
+#   BENCH           any of: balance triangulate encoding pipeline service
+#                   (default: all five, in that order; about 10-15 minutes
+#                   on two cores, plus the first build)
+#   --quick         the benchmarks' smoke sizes (seconds; the figures mean
+#                   little, the goals are set for the full sizes)
+#   --instructions  also count Triangulator::Run's instructions per cube
+#                   under callgrind (scripts/triangulate-instructions.sh,
+#                   tiles family: about 8 more minutes)
+#   --no-build      use build-bench/ as it is
+#
+# Full outputs go to bench-out/NAME.txt; the summary is printed at the end
+# and written to bench-out/summary.txt. Run it on a machine that is
+# otherwise idle: the wall-clock figures move with other load.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+quick=() instructions=0 build=1 benches=()
+for a in "$@"; do
+  case "$a" in
+    --quick) quick=(--quick) ;;
+    --instructions) instructions=1 ;;
+    --no-build) build=0 ;;
+    balance|triangulate|encoding|pipeline|service) benches+=("$a") ;;
+    -h|--help) sed -n '2,21p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    *) echo "bench.sh: unknown argument '$a' (see --help)" >&2; exit 2 ;;
+  esac
+done
+((${#benches[@]})) || benches=(balance triangulate encoding pipeline service)
+
+if ((build)); then
+  scripts/install-deps.sh --bench
+  cmake -S . -B build-bench -G Ninja -DCMAKE_BUILD_TYPE=Release -DDIAMESH_BENCHMARKS=ON
+  cmake --build build-bench -j "$(nproc)"
+fi
+bin=build-bench/bin
+out=bench-out
+mkdir -p "$out"
+
+# The lines of a benchmark's output that carry its headline figures; the
+# scaling families' header lines are kept so that each max/min is labelled.
+headline() {
+  case "$1" in
+    balance) grep -E 'throughput ratio|^identical|SKIPPED|rounds over all sizes|wall time per cube' ;;
+    triangulate) grep -E '^[34]D sphere|cell_data=false:|warm \(Triangulator|ratio CGAL|SKIPPED|rounds over all sizes|wall time per cube' ;;
+    encoding) grep -E 'sphere octree level|in memory  |serialized|decode whole|key ranges|targets' ;;
+    pipeline) grep -E '^pipeline_bench|whole pipeline|Sigma_p build time' ;;
+    service) grep -E '^(sphere|torus): [0-9]+ simplices|explicit/diamond =|Extract as|diamonds/explicit throughput|^  Refine|goals:' ;;
+  esac
+}
+
+run() {  # NAME ARGS...: runs NAME's benchmark, its output in bench-out/NAME.txt
+  local name=$1
+  shift
+  local exe=$bin/${name}_bench
+  [[ -x $exe ]] || { echo "$exe is missing: build without --no-build" >&2; exit 2; }
+  echo "== $name: $exe $* (full output: $out/$name.txt)"
+  local t0=$SECONDS
+  "$exe" "$@" >"$out/$name.txt"
+  echo "   done in $((SECONDS - t0)) s"
+}
+
+for b in "${benches[@]}"; do
+  case "$b" in
+    # p4est comparison (sphere level 10) and scaling, both families.
+    balance) run balance "${quick[@]}" ;;
+    # Throughput 3D and 4D, CGAL comparison, scaling.
+    triangulate) run triangulate "${quick[@]}" ;;
+    # Sizes and decode speed, 2D to 4D.
+    encoding) run encoding "${quick[@]}" ;;
+    # The Section 6 pipeline on Marschner-Lobb (the default field).
+    pipeline) run pipeline "${quick[@]}" ;;
+    # diameshd on loopback: bytes on disk, Extract, Refine latency.
+    service) run service "${quick[@]}" ;;
+  esac
+done
+if ((instructions)); then
+  echo "== instructions: scripts/triangulate-instructions.sh tiles"
+  scripts/triangulate-instructions.sh tiles >"$out/instructions.txt"
+fi
+
+{
+  echo
+  echo "==================== summary ===================="
+  for b in "${benches[@]}"; do
+    echo "-- $b (${b}_bench ${quick[*]})"
+    headline "$b" <"$out/$b.txt" |
+      sed -e 's/^ */  /' -e 's/: [0-9]* rounds over all sizes.*/:/' || true
+  done
+  if ((instructions)); then
+    echo "-- instructions (scripts/triangulate-instructions.sh tiles)"
+    sed 's/^/  /' "$out/instructions.txt"
+  fi
+} | tee "$out/summary.txt"

@@ -1008,6 +1008,7 @@ TEST_F(ServiceTest, ExtractBoxGivesTheDiamondsCentredInTheBox) {
       for (v1::ExtractSource src : {v1::EXTRACT_SOURCE_DIAMOND, v1::EXTRACT_SOURCE_EXPLICIT}) {
         SCOPED_TRACE(v1::ExtractSource_Name(src));
         ASSERT_OK_AND_ASSIGN(client::ExtractedMesh got, Extract(name, src, 0, &box, 10));
+        EXPECT_OK(CheckOrientation(got.mesh));
         const SimplexSet s = SetOf(got.mesh);
         EXPECT_FALSE(HasDuplicates(s));
         EXPECT_TRUE(s == want) << s.size() << " simplices served, " << want.size() << " offline";
@@ -1140,6 +1141,45 @@ TEST_F(ServiceTest, ExtractNamesVersions) {
   // A version that does not exist yet.
   absl::StatusOr<client::ExtractedMesh> future = Extract("m", v1::EXTRACT_SOURCE_DIAMOND, v + 5);
   EXPECT_FALSE(future.ok()) << "version " << v + 5 << " was served";
+}
+
+// Every extraction is positively oriented: both kinds, both sources, both
+// vertex encodings, d = 2..6, after refinements that reach every class.
+TEST_F(ServiceTest, EveryExtractionIsPositivelyOriented) {
+  for (int d = 2; d <= 6; ++d) {
+    const int N = d == 2 ? 6 : (d == 3 ? 4 : 2);
+    for (v1::MeshKind kind : {v1::MESH_KIND_CUBES, v1::MESH_KIND_DIAMONDS}) {
+      const std::string name = absl::StrCat("o", d, v1::MeshKind_Name(kind));
+      SCOPED_TRACE(name);
+      ASSERT_OK_AND_ASSIGN(v1::Mesh m, Create(name, d, N, kind, v1::STORAGE_FORM_BOTH, "sphere"));
+      std::vector<double> x(d, 0.3);
+      std::vector<double> y(d, 0.8);
+      // A DIAMONDS mesh of grid N refines points down to level N - 1.
+      const int level = kind == v1::MESH_KIND_CUBES ? N : N - 1;
+      ASSERT_OK_AND_ASSIGN(std::vector<v1::RefineResponse> rr,
+                           c().RefineAll({PointRequest(name, x, level, 1),
+                                          PointRequest(name, y, level - 1, 2)}));
+      for (const v1::RefineResponse& r : rr) {
+        ASSERT_OK(RequestStatusToAbsl(r.status()));
+        for (const v1::Simplices* w : {&r.added(), &r.removed()}) {
+          EXPECT_OK(CheckOrientation(WireMesh(*w, 31)));
+        }
+      }
+      for (v1::ExtractSource src : {v1::EXTRACT_SOURCE_DIAMOND, v1::EXTRACT_SOURCE_EXPLICIT}) {
+        for (v1::VertexEncoding enc : {v1::VERTEX_ENCODING_COORDS, v1::VERTEX_ENCODING_PACKED}) {
+          SCOPED_TRACE(absl::StrCat(v1::ExtractSource_Name(src), " ",
+                                    v1::VertexEncoding_Name(enc)));
+          v1::ExtractRequest r;
+          r.set_name(name);
+          r.set_source(src);
+          r.set_vertex_encoding(enc);
+          ASSERT_OK_AND_ASSIGN(client::ExtractedMesh got, c().ExtractToMesh(r));
+          ASSERT_GT(got.mesh.num_simplices(), 0u);
+          ExpectConforming(got.mesh);
+        }
+      }
+    }
+  }
 }
 
 TEST_F(ServiceTest, ExtractLevelOfDetail) {

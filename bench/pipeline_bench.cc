@@ -275,10 +275,10 @@ void MeasureStagesInRounds(std::vector<SizeState>& sizes, int rounds, double min
 }
 
 // The cold figures: each size's whole pipeline once, in a fresh child
-// (RunInFreshChild) given back glibc's default mmap thresholds, so that every size meets fresh pages and the first use
-// of its code and tables, as a user's one-off run does. (Until session 8
-// the cold figures were this process's first runs, in order of size,
-// which charged the smallest size alone with the process's first uses.)
+// (RunInFreshChild) given back glibc's default mmap thresholds, so that
+// every size meets fresh pages and the first use of its code and tables, as
+// a user's one-off run does. (This process's first runs, in order of size,
+// would charge the smallest size alone with the process's first uses.)
 // Rounds of all sizes, `repeats` of them; the child with the smallest
 // total is kept, since one 10 ms run is at the mercy of other tenants.
 void MeasureColdInChildren(std::vector<SizeState>& sizes, int repeats) {

@@ -56,8 +56,11 @@ PartsDelta CubePartsDelta(const CubeTree& tree, const CubeTree::Change& change,
                                               change.created_vertices.end());
   const absl::flat_hash_set<uint64_t> deleted(change.deleted_vertices.begin(),
                                               change.deleted_vertices.end());
-  auto anchor = [&](const Cube& c) { return AnchorKey(d, tree.max_level(), c) * 64 + c.level; };
-  absl::flat_hash_set<uint64_t> seen_new, added_set;
+  // (anchor, level) names a cube. Not packed as anchor * 64 + level: that
+  // takes d * max_level + 6 bits, 66 in 2D at MaxLevel(2) = 30, where it
+  // made the root's four children one cube.
+  auto anchor = [&](const Cube& c) { return std::make_pair(AnchorKey(d, tree.max_level(), c), c.level); };
+  absl::flat_hash_set<std::pair<uint64_t, int>> seen_new, added_set;
   std::vector<Cube> now;  // affected leaves after the change
   for (const Cube& c : change.added) {
     added_set.insert(anchor(c));

@@ -14,6 +14,7 @@ add_library(diamesh_core
   diamond_file.cc
   cube_parts.cc
   cube_tree.cc
+  delta_check.cc
   error_refinement.cc
   epsilon_search.cc
   line_reader.cc

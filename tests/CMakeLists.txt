@@ -33,6 +33,7 @@ diamesh_test(validate_test)
 diamesh_test(cube_mesh_test)
 diamesh_test(cube_parts_test)
 diamesh_test(finest_level_test)
+diamesh_test(delta_check_test)
 # Scalar fields: readers, synthetic fields, vertex grids, interpolation error.
 diamesh_test(volume_reader_test)
 target_link_libraries(volume_reader_test PRIVATE GTest::gmock)

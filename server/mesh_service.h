@@ -79,6 +79,10 @@ class MeshServiceImpl final : public diamesh::v1::MeshService::Service {
                      diamesh::v1::StatsResponse* response) override;
 
   size_t num_meshes() const;
+  // Tests only: the mesh's state (e.g. for MeshState::SetCommitHookForTesting).
+  absl::StatusOr<std::shared_ptr<MeshState>> FindForTesting(const std::string& name) const {
+    return Find(name);
+  }
   const RequestLog& log() const { return log_; }
 
  private:

@@ -9,6 +9,7 @@
 #include "absl/strings/str_join.h"
 #include "core/balance.h"
 #include "core/cube_parts.h"
+#include "core/delta_check.h"
 #include "core/diamond.h"
 #include "core/diamond_encoding.h"
 #include "core/grid_sampling.h"
@@ -940,12 +941,6 @@ absl::Status MeshState::Commit(Delta& delta, const InterruptCheck& interrupt,
                                v1::RefineResponse* response) {
   const int d = d_;
   const int mb = MaskBytes(d);
-  struct RecordChange {
-    uint64_t key;
-    Mask old_mask{};
-    Mask new_mask{};
-    bool had = false;
-  };
   std::vector<RecordChange> changes;
   absl::flat_hash_map<uint64_t, size_t> index;
   auto change_of = [&](uint64_t key) -> RecordChange& {
@@ -985,6 +980,7 @@ absl::Status MeshState::Commit(Delta& delta, const InterruptCheck& interrupt,
       std::copy(m.begin(), m.end(), rc.new_mask.begin());
     }
   }
+  if (commit_hook_) commit_hook_(changes);
   std::erase_if(changes, [](const RecordChange& rc) { return rc.old_mask == rc.new_mask; });
   std::sort(changes.begin(), changes.end(),
             [](const RecordChange& a, const RecordChange& b) { return a.key < b.key; });
@@ -1027,6 +1023,14 @@ absl::Status MeshState::Commit(Delta& delta, const InterruptCheck& interrupt,
   }
   const uint64_t n_removed = removed_pts.size() / (d + 1);
   const uint64_t n_added = added_pts.size() / (d + 1);
+  // Never store a mesh that fails its own invariants (a wrong delta would
+  // persist and break every later change): O(delta), before anything else.
+  if (absl::Status st = CheckSimplexDelta(d, grid_, removed_pts.data(), n_removed, added_pts.data(),
+                                          n_added);
+      !st.ok()) {
+    return absl::InternalError(absl::StrCat("mesh '", name_, "': refusing to commit version ",
+                                            current_.version() + 1, ": ", std::string(st.message())));
+  }
   const uint64_t simplices = simplices_ - n_removed + n_added;
   if (n_added > n_removed && simplices > limits_.max_cells) {
     return absl::ResourceExhaustedError(absl::StrCat(
@@ -1151,6 +1155,11 @@ absl::Status MeshState::Commit(Delta& delta, const InterruptCheck& interrupt,
   Publish(store_->Snapshot());
   delta = Delta();
   return absl::OkStatus();
+}
+
+void MeshState::SetCommitHookForTesting(CommitHook hook) {
+  std::lock_guard<std::mutex> lock(write_mu_);
+  commit_hook_ = std::move(hook);
 }
 
 absl::Status MeshState::Refine(const v1::RefineRequest& request, const InterruptCheck& interrupt,

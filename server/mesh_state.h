@@ -34,10 +34,12 @@
 
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "absl/container/flat_hash_map.h"
 #include "absl/status/status.h"
@@ -117,6 +119,9 @@ class MeshState {
   // Applies one Refine request (see the service's contract) and fills
   // response (version, removed, added, counts; the caller sets request_id).
   // On error nothing has changed; response is left for the caller to fill.
+  // A change whose simplices fail CheckSimplexDelta (core/delta_check.h:
+  // volume balance, face pairing) is refused with INTERNAL naming what
+  // failed, and nothing is committed.
   absl::Status Refine(const diamesh::v1::RefineRequest& request, const InterruptCheck& interrupt,
                       diamesh::v1::RefineResponse* response);
   // CUBES only: replaces the mesh by these cubes (validated, edge-balanced,
@@ -127,6 +132,19 @@ class MeshState {
   absl::StatusOr<diamesh::v1::Mesh> SetField(ScalarField field);
   // Deletes every key of the mesh and its descriptor in one batch.
   absl::Status Delete();
+
+  // One record's change in a Refine commit.
+  struct RecordChange {
+    uint64_t key = 0;
+    Mask old_mask{};
+    Mask new_mask{};
+    bool had = false;  // the record existed before
+  };
+  // Tests only: called in each Refine commit on its record changes before
+  // they are checked (CheckSimplexDelta) and written, so that a test can
+  // inject a corrupt change and see it refused. Null in the server.
+  using CommitHook = std::function<void(std::vector<RecordChange>&)>;
+  void SetCommitHookForTesting(CommitHook hook);
 
   ~MeshState();
 
@@ -173,6 +191,7 @@ class MeshState {
   std::optional<CubeTree> tree_;
   std::optional<DiamondHierarchy> hierarchy_;
   RecordMap records_;
+  CommitHook commit_hook_;
   absl::flat_hash_map<uint64_t, uint32_t> vertex_uses_;  // CUBES
   uint64_t simplices_ = 0;
   uint64_t vertices_ = 0;

@@ -11,6 +11,8 @@
 
 #include <filesystem>
 
+#include "core/diamond_encoding.h"
+#include "core/validate.h"
 #include "grpc/health/v1/health.grpc.pb.h"
 
 namespace diamesh::server {
@@ -45,6 +47,7 @@ class ServiceTest : public ::testing::Test {
     b.RegisterService(service_.get());
     server_ = b.BuildAndStart();
     ASSERT_NE(port, 0);
+    port_ = port;
     channel_ = grpc::CreateChannel(absl::StrCat("127.0.0.1:", port), grpc::InsecureChannelCredentials());
     stub_ = v1::MeshService::NewStub(channel_);
   }
@@ -86,7 +89,53 @@ class ServiceTest : public ::testing::Test {
     return out;
   }
 
+  grpc::Status Delete(const std::string& name) {
+    v1::DeleteMeshRequest r;
+    r.set_name(name);
+    v1::DeleteMeshResponse resp;
+    auto ctx = Ctx();
+    return stub_->DeleteMesh(ctx.get(), r, &resp);
+  }
+  // Sends the requests on one Refine stream; the responses in order.
+  std::vector<v1::RefineResponse> RefineAll(const std::vector<v1::RefineRequest>& reqs) {
+    auto ctx = Ctx();
+    auto stream = stub_->Refine(ctx.get());
+    for (const auto& r : reqs) stream->Write(r);
+    stream->WritesDone();
+    std::vector<v1::RefineResponse> out;
+    v1::RefineResponse resp;
+    while (stream->Read(&resp)) out.push_back(resp);
+    EXPECT_TRUE(stream->Finish().ok());
+    return out;
+  }
+  grpc::Status UploadVolume(const std::string& name, const std::vector<int64_t>& dims,
+                            const std::vector<float>& samples, v1::UploadVolumeResponse* vr) {
+    auto ctx = Ctx();
+    auto w = stub_->UploadVolume(ctx.get(), vr);
+    v1::UploadVolumeRequest r;
+    r.set_name(name);
+    for (int64_t x : dims) r.add_dims(x);
+    for (float v : samples) r.add_samples(v);
+    w->Write(r);
+    w->WritesDone();
+    return w->Finish();
+  }
+  // The whole extraction as one indexed mesh (packed vertices), or the
+  // status it failed with.
+  SimplexMesh ExtractMesh(const std::string& name, int d, int grid, grpc::Status* st) {
+    v1::ExtractRequest er;
+    er.set_name(name);
+    er.set_vertex_encoding(v1::VERTEX_ENCODING_PACKED);
+    std::vector<uint64_t> packed;
+    for (const auto& m : Extract(er, st)) {
+      packed.insert(packed.end(), m.simplices().packed_vertices().begin(),
+                    m.simplices().packed_vertices().end());
+    }
+    return IndexExpanded(d, grid, packed);
+  }
+
   std::string dir_;
+  int port_ = 0;
   std::unique_ptr<MeshStore> store_;
   std::unique_ptr<MeshServiceImpl> service_;
   std::unique_ptr<grpc::Server> server_;
@@ -365,6 +414,130 @@ TEST_F(ServiceTest, ResourceLimits) {
   EXPECT_EQ(resp.version(), 1u);
   EXPECT_EQ(resp.counts().simplices(), 6u);
   EXPECT_TRUE(stream->Finish().ok());
+}
+
+// Every dimension and both kinds at the finest level the vertex packing
+// allows: created at the limit (one more is refused, naming the limit),
+// refined at the domain's corners and centre down to the finest cells,
+// every request committed, and the stored mesh conforming and of volume 1.
+// (2D CUBES at level 30 used to commit a mesh of a quarter of the domain
+// and then fail every split.) The targets are those of
+// finest_level_test.cc: all corners and the centre in d <= 4; in 5D the
+// corners 0...0 and 1...1; in 6D the corner 1...1 (4.9M simplices for
+// CUBES), since the edge-balance ripple grows as 3^d.
+class FinestLevelTest : public ServiceTest,
+                        public ::testing::WithParamInterface<std::tuple<int, v1::MeshKind>> {};
+
+TEST_P(FinestLevelTest, RefinedAtCornersAndCentre) {
+  Stop();
+  Start(/*max_cells=*/8'000'000);
+  // Refine responses of the finer levels pass gRPC's default 4 MiB.
+  grpc::ChannelArguments args;
+  args.SetMaxReceiveMessageSize(-1);
+  channel_ = grpc::CreateCustomChannel(absl::StrCat("127.0.0.1:", port_), grpc::InsecureChannelCredentials(),
+                                       args);
+  stub_ = v1::MeshService::NewStub(channel_);
+  const auto [d, kind] = GetParam();
+  const bool cubes = kind == v1::MESH_KIND_CUBES;
+  const int N = cubes ? MaxLevel(d) : MaxGridLevel(d);
+  const int finest = cubes ? N : N - 1;  // the finest refine_point level
+  const std::string name = absl::StrCat(cubes ? "c" : "d", d);
+  SCOPED_TRACE(name);
+  grpc::Status st = Create(name + "-over", d, N + 1, kind, v1::STORAGE_FORM_DIAMOND);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_NE(st.error_message().find(absl::StrCat("[1, ", N, "]")), std::string::npos)
+      << st.error_message();
+  v1::Mesh m;
+  ASSERT_TRUE(Create(name, d, N, kind, v1::STORAGE_FORM_DIAMOND, "", &m).ok());
+  std::vector<std::vector<double>> targets;
+  for (unsigned j = 0; j < (1u << d); ++j) {
+    const unsigned all = (1u << d) - 1;
+    if ((d == 5 && j != 0 && j != all) || (d == 6 && j != all)) continue;
+    std::vector<double> x(d);
+    for (int k = 0; k < d; ++k) x[k] = (j >> k) & 1u ? 1.0 : 0.0;
+    targets.push_back(x);
+  }
+  if (d <= 4) targets.push_back(std::vector<double>(d, 0.5));
+  // One request per level, so that each answer stays small.
+  std::vector<v1::RefineRequest> reqs;
+  for (const auto& x : targets) {
+    for (int level = 1; level <= finest; ++level) {
+      v1::RefineRequest r;
+      r.set_name(name);
+      for (double v : x) r.mutable_refine_point()->add_point(v);
+      r.mutable_refine_point()->set_level(level);
+      reqs.push_back(r);
+    }
+  }
+  const std::vector<v1::RefineResponse> out = RefineAll(reqs);
+  ASSERT_EQ(out.size(), reqs.size());
+  uint64_t version = m.version();
+  for (size_t i = 0; i < out.size(); ++i) {
+    ASSERT_EQ(out[i].status().code(), 0) << reqs[i].ShortDebugString() << ": " << out[i].status().message();
+    // Every level towards the first target changes the mesh: the
+    // leaf holding it reaches the finest level with the last.
+    if (i < static_cast<size_t>(finest)) {
+      EXPECT_EQ(out[i].version(), version + 1) << reqs[i].ShortDebugString();
+    } else {
+      EXPECT_GE(out[i].version(), version);
+    }
+    version = out[i].version();
+  }
+  const SimplexMesh mesh = ExtractMesh(name, d, m.grid(), &st);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  EXPECT_EQ(mesh.num_simplices(), out.back().counts().simplices());
+  EXPECT_TRUE(CheckConforming(mesh).ok()) << CheckConforming(mesh);
+  EXPECT_TRUE(CheckVolume(mesh).ok()) << CheckVolume(mesh);
+}
+
+INSTANTIATE_TEST_SUITE_P(Dims, FinestLevelTest,
+                         ::testing::Combine(::testing::Range(2, 7),
+                                            ::testing::Values(v1::MESH_KIND_CUBES, v1::MESH_KIND_DIAMONDS)),
+                         [](const auto& info) {
+                           return absl::StrCat(std::get<1>(info.param) == v1::MESH_KIND_CUBES ? "Cubes" : "Diamonds",
+                                               "D", std::get<0>(info.param));
+                         });
+
+// A commit whose change breaks the mesh's invariants answers INTERNAL and
+// stores nothing; the mesh then goes on as before.
+TEST_F(ServiceTest, CorruptChangeIsRefused) {
+  ASSERT_TRUE(Create("k", 2, 6, v1::MESH_KIND_CUBES).ok());
+  std::shared_ptr<MeshState> state = *service_->FindForTesting("k");
+  // Drop the first added part: the mesh would lose its simplices.
+  state->SetCommitHookForTesting([](std::vector<MeshState::RecordChange>& changes) {
+    for (auto& rc : changes) {
+      for (size_t b = 0; b < rc.new_mask.size(); ++b) {
+        const uint8_t gained = rc.new_mask[b] & ~rc.old_mask[b];
+        if (gained) {
+          rc.new_mask[b] &= static_cast<uint8_t>(~(gained & -gained));
+          return;
+        }
+      }
+    }
+  });
+  v1::RefineRequest r;
+  r.set_name("k");
+  r.mutable_refine_point()->add_point(0.3);
+  r.mutable_refine_point()->add_point(0.3);
+  r.mutable_refine_point()->set_level(3);
+  std::vector<v1::RefineResponse> out = RefineAll({r});
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_EQ(out[0].status().code(), grpc::StatusCode::INTERNAL);
+  EXPECT_NE(out[0].status().message().find("volume"), std::string::npos) << out[0].status().message();
+  EXPECT_EQ(out[0].version(), 1u);
+  grpc::Status st;
+  SimplexMesh mesh = ExtractMesh("k", 2, 7, &st);
+  ASSERT_TRUE(st.ok());
+  EXPECT_EQ(mesh.num_simplices(), 2u);  // the root cube, as before
+  state->SetCommitHookForTesting(nullptr);
+  out = RefineAll({r});
+  ASSERT_EQ(out.size(), 1u);
+  ASSERT_EQ(out[0].status().code(), 0) << out[0].status().message();
+  EXPECT_EQ(out[0].version(), 2u);
+  mesh = ExtractMesh("k", 2, 7, &st);
+  ASSERT_TRUE(st.ok());
+  EXPECT_TRUE(CheckConforming(mesh).ok());
+  EXPECT_TRUE(CheckVolume(mesh).ok());
 }
 
 }  // namespace

@@ -18,8 +18,9 @@
 //                messages of exactly chunk_simplices simplices (the last one
 //                shorter; at least one message, possibly empty, carrying the
 //                version). chunk_simplices is clamped so that a message fits
-//                max_message_bytes. Values only when asked and the mesh has
-//                field samples (the field of the latest UploadVolume).
+//                max_message_bytes. Values only when asked and the version
+//                has field samples: the field that version had (so too for
+//                lod_error), not the latest UploadVolume's.
 //                Vertices in coords, or packed_vertices when asked.
 //   Stats        bytes per storage form, from RocksDB's approximations for
 //                the mesh's key ranges: DIAMOND = "diamonds" CF (+ "cubes"

@@ -352,11 +352,15 @@ absl::StatusOr<MeshState::CubesBuild> MeshState::BuildCubes(int d, int N, const 
 void MeshState::Publish(std::shared_ptr<const rocksdb::Snapshot> snapshot) {
   std::lock_guard<std::mutex> lock(pub_mu_);
   published_ = current_;
-  pub_field_ = field_;
   pub_broken_ = broken_;
   pub_deleted_ = deleted_;
   if (snapshot) {
-    versions_.emplace_back(current_.version(), std::move(snapshot));
+    // Older versions whose field is not the current one read it from their
+    // snapshot from now on, so that at most one field stays in memory.
+    for (KeptVersion& kv : versions_) {
+      if (kv.field != field_) kv.field.reset();
+    }
+    versions_.push_back({current_.version(), std::move(snapshot), current_, field_, field_ != nullptr});
     while (versions_.size() > kKeptVersions) versions_.pop_front();
   }
 }
@@ -556,28 +560,38 @@ std::optional<v1::Mesh> MeshState::ListEntry() const {
 }
 
 absl::StatusOr<MeshState::View> MeshState::Read(uint64_t version) const {
-  std::lock_guard<std::mutex> lock(pub_mu_);
-  if (pub_deleted_) return absl::NotFoundError(absl::StrCat("mesh '", name_, "' not found"));
-  if (!pub_broken_.ok()) return pub_broken_;
   View v;
-  v.mesh = published_;
-  v.field = pub_field_;
-  if (versions_.empty()) return absl::InternalError("no snapshot");
-  if (version == 0) {
-    v.version = versions_.back().first;
-    v.snapshot = versions_.back().second;
-    return v;
-  }
-  for (const auto& [ver, snap] : versions_) {
-    if (ver == version) {
-      v.version = ver;
-      v.snapshot = snap;
-      return v;
+  bool load_field = false;
+  {
+    std::lock_guard<std::mutex> lock(pub_mu_);
+    if (pub_deleted_) return absl::NotFoundError(absl::StrCat("mesh '", name_, "' not found"));
+    if (!pub_broken_.ok()) return pub_broken_;
+    if (versions_.empty()) return absl::InternalError("no snapshot");
+    const KeptVersion* kept = version == 0 ? &versions_.back() : nullptr;
+    for (const KeptVersion& kv : versions_) {
+      if (kv.version == version) kept = &kv;
     }
+    if (!kept) {
+      return absl::OutOfRangeError(absl::StrCat(
+          "version ", version, " of mesh '", name_, "' is not held; the server holds versions ",
+          versions_.front().version, " to ", versions_.back().version));
+    }
+    v.mesh = kept->descriptor;
+    v.version = kept->version;
+    v.snapshot = kept->snapshot;
+    v.field = kept->field;
+    load_field = kept->has_field && !kept->field;
   }
-  return absl::OutOfRangeError(absl::StrCat(
-      "version ", version, " of mesh '", name_, "' is not held; the server holds versions ",
-      versions_.front().first, " to ", versions_.back().first));
+  if (load_field) {
+    // A field the mesh has replaced since: the version's snapshot holds it.
+    ScalarField f;
+    if (absl::Status st = LoadField(*store_, v.snapshot.get(), id_, d_, N_, &f); !st.ok()) {
+      return absl::Status(st.code(), absl::StrCat("mesh '", name_, "' version ", v.version,
+                                                  ": its field: ", std::string(st.message())));
+    }
+    v.field = std::make_shared<const ScalarField>(std::move(f));
+  }
+  return v;
 }
 
 absl::Status MeshState::Delete() {

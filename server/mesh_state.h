@@ -21,11 +21,15 @@
 // anything fails before the write succeeds, the in-memory structures are
 // reverted (CubeTree::Revert; hierarchy: coarsen what was refined, refine
 // what was coarsened) and nothing is written. Readers (View: Extract, Stats,
-// GetMesh) never take the write mutex: they copy the published descriptor,
-// field and a RocksDB snapshot under a small mutex held for microseconds,
+// GetMesh) never take the write mutex: they copy one kept version (descriptor,
+// field, RocksDB snapshot) under a small mutex held for microseconds,
 // and read the store through the snapshot. The snapshots of the last
 // kKeptVersions committed versions are kept, so a reader can name one; after
-// a restart only the current version is held.
+// a restart only the current version is held. A kept version is one state:
+// its descriptor, snapshot and field. Versions that share the current field
+// share it in memory; when SetField replaces it, the older versions drop
+// their pointer (a field can take gigabytes) and Read loads their field
+// from their snapshot, which still holds it, without any lock held.
 //
 // A request that changes nothing (e.g. refining what is already refined)
 // commits nothing and answers the current version.
@@ -71,12 +75,12 @@ absl::Status ValidateMeshName(const std::string& name, const char* field = "name
 
 class MeshState {
  public:
-  // What a reader sees: one committed version.
+  // What a reader sees: one committed version, all of it of that version.
   struct View {
-    diamesh::v1::Mesh mesh;  // the descriptor (of the latest version)
+    diamesh::v1::Mesh mesh;  // the descriptor as that version committed it
     uint64_t version = 0;    // the version the snapshot holds
     std::shared_ptr<const rocksdb::Snapshot> snapshot;
-    std::shared_ptr<const ScalarField> field;  // null without samples
+    std::shared_ptr<const ScalarField> field;  // that version's; null without samples
   };
 
   // INVALID_ARGUMENT naming the field for a bad request (name, dim,
@@ -113,7 +117,9 @@ class MeshState {
   // The descriptor for ListMeshes (also for a broken mesh, as stored);
   // nullopt once deleted.
   std::optional<diamesh::v1::Mesh> ListEntry() const;
-  // version 0: the latest; otherwise OUT_OF_RANGE unless still held.
+  // version 0: the latest; otherwise OUT_OF_RANGE unless still held. The
+  // field of a version older than the last field change is read from that
+  // version's snapshot (DATA_LOSS if it cannot be).
   absl::StatusOr<View> Read(uint64_t version) const;
 
   // Applies one Refine request (see the service's contract) and fills
@@ -203,8 +209,16 @@ class MeshState {
   diamesh::v1::Mesh published_;
   bool pub_deleted_ = false;
   absl::Status pub_broken_;
-  std::shared_ptr<const ScalarField> pub_field_;
-  std::deque<std::pair<uint64_t, std::shared_ptr<const rocksdb::Snapshot>>> versions_;
+  struct KeptVersion {
+    uint64_t version = 0;
+    std::shared_ptr<const rocksdb::Snapshot> snapshot;
+    diamesh::v1::Mesh descriptor;
+    // Null when the version has no field samples, or when its field is no
+    // longer the current one (then read from snapshot).
+    std::shared_ptr<const ScalarField> field;
+    bool has_field = false;
+  };
+  std::deque<KeptVersion> versions_;
 };
 
 }  // namespace diamesh::server

@@ -10,6 +10,7 @@
 #include <stdlib.h>
 
 #include <filesystem>
+#include <set>
 
 #include "core/diamond_encoding.h"
 #include "core/validate.h"
@@ -538,6 +539,56 @@ TEST_F(ServiceTest, CorruptChangeIsRefused) {
   ASSERT_TRUE(st.ok());
   EXPECT_TRUE(CheckConforming(mesh).ok());
   EXPECT_TRUE(CheckVolume(mesh).ok());
+}
+
+// What a version names is one state, its field included: after a new field
+// is uploaded, an older version's values and level of detail are still
+// those of the field it had.
+TEST_F(ServiceTest, OldVersionsKeepTheirField) {
+  const int d = 3, N = 4;
+  v1::Mesh m;
+  ASSERT_TRUE(Create("f", d, N, v1::MESH_KIND_DIAMONDS, v1::STORAGE_FORM_DIAMOND, "sphere", &m).ok());
+  v1::RefineRequest r;
+  r.set_name("f");
+  r.mutable_refine_to_error()->set_epsilon(0.02);
+  r.mutable_refine_to_error()->set_relative(true);
+  std::vector<v1::RefineResponse> out = RefineAll({r});
+  ASSERT_EQ(out.at(0).status().code(), 0) << out[0].status().message();
+  const uint64_t v2 = out[0].version();
+  ASSERT_EQ(v2, 2u);
+  auto extract = [&](uint64_t version, bool values, double lod) {
+    v1::ExtractRequest er;
+    er.set_name("f");
+    er.set_version(version);
+    er.set_with_values(values);
+    er.set_lod_error(lod);
+    grpc::Status st;
+    std::vector<std::string> msgs;
+    for (const auto& x : Extract(er, &st)) {
+      EXPECT_EQ(x.version(), version);
+      msgs.push_back(x.simplices().SerializeAsString());
+    }
+    EXPECT_TRUE(st.ok()) << st.error_message();
+    return msgs;
+  };
+  const double lod = 0.05;
+  const auto values_before = extract(v2, true, 0);
+  const auto lod_before = extract(v2, true, lod);
+  // A new field: zero everywhere, so values and errors differ from the sphere's.
+  const int64_t side = (int64_t{1} << N) + 1;
+  v1::UploadVolumeResponse vr;
+  ASSERT_TRUE(UploadVolume("f", {side, side, side}, std::vector<float>(side * side * side, 0.0f), &vr).ok());
+  const uint64_t v3 = vr.mesh().version();
+  ASSERT_EQ(v3, 3u);
+  EXPECT_EQ(extract(v2, true, 0), values_before);
+  EXPECT_EQ(extract(v2, true, lod), lod_before);
+  // The current version has the new field: not the old answers.
+  EXPECT_NE(extract(v3, true, 0), values_before);
+  EXPECT_NE(extract(v3, true, lod), lod_before);
+  // The version of the initial field, too, after a second upload.
+  ASSERT_TRUE(UploadVolume("f", {side, side, side}, std::vector<float>(side * side * side, 1.0f), &vr).ok());
+  EXPECT_EQ(extract(v2, true, 0), values_before);
+  EXPECT_EQ(extract(v2, true, lod), lod_before);
 }
 
 }  // namespace

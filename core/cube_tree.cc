@@ -188,9 +188,25 @@ absl::StatusOr<CubeTree::Change> CubeTree::Split(const Cube& leaf, size_t max_ne
 }
 
 absl::StatusOr<CubeTree::Change> CubeTree::Merge(const Cube& parent) {
-  if (parent.level >= max_level_) {
-    return absl::FailedPreconditionError(
-        absl::StrCat("cube ", CubeToString(d_, parent), " has no children"));
+  // Say which of the three cases it is: the cube is no node of the tree,
+  // is a leaf, or has children that are split further.
+  bool valid = parent.level >= 0 && parent.level <= max_level_;
+  for (int k = 0; k < d_ && valid; ++k) valid = (uint64_t{parent.pos[k]} >> parent.level) == 0;
+  if (!valid) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "cube ", CubeToString(d_, parent), " is no cube of levels 0 to ", max_level_));
+  }
+  Point cell{};
+  for (int k = 0; k < d_; ++k) cell[k] = parent.pos[k] << (max_level_ - parent.level);
+  const Cube holder = Locate(cell);
+  if (holder.level < parent.level) {
+    return absl::FailedPreconditionError(absl::StrCat(
+        "cube ", CubeToString(d_, parent), " is not in the mesh: it lies inside the leaf cube ",
+        CubeToString(d_, holder)));
+  }
+  if (holder == parent) {
+    return absl::FailedPreconditionError(absl::StrCat(
+        "cube ", CubeToString(d_, parent), " is a leaf: it has no children to merge"));
   }
   for (unsigned j = 0; j < (1u << d_); ++j) {
     if (!IsLeaf(ChildCube(d_, parent, j))) {

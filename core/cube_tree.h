@@ -55,8 +55,10 @@ class CubeTree {
   // changed) if more than max_new_leaves leaves would be added.
   absl::StatusOr<Change> Split(const Cube& leaf, size_t max_new_leaves = SIZE_MAX);
   // Replaces the 2^d children of parent by parent. FAILED_PRECONDITION (and
-  // nothing changed) unless all children are leaves and the result stays
-  // balanced.
+  // nothing changed), with a message saying which, when parent is not a
+  // node of the tree (a leaf holds it), is itself a leaf, has a child that
+  // is not a leaf, or the result would not stay balanced; INVALID_ARGUMENT
+  // for a level or position outside the tree's.
   absl::StatusOr<Change> Merge(const Cube& parent);
   // Undoes a change returned by Split or Merge (the last one applied).
   void Revert(const Change& change);

@@ -541,6 +541,38 @@ TEST_F(ServiceTest, CorruptChangeIsRefused) {
   EXPECT_TRUE(CheckVolume(mesh).ok());
 }
 
+// coarsen_diamond on a cube that is a leaf, or lies inside one, says so.
+TEST_F(ServiceTest, CoarsenMessagesSayWhatIsTrue) {
+  ASSERT_TRUE(Create("m", 3, 4, v1::MESH_KIND_CUBES).ok());
+  auto coarsen = [&](const Point& c) {
+    v1::RefineRequest r;
+    r.set_name("m");
+    for (int k = 0; k < 3; ++k) r.mutable_coarsen_diamond()->add_centre(c[k]);
+    return RefineAll({r}).at(0).status();
+  };
+  // The root of a fresh mesh (grid 5: its centre is 16, 16, 16).
+  v1::RequestStatus s = coarsen({16, 16, 16});
+  EXPECT_EQ(s.code(), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_EQ(s.message(), "cube level 0 position 0 0 0 is a leaf: it has no children to merge");
+  // A level-2 cube inside the leaf root.
+  s = coarsen({12, 12, 12});
+  EXPECT_EQ(s.code(), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_EQ(s.message(),
+            "cube level 2 position 1 1 1 is not in the mesh: it lies inside the leaf cube level 0 "
+            "position 0 0 0");
+  // After one split, a level-1 leaf.
+  v1::RefineRequest split;
+  split.set_name("m");
+  for (uint32_t v : {16u, 16u, 16u}) split.mutable_refine_diamond()->add_centre(v);
+  ASSERT_EQ(RefineAll({split}).at(0).status().code(), 0);
+  s = coarsen({24, 24, 24});
+  EXPECT_EQ(s.code(), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_EQ(s.message(), "cube level 1 position 1 1 1 is a leaf: it has no children to merge");
+  // And the root's children are leaves now: it merges.
+  s = coarsen({16, 16, 16});
+  EXPECT_EQ(s.code(), 0) << s.message();
+}
+
 // What a version names is one state, its field included: after a new field
 // is uploaded, an older version's values and level of detail are still
 // those of the field it had.

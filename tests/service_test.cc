@@ -573,7 +573,7 @@ void CheckRun(const std::vector<v1::RefineRequest>& requests,
     if (changes) {
       EXPECT_EQ(r.version(), version + 1);
     } else {
-      EXPECT_THAT(r.version(), ::testing::AnyOf(version, version + 1)) << "a no-op";
+      EXPECT_EQ(r.version(), version) << "a no-op keeps the version";
       EXPECT_EQ(WireCount(r.removed()) + WireCount(r.added()), 0u) << "a no-op";
     }
     version = r.version();

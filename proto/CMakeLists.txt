@@ -1,9 +1,12 @@
-# Generated C++ for the diamesh.v1 API and for grpc.health.v1 (the client's
-# `diamesh health`; the server uses gRPC's built-in health service).
+# Generated C++ for the diamesh.v1 API, for grpc.health.v1 (the client's
+# `diamesh health`; the server uses gRPC's built-in health service) and for
+# grpc.reflection.v1 (served by server/reflection_v1.cc: gRPC 1.51 has only
+# v1alpha).
 set(DIAMESH_HEALTH_PROTO_DIR /usr/share/grpc-proto)
 set(proto_files
   ${CMAKE_CURRENT_SOURCE_DIR}/diamesh/v1/mesh_service.proto
-  ${DIAMESH_HEALTH_PROTO_DIR}/grpc/health/v1/health.proto)
+  ${DIAMESH_HEALTH_PROTO_DIR}/grpc/health/v1/health.proto
+  ${DIAMESH_HEALTH_PROTO_DIR}/grpc/reflection/v1/reflection.proto)
 set(gen_dir ${CMAKE_CURRENT_BINARY_DIR}/gen)
 file(MAKE_DIRECTORY ${gen_dir})
 set(gen_srcs)

@@ -12,6 +12,7 @@ add_library(diamesh_server
   auth.cc
   request_log.cc
   mesh_service.cc
+  reflection_v1.cc
 )
 target_include_directories(diamesh_server PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(diamesh_server PUBLIC

@@ -36,6 +36,7 @@
 #include "server/auth.h"
 #include "server/mesh_service.h"
 #include "server/mesh_store.h"
+#include "server/reflection_v1.h"
 #include "server/request_log.h"
 
 namespace {
@@ -151,6 +152,8 @@ int main(int argc, char** argv) {
   builder.SetMaxReceiveMessageSize(static_cast<int>(max_message_bytes));
   builder.SetMaxSendMessageSize(static_cast<int>(max_message_bytes));
   builder.RegisterService(service->get());
+  // grpc.reflection.v1 too: the plugin above serves only v1alpha.
+  builder.SetOption(diamesh::server::ReflectionV1Option());
   std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
   if (!server || port == 0) return Fail(1, absl::StrCat("cannot listen on ", listen, " (bad address, or the port is in use)"));
   grpc::HealthCheckServiceInterface* health = server->GetHealthCheckService();

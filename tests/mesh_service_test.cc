@@ -14,7 +14,10 @@
 
 #include "core/diamond_encoding.h"
 #include "core/validate.h"
+#include "google/protobuf/descriptor.pb.h"
 #include "grpc/health/v1/health.grpc.pb.h"
+#include "grpc/reflection/v1/reflection.grpc.pb.h"
+#include "server/reflection_v1.h"
 
 namespace diamesh::server {
 namespace {
@@ -46,6 +49,7 @@ class ServiceTest : public ::testing::Test {
     int port = 0;
     b.AddListeningPort("127.0.0.1:0", grpc::InsecureServerCredentials(), &port);
     b.RegisterService(service_.get());
+    b.SetOption(ReflectionV1Option());
     server_ = b.BuildAndStart();
     ASSERT_NE(port, 0);
     port_ = port;
@@ -621,6 +625,40 @@ TEST_F(ServiceTest, OldVersionsKeepTheirField) {
   ASSERT_TRUE(UploadVolume("f", {side, side, side}, std::vector<float>(side * side * side, 1.0f), &vr).ok());
   EXPECT_EQ(extract(v2, true, 0), values_before);
   EXPECT_EQ(extract(v2, true, lod), lod_before);
+}
+
+// grpc.reflection.v1, as newer clients ask for it first: the services, a
+// symbol's file with its dependencies, errors as NOT_FOUND; no token needed.
+TEST_F(ServiceTest, ReflectionV1) {
+  namespace rv1 = grpc::reflection::v1;
+  auto stub = rv1::ServerReflection::NewStub(channel_);
+  grpc::ClientContext ctx;  // no token
+  auto stream = stub->ServerReflectionInfo(&ctx);
+  rv1::ServerReflectionRequest list, symbol, missing;
+  list.set_list_services("");
+  symbol.set_file_containing_symbol("diamesh.v1.MeshService");
+  missing.set_file_containing_symbol("diamesh.v1.NoSuchThing");
+  for (const auto* r : {&list, &symbol, &missing}) ASSERT_TRUE(stream->Write(*r));
+  stream->WritesDone();
+  std::vector<rv1::ServerReflectionResponse> out;
+  rv1::ServerReflectionResponse resp;
+  while (stream->Read(&resp)) out.push_back(resp);
+  ASSERT_TRUE(stream->Finish().ok());
+  ASSERT_EQ(out.size(), 3u);
+  std::set<std::string> services;
+  for (const auto& s : out[0].list_services_response().service()) services.insert(s.name());
+  EXPECT_TRUE(services.contains("diamesh.v1.MeshService"));
+  EXPECT_TRUE(services.contains("grpc.reflection.v1.ServerReflection"));
+  ASSERT_TRUE(out[1].has_file_descriptor_response());
+  ASSERT_GE(out[1].file_descriptor_response().file_descriptor_proto_size(), 1);
+  google::protobuf::FileDescriptorProto file;
+  ASSERT_TRUE(file.ParseFromString(out[1].file_descriptor_response().file_descriptor_proto(0)));
+  EXPECT_EQ(file.name(), "diamesh/v1/mesh_service.proto");
+  EXPECT_EQ(file.package(), "diamesh.v1");
+  ASSERT_GE(file.service_size(), 1);
+  EXPECT_EQ(file.service(0).name(), "MeshService");
+  EXPECT_EQ(out[1].original_request().file_containing_symbol(), "diamesh.v1.MeshService");
+  EXPECT_EQ(out[2].error_response().error_code(), grpc::StatusCode::NOT_FOUND);
 }
 
 }  // namespace

@@ -19,6 +19,8 @@
 #include "core/simplices_format.h"
 #include "core/sort_prefix.h"
 #include "core/synthetic_fields.h"
+#include "google/protobuf/descriptor.pb.h"
+#include "grpc/reflection/v1/reflection.grpc.pb.h"
 #include "tests/service_fixture.h"
 
 namespace diamesh::testing {
@@ -147,6 +149,46 @@ TEST_F(ServiceTest, HealthIsServing) {
   absl::StatusOr<HealthStatus> h = c().Health();
   ASSERT_TRUE(h.ok()) << h.status();
   EXPECT_EQ(*h, grpc::health::v1::HealthCheckResponse::SERVING);
+}
+
+// diameshd answers server reflection as grpc.reflection.v1 (what newer
+// tools ask for first) and as v1alpha, without a token. The two protocols'
+// messages are the same on the wire, so the v1 types serve for both.
+TEST_F(ServiceTest, ReflectionAnswersV1AndV1alpha) {
+  namespace rv1 = grpc::reflection::v1;
+  auto channel = grpc::CreateChannel(server_.address(), grpc::InsecureChannelCredentials());
+  for (const char* method : {"/grpc.reflection.v1.ServerReflection/ServerReflectionInfo",
+                             "/grpc.reflection.v1alpha.ServerReflection/ServerReflectionInfo"}) {
+    SCOPED_TRACE(method);
+    grpc::ClientContext ctx;
+    ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(30));
+    const grpc::internal::RpcMethod rpc(method, grpc::internal::RpcMethod::BIDI_STREAMING, channel);
+    std::unique_ptr<grpc::ClientReaderWriter<rv1::ServerReflectionRequest, rv1::ServerReflectionResponse>>
+        stream(grpc::internal::ClientReaderWriterFactory<rv1::ServerReflectionRequest,
+                                                         rv1::ServerReflectionResponse>::Create(channel.get(),
+                                                                                                rpc, &ctx));
+    rv1::ServerReflectionRequest list, symbol;
+    list.set_list_services("");
+    symbol.set_file_containing_symbol("diamesh.v1.RefineRequest");
+    ASSERT_TRUE(stream->Write(list));
+    ASSERT_TRUE(stream->Write(symbol));
+    stream->WritesDone();
+    std::vector<rv1::ServerReflectionResponse> out;
+    rv1::ServerReflectionResponse resp;
+    while (stream->Read(&resp)) out.push_back(resp);
+    const grpc::Status st = stream->Finish();
+    ASSERT_TRUE(st.ok()) << st.error_code() << " " << st.error_message();
+    ASSERT_EQ(out.size(), 2u);
+    std::set<std::string> services;
+    for (const auto& x : out[0].list_services_response().service()) services.insert(x.name());
+    EXPECT_THAT(services, ::testing::IsSupersetOf({"diamesh.v1.MeshService", "grpc.health.v1.Health",
+                                                   "grpc.reflection.v1.ServerReflection",
+                                                   "grpc.reflection.v1alpha.ServerReflection"}));
+    ASSERT_GE(out[1].file_descriptor_response().file_descriptor_proto_size(), 1);
+    google::protobuf::FileDescriptorProto file;
+    ASSERT_TRUE(file.ParseFromString(out[1].file_descriptor_response().file_descriptor_proto(0)));
+    EXPECT_EQ(file.package(), "diamesh.v1");
+  }
 }
 
 TEST_F(ServiceTest, CreateMeshDescribesAnUnrefinedMesh) {

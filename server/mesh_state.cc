@@ -9,6 +9,7 @@
 #include "absl/strings/str_join.h"
 #include "core/balance.h"
 #include "core/cube_parts.h"
+#include "core/delta_check.h"
 #include "core/diamond.h"
 #include "core/diamond_encoding.h"
 #include "core/grid_sampling.h"
@@ -351,11 +352,15 @@ absl::StatusOr<MeshState::CubesBuild> MeshState::BuildCubes(int d, int N, const 
 void MeshState::Publish(std::shared_ptr<const rocksdb::Snapshot> snapshot) {
   std::lock_guard<std::mutex> lock(pub_mu_);
   published_ = current_;
-  pub_field_ = field_;
   pub_broken_ = broken_;
   pub_deleted_ = deleted_;
   if (snapshot) {
-    versions_.emplace_back(current_.version(), std::move(snapshot));
+    // Older versions whose field is not the current one read it from their
+    // snapshot from now on, so that at most one field stays in memory.
+    for (KeptVersion& kv : versions_) {
+      if (kv.field != field_) kv.field.reset();
+    }
+    versions_.push_back({current_.version(), std::move(snapshot), current_, field_, field_ != nullptr});
     while (versions_.size() > kKeptVersions) versions_.pop_front();
   }
 }
@@ -555,28 +560,38 @@ std::optional<v1::Mesh> MeshState::ListEntry() const {
 }
 
 absl::StatusOr<MeshState::View> MeshState::Read(uint64_t version) const {
-  std::lock_guard<std::mutex> lock(pub_mu_);
-  if (pub_deleted_) return absl::NotFoundError(absl::StrCat("mesh '", name_, "' not found"));
-  if (!pub_broken_.ok()) return pub_broken_;
   View v;
-  v.mesh = published_;
-  v.field = pub_field_;
-  if (versions_.empty()) return absl::InternalError("no snapshot");
-  if (version == 0) {
-    v.version = versions_.back().first;
-    v.snapshot = versions_.back().second;
-    return v;
-  }
-  for (const auto& [ver, snap] : versions_) {
-    if (ver == version) {
-      v.version = ver;
-      v.snapshot = snap;
-      return v;
+  bool load_field = false;
+  {
+    std::lock_guard<std::mutex> lock(pub_mu_);
+    if (pub_deleted_) return absl::NotFoundError(absl::StrCat("mesh '", name_, "' not found"));
+    if (!pub_broken_.ok()) return pub_broken_;
+    if (versions_.empty()) return absl::InternalError("no snapshot");
+    const KeptVersion* kept = version == 0 ? &versions_.back() : nullptr;
+    for (const KeptVersion& kv : versions_) {
+      if (kv.version == version) kept = &kv;
     }
+    if (!kept) {
+      return absl::OutOfRangeError(absl::StrCat(
+          "version ", version, " of mesh '", name_, "' is not held; the server holds versions ",
+          versions_.front().version, " to ", versions_.back().version));
+    }
+    v.mesh = kept->descriptor;
+    v.version = kept->version;
+    v.snapshot = kept->snapshot;
+    v.field = kept->field;
+    load_field = kept->has_field && !kept->field;
   }
-  return absl::OutOfRangeError(absl::StrCat(
-      "version ", version, " of mesh '", name_, "' is not held; the server holds versions ",
-      versions_.front().first, " to ", versions_.back().first));
+  if (load_field) {
+    // A field the mesh has replaced since: the version's snapshot holds it.
+    ScalarField f;
+    if (absl::Status st = LoadField(*store_, v.snapshot.get(), id_, d_, N_, &f); !st.ok()) {
+      return absl::Status(st.code(), absl::StrCat("mesh '", name_, "' version ", v.version,
+                                                  ": its field: ", std::string(st.message())));
+    }
+    v.field = std::make_shared<const ScalarField>(std::move(f));
+  }
+  return v;
 }
 
 absl::Status MeshState::Delete() {
@@ -940,12 +955,6 @@ absl::Status MeshState::Commit(Delta& delta, const InterruptCheck& interrupt,
                                v1::RefineResponse* response) {
   const int d = d_;
   const int mb = MaskBytes(d);
-  struct RecordChange {
-    uint64_t key;
-    Mask old_mask{};
-    Mask new_mask{};
-    bool had = false;
-  };
   std::vector<RecordChange> changes;
   absl::flat_hash_map<uint64_t, size_t> index;
   auto change_of = [&](uint64_t key) -> RecordChange& {
@@ -985,6 +994,7 @@ absl::Status MeshState::Commit(Delta& delta, const InterruptCheck& interrupt,
       std::copy(m.begin(), m.end(), rc.new_mask.begin());
     }
   }
+  if (commit_hook_) commit_hook_(changes);
   std::erase_if(changes, [](const RecordChange& rc) { return rc.old_mask == rc.new_mask; });
   std::sort(changes.begin(), changes.end(),
             [](const RecordChange& a, const RecordChange& b) { return a.key < b.key; });
@@ -1027,6 +1037,14 @@ absl::Status MeshState::Commit(Delta& delta, const InterruptCheck& interrupt,
   }
   const uint64_t n_removed = removed_pts.size() / (d + 1);
   const uint64_t n_added = added_pts.size() / (d + 1);
+  // Never store a mesh that fails its own invariants (a wrong delta would
+  // persist and break every later change): O(delta), before anything else.
+  if (absl::Status st = CheckSimplexDelta(d, grid_, removed_pts.data(), n_removed, added_pts.data(),
+                                          n_added);
+      !st.ok()) {
+    return absl::InternalError(absl::StrCat("mesh '", name_, "': refusing to commit version ",
+                                            current_.version() + 1, ": ", std::string(st.message())));
+  }
   const uint64_t simplices = simplices_ - n_removed + n_added;
   if (n_added > n_removed && simplices > limits_.max_cells) {
     return absl::ResourceExhaustedError(absl::StrCat(
@@ -1151,6 +1169,11 @@ absl::Status MeshState::Commit(Delta& delta, const InterruptCheck& interrupt,
   Publish(store_->Snapshot());
   delta = Delta();
   return absl::OkStatus();
+}
+
+void MeshState::SetCommitHookForTesting(CommitHook hook) {
+  std::lock_guard<std::mutex> lock(write_mu_);
+  commit_hook_ = std::move(hook);
 }
 
 absl::Status MeshState::Refine(const v1::RefineRequest& request, const InterruptCheck& interrupt,

@@ -21,11 +21,15 @@
 // anything fails before the write succeeds, the in-memory structures are
 // reverted (CubeTree::Revert; hierarchy: coarsen what was refined, refine
 // what was coarsened) and nothing is written. Readers (View: Extract, Stats,
-// GetMesh) never take the write mutex: they copy the published descriptor,
-// field and a RocksDB snapshot under a small mutex held for microseconds,
+// GetMesh) never take the write mutex: they copy one kept version (descriptor,
+// field, RocksDB snapshot) under a small mutex held for microseconds,
 // and read the store through the snapshot. The snapshots of the last
 // kKeptVersions committed versions are kept, so a reader can name one; after
-// a restart only the current version is held.
+// a restart only the current version is held. A kept version is one state:
+// its descriptor, snapshot and field. Versions that share the current field
+// share it in memory; when SetField replaces it, the older versions drop
+// their pointer (a field can take gigabytes) and Read loads their field
+// from their snapshot, which still holds it, without any lock held.
 //
 // A request that changes nothing (e.g. refining what is already refined)
 // commits nothing and answers the current version.
@@ -34,10 +38,12 @@
 
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "absl/container/flat_hash_map.h"
 #include "absl/status/status.h"
@@ -69,12 +75,12 @@ absl::Status ValidateMeshName(const std::string& name, const char* field = "name
 
 class MeshState {
  public:
-  // What a reader sees: one committed version.
+  // What a reader sees: one committed version, all of it of that version.
   struct View {
-    diamesh::v1::Mesh mesh;  // the descriptor (of the latest version)
+    diamesh::v1::Mesh mesh;  // the descriptor as that version committed it
     uint64_t version = 0;    // the version the snapshot holds
     std::shared_ptr<const rocksdb::Snapshot> snapshot;
-    std::shared_ptr<const ScalarField> field;  // null without samples
+    std::shared_ptr<const ScalarField> field;  // that version's; null without samples
   };
 
   // INVALID_ARGUMENT naming the field for a bad request (name, dim,
@@ -111,12 +117,17 @@ class MeshState {
   // The descriptor for ListMeshes (also for a broken mesh, as stored);
   // nullopt once deleted.
   std::optional<diamesh::v1::Mesh> ListEntry() const;
-  // version 0: the latest; otherwise OUT_OF_RANGE unless still held.
+  // version 0: the latest; otherwise OUT_OF_RANGE unless still held. The
+  // field of a version older than the last field change is read from that
+  // version's snapshot (DATA_LOSS if it cannot be).
   absl::StatusOr<View> Read(uint64_t version) const;
 
   // Applies one Refine request (see the service's contract) and fills
   // response (version, removed, added, counts; the caller sets request_id).
   // On error nothing has changed; response is left for the caller to fill.
+  // A change whose simplices fail CheckSimplexDelta (core/delta_check.h:
+  // volume balance, face pairing) is refused with INTERNAL naming what
+  // failed, and nothing is committed.
   absl::Status Refine(const diamesh::v1::RefineRequest& request, const InterruptCheck& interrupt,
                       diamesh::v1::RefineResponse* response);
   // CUBES only: replaces the mesh by these cubes (validated, edge-balanced,
@@ -127,6 +138,19 @@ class MeshState {
   absl::StatusOr<diamesh::v1::Mesh> SetField(ScalarField field);
   // Deletes every key of the mesh and its descriptor in one batch.
   absl::Status Delete();
+
+  // One record's change in a Refine commit.
+  struct RecordChange {
+    uint64_t key = 0;
+    Mask old_mask{};
+    Mask new_mask{};
+    bool had = false;  // the record existed before
+  };
+  // Tests only: called in each Refine commit on its record changes before
+  // they are checked (CheckSimplexDelta) and written, so that a test can
+  // inject a corrupt change and see it refused. Null in the server.
+  using CommitHook = std::function<void(std::vector<RecordChange>&)>;
+  void SetCommitHookForTesting(CommitHook hook);
 
   ~MeshState();
 
@@ -173,6 +197,7 @@ class MeshState {
   std::optional<CubeTree> tree_;
   std::optional<DiamondHierarchy> hierarchy_;
   RecordMap records_;
+  CommitHook commit_hook_;
   absl::flat_hash_map<uint64_t, uint32_t> vertex_uses_;  // CUBES
   uint64_t simplices_ = 0;
   uint64_t vertices_ = 0;
@@ -184,8 +209,16 @@ class MeshState {
   diamesh::v1::Mesh published_;
   bool pub_deleted_ = false;
   absl::Status pub_broken_;
-  std::shared_ptr<const ScalarField> pub_field_;
-  std::deque<std::pair<uint64_t, std::shared_ptr<const rocksdb::Snapshot>>> versions_;
+  struct KeptVersion {
+    uint64_t version = 0;
+    std::shared_ptr<const rocksdb::Snapshot> snapshot;
+    diamesh::v1::Mesh descriptor;
+    // Null when the version has no field samples, or when its field is no
+    // longer the current one (then read from snapshot).
+    std::shared_ptr<const ScalarField> field;
+    bool has_field = false;
+  };
+  std::deque<KeptVersion> versions_;
 };
 
 }  // namespace diamesh::server

@@ -10,8 +10,14 @@
 #include <stdlib.h>
 
 #include <filesystem>
+#include <set>
 
+#include "core/diamond_encoding.h"
+#include "core/validate.h"
+#include "google/protobuf/descriptor.pb.h"
 #include "grpc/health/v1/health.grpc.pb.h"
+#include "grpc/reflection/v1/reflection.grpc.pb.h"
+#include "server/reflection_v1.h"
 
 namespace diamesh::server {
 namespace {
@@ -43,8 +49,10 @@ class ServiceTest : public ::testing::Test {
     int port = 0;
     b.AddListeningPort("127.0.0.1:0", grpc::InsecureServerCredentials(), &port);
     b.RegisterService(service_.get());
+    b.SetOption(ReflectionV1Option());
     server_ = b.BuildAndStart();
     ASSERT_NE(port, 0);
+    port_ = port;
     channel_ = grpc::CreateChannel(absl::StrCat("127.0.0.1:", port), grpc::InsecureChannelCredentials());
     stub_ = v1::MeshService::NewStub(channel_);
   }
@@ -86,7 +94,53 @@ class ServiceTest : public ::testing::Test {
     return out;
   }
 
+  grpc::Status Delete(const std::string& name) {
+    v1::DeleteMeshRequest r;
+    r.set_name(name);
+    v1::DeleteMeshResponse resp;
+    auto ctx = Ctx();
+    return stub_->DeleteMesh(ctx.get(), r, &resp);
+  }
+  // Sends the requests on one Refine stream; the responses in order.
+  std::vector<v1::RefineResponse> RefineAll(const std::vector<v1::RefineRequest>& reqs) {
+    auto ctx = Ctx();
+    auto stream = stub_->Refine(ctx.get());
+    for (const auto& r : reqs) stream->Write(r);
+    stream->WritesDone();
+    std::vector<v1::RefineResponse> out;
+    v1::RefineResponse resp;
+    while (stream->Read(&resp)) out.push_back(resp);
+    EXPECT_TRUE(stream->Finish().ok());
+    return out;
+  }
+  grpc::Status UploadVolume(const std::string& name, const std::vector<int64_t>& dims,
+                            const std::vector<float>& samples, v1::UploadVolumeResponse* vr) {
+    auto ctx = Ctx();
+    auto w = stub_->UploadVolume(ctx.get(), vr);
+    v1::UploadVolumeRequest r;
+    r.set_name(name);
+    for (int64_t x : dims) r.add_dims(x);
+    for (float v : samples) r.add_samples(v);
+    w->Write(r);
+    w->WritesDone();
+    return w->Finish();
+  }
+  // The whole extraction as one indexed mesh (packed vertices), or the
+  // status it failed with.
+  SimplexMesh ExtractMesh(const std::string& name, int d, int grid, grpc::Status* st) {
+    v1::ExtractRequest er;
+    er.set_name(name);
+    er.set_vertex_encoding(v1::VERTEX_ENCODING_PACKED);
+    std::vector<uint64_t> packed;
+    for (const auto& m : Extract(er, st)) {
+      packed.insert(packed.end(), m.simplices().packed_vertices().begin(),
+                    m.simplices().packed_vertices().end());
+    }
+    return IndexExpanded(d, grid, packed);
+  }
+
   std::string dir_;
+  int port_ = 0;
   std::unique_ptr<MeshStore> store_;
   std::unique_ptr<MeshServiceImpl> service_;
   std::unique_ptr<grpc::Server> server_;
@@ -365,6 +419,246 @@ TEST_F(ServiceTest, ResourceLimits) {
   EXPECT_EQ(resp.version(), 1u);
   EXPECT_EQ(resp.counts().simplices(), 6u);
   EXPECT_TRUE(stream->Finish().ok());
+}
+
+// Every dimension and both kinds at the finest level the vertex packing
+// allows: created at the limit (one more is refused, naming the limit),
+// refined at the domain's corners and centre down to the finest cells,
+// every request committed, and the stored mesh conforming and of volume 1.
+// (2D CUBES at level 30 used to commit a mesh of a quarter of the domain
+// and then fail every split.) The targets are those of
+// finest_level_test.cc: all corners and the centre in d <= 4; in 5D the
+// corners 0...0 and 1...1; in 6D the corner 1...1 (4.9M simplices for
+// CUBES), since the edge-balance ripple grows as 3^d.
+class FinestLevelTest : public ServiceTest,
+                        public ::testing::WithParamInterface<std::tuple<int, v1::MeshKind>> {};
+
+TEST_P(FinestLevelTest, RefinedAtCornersAndCentre) {
+  Stop();
+  Start(/*max_cells=*/8'000'000);
+  // Refine responses of the finer levels pass gRPC's default 4 MiB.
+  grpc::ChannelArguments args;
+  args.SetMaxReceiveMessageSize(-1);
+  channel_ = grpc::CreateCustomChannel(absl::StrCat("127.0.0.1:", port_), grpc::InsecureChannelCredentials(),
+                                       args);
+  stub_ = v1::MeshService::NewStub(channel_);
+  const auto [d, kind] = GetParam();
+  const bool cubes = kind == v1::MESH_KIND_CUBES;
+  const int N = cubes ? MaxLevel(d) : MaxGridLevel(d);
+  const int finest = cubes ? N : N - 1;  // the finest refine_point level
+  const std::string name = absl::StrCat(cubes ? "c" : "d", d);
+  SCOPED_TRACE(name);
+  grpc::Status st = Create(name + "-over", d, N + 1, kind, v1::STORAGE_FORM_DIAMOND);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_NE(st.error_message().find(absl::StrCat("[1, ", N, "]")), std::string::npos)
+      << st.error_message();
+  v1::Mesh m;
+  ASSERT_TRUE(Create(name, d, N, kind, v1::STORAGE_FORM_DIAMOND, "", &m).ok());
+  std::vector<std::vector<double>> targets;
+  for (unsigned j = 0; j < (1u << d); ++j) {
+    const unsigned all = (1u << d) - 1;
+    if ((d == 5 && j != 0 && j != all) || (d == 6 && j != all)) continue;
+    std::vector<double> x(d);
+    for (int k = 0; k < d; ++k) x[k] = (j >> k) & 1u ? 1.0 : 0.0;
+    targets.push_back(x);
+  }
+  if (d <= 4) targets.push_back(std::vector<double>(d, 0.5));
+  // One request per level, so that each answer stays small.
+  std::vector<v1::RefineRequest> reqs;
+  for (const auto& x : targets) {
+    for (int level = 1; level <= finest; ++level) {
+      v1::RefineRequest r;
+      r.set_name(name);
+      for (double v : x) r.mutable_refine_point()->add_point(v);
+      r.mutable_refine_point()->set_level(level);
+      reqs.push_back(r);
+    }
+  }
+  const std::vector<v1::RefineResponse> out = RefineAll(reqs);
+  ASSERT_EQ(out.size(), reqs.size());
+  uint64_t version = m.version();
+  for (size_t i = 0; i < out.size(); ++i) {
+    ASSERT_EQ(out[i].status().code(), 0) << reqs[i].ShortDebugString() << ": " << out[i].status().message();
+    // Every level towards the first target changes the mesh: the
+    // leaf holding it reaches the finest level with the last.
+    if (i < static_cast<size_t>(finest)) {
+      EXPECT_EQ(out[i].version(), version + 1) << reqs[i].ShortDebugString();
+    } else {
+      EXPECT_GE(out[i].version(), version);
+    }
+    version = out[i].version();
+  }
+  const SimplexMesh mesh = ExtractMesh(name, d, m.grid(), &st);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  EXPECT_EQ(mesh.num_simplices(), out.back().counts().simplices());
+  EXPECT_TRUE(CheckConforming(mesh).ok()) << CheckConforming(mesh);
+  EXPECT_TRUE(CheckVolume(mesh).ok()) << CheckVolume(mesh);
+}
+
+INSTANTIATE_TEST_SUITE_P(Dims, FinestLevelTest,
+                         ::testing::Combine(::testing::Range(2, 7),
+                                            ::testing::Values(v1::MESH_KIND_CUBES, v1::MESH_KIND_DIAMONDS)),
+                         [](const auto& info) {
+                           return absl::StrCat(std::get<1>(info.param) == v1::MESH_KIND_CUBES ? "Cubes" : "Diamonds",
+                                               "D", std::get<0>(info.param));
+                         });
+
+// A commit whose change breaks the mesh's invariants answers INTERNAL and
+// stores nothing; the mesh then goes on as before.
+TEST_F(ServiceTest, CorruptChangeIsRefused) {
+  ASSERT_TRUE(Create("k", 2, 6, v1::MESH_KIND_CUBES).ok());
+  std::shared_ptr<MeshState> state = *service_->FindForTesting("k");
+  // Drop the first added part: the mesh would lose its simplices.
+  state->SetCommitHookForTesting([](std::vector<MeshState::RecordChange>& changes) {
+    for (auto& rc : changes) {
+      for (size_t b = 0; b < rc.new_mask.size(); ++b) {
+        const uint8_t gained = rc.new_mask[b] & ~rc.old_mask[b];
+        if (gained) {
+          rc.new_mask[b] &= static_cast<uint8_t>(~(gained & -gained));
+          return;
+        }
+      }
+    }
+  });
+  v1::RefineRequest r;
+  r.set_name("k");
+  r.mutable_refine_point()->add_point(0.3);
+  r.mutable_refine_point()->add_point(0.3);
+  r.mutable_refine_point()->set_level(3);
+  std::vector<v1::RefineResponse> out = RefineAll({r});
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_EQ(out[0].status().code(), grpc::StatusCode::INTERNAL);
+  EXPECT_NE(out[0].status().message().find("volume"), std::string::npos) << out[0].status().message();
+  EXPECT_EQ(out[0].version(), 1u);
+  grpc::Status st;
+  SimplexMesh mesh = ExtractMesh("k", 2, 7, &st);
+  ASSERT_TRUE(st.ok());
+  EXPECT_EQ(mesh.num_simplices(), 2u);  // the root cube, as before
+  state->SetCommitHookForTesting(nullptr);
+  out = RefineAll({r});
+  ASSERT_EQ(out.size(), 1u);
+  ASSERT_EQ(out[0].status().code(), 0) << out[0].status().message();
+  EXPECT_EQ(out[0].version(), 2u);
+  mesh = ExtractMesh("k", 2, 7, &st);
+  ASSERT_TRUE(st.ok());
+  EXPECT_TRUE(CheckConforming(mesh).ok());
+  EXPECT_TRUE(CheckVolume(mesh).ok());
+}
+
+// coarsen_diamond on a cube that is a leaf, or lies inside one, says so.
+TEST_F(ServiceTest, CoarsenMessagesSayWhatIsTrue) {
+  ASSERT_TRUE(Create("m", 3, 4, v1::MESH_KIND_CUBES).ok());
+  auto coarsen = [&](const Point& c) {
+    v1::RefineRequest r;
+    r.set_name("m");
+    for (int k = 0; k < 3; ++k) r.mutable_coarsen_diamond()->add_centre(c[k]);
+    return RefineAll({r}).at(0).status();
+  };
+  // The root of a fresh mesh (grid 5: its centre is 16, 16, 16).
+  v1::RequestStatus s = coarsen({16, 16, 16});
+  EXPECT_EQ(s.code(), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_EQ(s.message(), "cube level 0 position 0 0 0 is a leaf: it has no children to merge");
+  // A level-2 cube inside the leaf root.
+  s = coarsen({12, 12, 12});
+  EXPECT_EQ(s.code(), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_EQ(s.message(),
+            "cube level 2 position 1 1 1 is not in the mesh: it lies inside the leaf cube level 0 "
+            "position 0 0 0");
+  // After one split, a level-1 leaf.
+  v1::RefineRequest split;
+  split.set_name("m");
+  for (uint32_t v : {16u, 16u, 16u}) split.mutable_refine_diamond()->add_centre(v);
+  ASSERT_EQ(RefineAll({split}).at(0).status().code(), 0);
+  s = coarsen({24, 24, 24});
+  EXPECT_EQ(s.code(), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_EQ(s.message(), "cube level 1 position 1 1 1 is a leaf: it has no children to merge");
+  // And the root's children are leaves now: it merges.
+  s = coarsen({16, 16, 16});
+  EXPECT_EQ(s.code(), 0) << s.message();
+}
+
+// What a version names is one state, its field included: after a new field
+// is uploaded, an older version's values and level of detail are still
+// those of the field it had.
+TEST_F(ServiceTest, OldVersionsKeepTheirField) {
+  const int d = 3, N = 4;
+  v1::Mesh m;
+  ASSERT_TRUE(Create("f", d, N, v1::MESH_KIND_DIAMONDS, v1::STORAGE_FORM_DIAMOND, "sphere", &m).ok());
+  v1::RefineRequest r;
+  r.set_name("f");
+  r.mutable_refine_to_error()->set_epsilon(0.02);
+  r.mutable_refine_to_error()->set_relative(true);
+  std::vector<v1::RefineResponse> out = RefineAll({r});
+  ASSERT_EQ(out.at(0).status().code(), 0) << out[0].status().message();
+  const uint64_t v2 = out[0].version();
+  ASSERT_EQ(v2, 2u);
+  auto extract = [&](uint64_t version, bool values, double lod) {
+    v1::ExtractRequest er;
+    er.set_name("f");
+    er.set_version(version);
+    er.set_with_values(values);
+    er.set_lod_error(lod);
+    grpc::Status st;
+    std::vector<std::string> msgs;
+    for (const auto& x : Extract(er, &st)) {
+      EXPECT_EQ(x.version(), version);
+      msgs.push_back(x.simplices().SerializeAsString());
+    }
+    EXPECT_TRUE(st.ok()) << st.error_message();
+    return msgs;
+  };
+  const double lod = 0.05;
+  const auto values_before = extract(v2, true, 0);
+  const auto lod_before = extract(v2, true, lod);
+  // A new field: zero everywhere, so values and errors differ from the sphere's.
+  const int64_t side = (int64_t{1} << N) + 1;
+  v1::UploadVolumeResponse vr;
+  ASSERT_TRUE(UploadVolume("f", {side, side, side}, std::vector<float>(side * side * side, 0.0f), &vr).ok());
+  const uint64_t v3 = vr.mesh().version();
+  ASSERT_EQ(v3, 3u);
+  EXPECT_EQ(extract(v2, true, 0), values_before);
+  EXPECT_EQ(extract(v2, true, lod), lod_before);
+  // The current version has the new field: not the old answers.
+  EXPECT_NE(extract(v3, true, 0), values_before);
+  EXPECT_NE(extract(v3, true, lod), lod_before);
+  // The version of the initial field, too, after a second upload.
+  ASSERT_TRUE(UploadVolume("f", {side, side, side}, std::vector<float>(side * side * side, 1.0f), &vr).ok());
+  EXPECT_EQ(extract(v2, true, 0), values_before);
+  EXPECT_EQ(extract(v2, true, lod), lod_before);
+}
+
+// grpc.reflection.v1, as newer clients ask for it first: the services, a
+// symbol's file with its dependencies, errors as NOT_FOUND; no token needed.
+TEST_F(ServiceTest, ReflectionV1) {
+  namespace rv1 = grpc::reflection::v1;
+  auto stub = rv1::ServerReflection::NewStub(channel_);
+  grpc::ClientContext ctx;  // no token
+  auto stream = stub->ServerReflectionInfo(&ctx);
+  rv1::ServerReflectionRequest list, symbol, missing;
+  list.set_list_services("");
+  symbol.set_file_containing_symbol("diamesh.v1.MeshService");
+  missing.set_file_containing_symbol("diamesh.v1.NoSuchThing");
+  for (const auto* r : {&list, &symbol, &missing}) ASSERT_TRUE(stream->Write(*r));
+  stream->WritesDone();
+  std::vector<rv1::ServerReflectionResponse> out;
+  rv1::ServerReflectionResponse resp;
+  while (stream->Read(&resp)) out.push_back(resp);
+  ASSERT_TRUE(stream->Finish().ok());
+  ASSERT_EQ(out.size(), 3u);
+  std::set<std::string> services;
+  for (const auto& s : out[0].list_services_response().service()) services.insert(s.name());
+  EXPECT_TRUE(services.contains("diamesh.v1.MeshService"));
+  EXPECT_TRUE(services.contains("grpc.reflection.v1.ServerReflection"));
+  ASSERT_TRUE(out[1].has_file_descriptor_response());
+  ASSERT_GE(out[1].file_descriptor_response().file_descriptor_proto_size(), 1);
+  google::protobuf::FileDescriptorProto file;
+  ASSERT_TRUE(file.ParseFromString(out[1].file_descriptor_response().file_descriptor_proto(0)));
+  EXPECT_EQ(file.name(), "diamesh/v1/mesh_service.proto");
+  EXPECT_EQ(file.package(), "diamesh.v1");
+  ASSERT_GE(file.service_size(), 1);
+  EXPECT_EQ(file.service(0).name(), "MeshService");
+  EXPECT_EQ(out[1].original_request().file_containing_symbol(), "diamesh.v1.MeshService");
+  EXPECT_EQ(out[2].error_response().error_code(), grpc::StatusCode::NOT_FOUND);
 }
 
 }  // namespace

@@ -44,9 +44,10 @@
 //
 // Cell data "level" (VTU): the level of the cube of side 2^(scale+1) that
 // holds the simplex (Triangulate's convention; for Sigma_d from the diamond,
-// Diamond::cube_level). The hierarchy over grid N cannot refine its
-// class-(d-1) scale-0 diamonds (diamond_hierarchy.h), so Sigma_d's finest
-// simplices are twice the volume of a level-N cube's Kuhn simplices.
+// Diamond::cube_level). Sigma_d's hierarchy is over grid N+1 with the
+// samples on its even points (error_refinement.h), like Sigma_h's vertex
+// grid: its finest simplices are the Kuhn simplices of level-N cells, and
+// every vertex is a sample.
 //
 // Exit status: 0, 1 when a check fails (conformity, volume, watertightness),
 // 2 for bad input or flags.

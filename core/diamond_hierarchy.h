@@ -6,6 +6,11 @@
 // The mesh is then conforming: its simplices are, for every refined diamond
 // p and every child c of p that is not refined, the simplices of c made by
 // p (and the root's d! Kuhn simplices while the root is not refined).
+//
+// Every diamond with children can be refined. The class-(d-1), scale-0
+// diamonds have none on this grid: their children would be centred at
+// half-grid points. A hierarchy meant to reach the cells of a (2^N + 1)^d
+// sample grid is therefore built over grid N + 1 (RefineDiamondsByError).
 #ifndef DIAMESH_CORE_DIAMOND_HIERARCHY_H_
 #define DIAMESH_CORE_DIAMOND_HIERARCHY_H_
 

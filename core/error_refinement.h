@@ -19,8 +19,23 @@ absl::StatusOr<CubeMesh> RefineCubesByError(const ScalarField& field, int N, dou
 
 // Sigma_d's hierarchy: from the unrefined root, every leaf diamond (a
 // diamond with simplices in the mesh) whose DiamondError exceeds epsilon
-// and that has children is refined with its closure, until none is left.
-// [in] field on the (2^N + 1)^d grid, which is the hierarchy's grid.
+// and whose centre is a sample is refined with its closure, until none is
+// left. [in] field on the (2^N + 1)^d grid.
+//
+// The hierarchy is over grid N + 1, whose even points are the samples
+// (coordinates twice the field's). Over grid N it could not refine the
+// class-(d-1), scale-0 diamonds of the sample grid, whose children (the
+// level-N cells, class 0) are centred at half-grid points; over N + 1
+// those are class d-1, scale 1, and their children are class 0, scale 0.
+// Those level-N cells are never refined (their centre is no sample and
+// their DiamondError is 0, interpolation_error.h), so every vertex of the
+// mesh is a sample, and at epsilon = 0 on a field with no linear patches
+// the mesh is the Kuhn triangulation of all level-N cells: the uniform
+// cube mesh of level N triangulated. The finest level N is thus reached,
+// and hierarchy.grid() == N + 1: consumers map its coordinates to the unit
+// cube with 2^(N+1) (SimplexMesh::grid of the decoded mesh does).
+// INVALID_ARGUMENT if the field is not such a grid, or N + 1 exceeds
+// MaxGridLevel(d) (CheckVertexGrid already bounds N by MaxLevel(d)).
 absl::StatusOr<DiamondHierarchy> RefineDiamondsByError(const ScalarField& field, int N,
                                                        double epsilon);
 

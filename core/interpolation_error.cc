@@ -338,6 +338,14 @@ double CubeError(const ScalarField& field, int N, const Cube& cube, double stop_
 
 double DiamondError(const ScalarField& field, int N, const Diamond& diamond,
                     double stop_above) {
+  if (diamond.grid() == N + 1) {
+    // Its only samples are vertices (g = f there), or it is the grid-N
+    // diamond at half its coordinates (see the header).
+    if (diamond.scale() == 0) return 0;
+    Point half{};
+    for (int k = 0; k < field.dim; ++k) half[k] = diamond.centre()[k] >> 1;
+    return DiamondError(field, N, *Diamond::FromCentre(field.dim, N, half), stop_above);
+  }
   const int s = diamond.scale();
   const int64_t unit = int64_t{1} << s;
   if (diamond.cls() == 0) {

@@ -23,13 +23,27 @@
 // and u_{pd}/h. CubeError uses it row by row: along x, g is affine between
 // the values of the other u's, so a row costs O(d) plus O(1) per sample.
 //
-// A diamond (on the grid level N itself: its centre is a sample) covers the
+// A diamond on the grid level N itself (its centre is a sample) covers the
 // union of its simplices inside the domain (Diamond::ForEachSimplex); a
 // class-0 diamond is a cube and uses CubeError. Otherwise each simplex's
 // lattice points are found row by row with exact integer barycentric
 // coordinates (the adjugate of its edge matrix), and g is the simplex's
 // affine interpolant. Samples on shared faces count once per simplex;
 // g is continuous there, so the maximum is the same.
+//
+// A diamond on grid N+1 (the grid of Sigma_d's hierarchy, error_refinement.h)
+// has the same definition: the samples are the even points of grid N+1.
+//  - Scale s >= 1: every vertex of its simplices is even, and halving the
+//    coordinates is a similarity of the whole RSB hierarchy (class, tau and
+//    the parents are read from bits s and s+1), so its error is that of the
+//    grid-N diamond centred at c/2, of scale s-1.
+//  - Scale 0 (side-1 sectors, i.e. level-N grid cells): the samples in its
+//    domain are corners of level-N cells, and a corner of a cell that lies
+//    in a simplex inside that cell is one of the simplex's vertices. g
+//    equals f at every vertex that is a sample, whatever value a half-grid
+//    vertex is given (e.g. InterpolateField's average), so the error is 0.
+//    These diamonds (the children of grid N's finest, class d-1, scale 0)
+//    are where the field's resolution ends.
 #ifndef DIAMESH_CORE_INTERPOLATION_ERROR_H_
 #define DIAMESH_CORE_INTERPOLATION_ERROR_H_
 
@@ -58,9 +72,10 @@ double CubeError(const ScalarField& field, int N, const Cube& cube,
 double CubeInterpolate(const ScalarField& field, int N, const Cube& cube,
                        const Point& p);
 
-// [in] field as for CubeError. [in] diamond: diamond.grid() == N and
-// diamond.dim() == field.dim. [in] stop_above: as for CubeError.
-// Returns the maximum of |f - g| over the samples in the diamond's domain.
+// [in] field as for CubeError. [in] diamond: diamond.grid() is N or N + 1
+// (see above) and diamond.dim() == field.dim. [in] stop_above: as for
+// CubeError. Returns the maximum of |f - g| over the samples in the
+// diamond's domain.
 double DiamondError(const ScalarField& field, int N, const Diamond& diamond,
                     double stop_above = kNoStop);
 

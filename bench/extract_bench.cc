@@ -160,7 +160,7 @@ int main(int argc, char** argv) {
     }
     const v1::Mesh m = Must(c.GetMesh(name), "GetMesh " + name);
     Row r{level, m.counts().simplices(), m.counts().vertices(), {}, {}};
-    r.hinted = TimeExtractToMesh(c, name, {r.simplices, r.vertices}, r.simplices, reps);
+    r.hinted = TimeExtractToMesh(c, name, {r.simplices}, r.simplices, reps);
     r.unhinted = TimeExtractToMesh(c, name, {}, r.simplices, reps);
     rows.push_back(r);
     if (absl::Status st = c.DeleteMesh(name); !st.ok()) Die("DeleteMesh: " + st.ToString());

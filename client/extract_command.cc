@@ -72,7 +72,7 @@ int RunExtract(const ExtractFlags& o) {
   // The whole current mesh: GetMesh's counts size the arrays once.
   client::ExtractSizeHint hint;
   if (o.box.empty() && o.lod_error == 0 && o.version == 0) {
-    hint = {mesh->counts().simplices(), mesh->counts().vertices()};
+    hint = {mesh->counts().simplices()};
   }
   Progress progress("extracting simplices");
   absl::StatusOr<client::ExtractedMesh> got = c->ExtractToMesh(

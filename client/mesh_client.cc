@@ -11,6 +11,7 @@
 
 #include "absl/container/flat_hash_map.h"
 #include "absl/strings/str_cat.h"
+#include "core/diamond_encoding.h"
 #include "core/hypercube.h"
 
 namespace diamesh::client {
@@ -332,7 +333,11 @@ absl::StatusOr<ExtractedMesh> MeshClient::ExtractToMesh(const v1::ExtractRequest
                                                         const ExtractSizeHint& hint) const {
   ExtractedMesh out;
   SimplexMesh& m = out.mesh;
-  absl::flat_hash_map<uint64_t, uint32_t> index;
+  // Vertices numbered as the decoder numbers them (ExpandedIndexer: a sort
+  // at the end): a hash map of the vertices missed the cache on most probes
+  // once the mesh outgrew it. Made at the first chunk, from its dim.
+  std::optional<ExpandedIndexer> indexer;
+  std::vector<float> corner_values;  // per corner, when values are asked for
   bool have_version = false;
   std::optional<bool> values_mode;  // whether chunks carry values
   uint64_t done = 0;
@@ -369,11 +374,8 @@ absl::StatusOr<ExtractedMesh> MeshClient::ExtractToMesh(const v1::ExtractRequest
       // Vertex ids are 32-bit: no hint beyond that is believed.
       const size_t cap = size_t{1} << 32;
       const size_t simplices = std::min<uint64_t>(hint.simplices, cap);
-      const size_t vertices = std::min<uint64_t>(hint.vertices, cap);
-      m.simplices.reserve(simplices * (d + 1));
-      m.coords.reserve(vertices * d);
-      index.reserve(vertices);
-      if (req.with_values()) out.vertex_values.reserve(vertices);
+      indexer.emplace(d, m.grid, simplices * (d + 1));
+      if (req.with_values()) corner_values.reserve(simplices * (d + 1));
     } else if (m.dim != d || m.grid != s.grid()) {
       return malformed("dim ", d, " grid ", s.grid(), " after dim ", m.dim, " grid ", m.grid);
     }
@@ -412,12 +414,12 @@ absl::StatusOr<ExtractedMesh> MeshClient::ExtractToMesh(const v1::ExtractRequest
         if (p[k] > side) return malformed("coordinate ", p[k], " beyond 2^grid");
       }
       if (!packed) key = PackPoint(d, p);
-      auto [it, inserted] = index.try_emplace(key, static_cast<uint32_t>(index.size()));
-      if (inserted) {
-        for (int k = 0; k < d; ++k) m.coords.push_back(p[k]);
-        if (s.values_size()) out.vertex_values.push_back(s.values(static_cast<int>(v)));
-      }
-      m.simplices.push_back(it->second);
+      indexer->Add(key);
+      if (s.values_size()) corner_values.push_back(s.values(static_cast<int>(v)));
+    }
+    if (indexer->size() >= (size_t{1} << 32)) {
+      return absl::ResourceExhaustedError(absl::StrCat(
+          "the extraction has ", indexer->size(), " simplex corners; the client's limit is 2^32"));
     }
     if (n > 0) {
       const bool with_values = s.values_size() != 0;
@@ -432,6 +434,16 @@ absl::StatusOr<ExtractedMesh> MeshClient::ExtractToMesh(const v1::ExtractRequest
     return absl::OkStatus();
   });
   if (!version.ok()) return version.status();
+  if (!indexer) return out;
+  absl::StatusOr<SimplexMesh> indexed = std::move(*indexer).Finish();
+  if (!indexed.ok()) return indexed.status();
+  m = *std::move(indexed);
+  if (!corner_values.empty()) {
+    out.vertex_values.assign(m.num_vertices(), 0.0f);
+    for (size_t i = 0; i < corner_values.size(); ++i) {
+      out.vertex_values[m.simplices[i]] = corner_values[i];
+    }
+  }
   return out;
 }
 

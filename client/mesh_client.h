@@ -88,13 +88,13 @@ class RefineSession {
 // arrive correctly, at the cost of growing or of unused capacity.
 struct ExtractSizeHint {
   uint64_t simplices = 0;
-  uint64_t vertices = 0;
 };
 
 // A mesh read by Extract, indexed.
 struct ExtractedMesh {
-  // Vertices deduplicated, in order of first use; simplices in the order of
-  // the chunks and of the simplices in each chunk, vertices in wire order.
+  // Vertices deduplicated, in increasing order of their packed keys
+  // (PackPoint); simplices in the order of the chunks and of the simplices
+  // in each chunk, vertices in wire order.
   SimplexMesh mesh;
   uint64_t version = 0;
   // With ExtractRequest.with_values: one value per vertex of mesh (empty

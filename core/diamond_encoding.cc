@@ -415,42 +415,64 @@ std::pair<size_t, size_t> KeyRange(const DiamondRecords& records, uint64_t lo, u
           static_cast<size_t>(e - records.keys.begin())};
 }
 
+// Numbering by sorting, as Triangulate does: a hash map of every point
+// misses the cache on most probes once the mesh outgrows it. A simplex
+// shares most points with the ones just before it, so a small cache of
+// recent keys drops most repeats: a repeat stores its first slot, flagged;
+// the sort merges the rest. From slot 2^31 on, slots no longer fit beside
+// the flag: those points all go to the sort.
+ExpandedIndexer::ExpandedIndexer(int d, int grid, size_t expected_points) : d_(d), grid_(grid) {
+  ids_.reserve(expected_points);
+  items_.reserve(expected_points / 4 + 1024);
+  recent_.Reset(expected_points ? expected_points / (d + 1) : size_t{1} << 16,
+                KeyValue{~uint64_t{0}, 0});
+}
+
+void ExpandedIndexer::Add(uint64_t key) {
+  const size_t slot = ids_.size();
+  ids_.push_back(0);
+  if (slot < kAliasFlag &&
+      AliasRecentRepeat(recent_, key, static_cast<uint32_t>(slot), ids_.back())) {
+    return;
+  }
+  items_.push_back({key, static_cast<uint32_t>(slot)});
+}
+
+absl::StatusOr<SimplexMesh> ExpandedIndexer::Finish() && {
+  const size_t n = ids_.size();
+  if (n >= (size_t{1} << 32)) {
+    return absl::ResourceExhaustedError(
+        absl::StrCat(n, " simplex points: an indexed mesh holds fewer than 2^32"));
+  }
+  SimplexMesh mesh;
+  mesh.dim = d_;
+  mesh.grid = grid_;
+  std::vector<KeyValue> scratch(items_.size());
+  std::vector<uint64_t> vertices;
+  NumberDistinctKeys(items_.data(), scratch.data(), items_.size(), d_ * PointKeyBits(d_),
+                     ids_.data(), vertices);
+  std::vector<KeyValue>().swap(scratch);
+  std::vector<KeyValue>().swap(items_);
+  if (vertices.size() >= kAliasFlag) {  // ids would look like aliases
+    return absl::ResourceExhaustedError(
+        absl::StrCat(vertices.size(), " distinct vertices: an indexed mesh holds fewer than 2^31"));
+  }
+  const size_t aliased = std::min(n, size_t{kAliasFlag});
+  for (size_t i = 0; i < aliased; ++i) ids_[i] = ResolveAlias(ids_.data(), ids_[i]);
+  mesh.simplices = std::move(ids_);
+  mesh.coords.resize(vertices.size() * d_);
+  for (size_t v = 0; v < vertices.size(); ++v) {
+    const Point p = UnpackPoint(d_, vertices[v]);
+    for (int k = 0; k < d_; ++k) mesh.coords[v * d_ + k] = p[k];
+  }
+  return mesh;
+}
+
 SimplexMesh IndexExpanded(int d, int grid, const std::vector<uint64_t>& expanded,
                           const std::vector<uint8_t>* classes) {
-  SimplexMesh mesh;
-  mesh.dim = d;
-  mesh.grid = grid;
-  const size_t n = expanded.size();
-  // Numbering by sorting, as Triangulate does: a hash map of every point
-  // misses the cache on most probes once the mesh outgrows it. A simplex
-  // shares most points with the ones decoded just before it, so a small
-  // cache of recent keys drops most repeats: a repeat stores its first
-  // slot, flagged, in simplices; the sort merges the rest. With 2^31 or
-  // more slots, vertex indices may reach the flag bit: no cache at all.
-  const bool use_cache = n < kAliasFlag;
-  mesh.simplices.resize(n);
-  uint32_t* const ids = mesh.simplices.data();
-  std::vector<KeyValue> items;
-  items.reserve(std::min(n, n / 4 + 1024));
-  RecentKeys<KeyValue> recent;
-  recent.Reset(n / (d + 1), KeyValue{~uint64_t{0}, 0});
-  for (size_t i = 0; i < n; ++i) {
-    const uint64_t key = expanded[i];
-    if (use_cache && AliasRecentRepeat(recent, key, static_cast<uint32_t>(i), ids[i])) continue;
-    items.push_back({key, static_cast<uint32_t>(i)});
-  }
-  std::vector<KeyValue> scratch(items.size());
-  std::vector<uint64_t> vertices;
-  NumberDistinctKeys(items.data(), scratch.data(), items.size(), d * PointKeyBits(d), ids,
-                     vertices);
-  if (use_cache) {
-    for (size_t i = 0; i < n; ++i) ids[i] = ResolveAlias(ids, ids[i]);
-  }
-  mesh.coords.resize(vertices.size() * d);
-  for (size_t v = 0; v < vertices.size(); ++v) {
-    const Point p = UnpackPoint(d, vertices[v]);
-    for (int k = 0; k < d; ++k) mesh.coords[v * d + k] = p[k];
-  }
+  ExpandedIndexer indexer(d, grid, expanded.size());
+  for (uint64_t key : expanded) indexer.Add(key);
+  SimplexMesh mesh = *std::move(indexer).Finish();  // within the contract's limits
   if (classes) mesh.diamond_class = *classes;
   return mesh;
 }

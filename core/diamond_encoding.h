@@ -32,6 +32,8 @@
 
 #include "absl/status/statusor.h"
 #include "core/diamond.h"
+#include "core/radix_sort.h"
+#include "core/recent_keys.h"
 #include "core/simplex_mesh.h"
 
 namespace diamesh {
@@ -105,9 +107,31 @@ std::pair<size_t, size_t> KeyRange(const DiamondRecords& records, uint64_t lo,
 // An indexed mesh from expanded simplices: vertices deduplicated, in
 // increasing order of their packed keys (PackPoint), like Triangulate's;
 // diamond_class is taken from classes when given. [in] expanded: fewer
-// than 2^32 points.
+// than 2^32 points and 2^31 distinct ones.
 SimplexMesh IndexExpanded(int d, int grid, const std::vector<uint64_t>& expanded,
                           const std::vector<uint8_t>* classes = nullptr);
+
+// IndexExpanded one point at a time, for streams (a client reading
+// Extract's chunks), without holding every key: a point that repeats one
+// seen shortly before is recorded as an alias of its first slot, the others
+// as (key, slot) items; Finish sorts the items once. Add the points of each
+// simplex in order, (d+1) per simplex.
+class ExpandedIndexer {
+ public:
+  // [in] expected_points: a hint for the reserve; 0 if unknown.
+  ExpandedIndexer(int d, int grid, size_t expected_points);
+  void Add(uint64_t packed_point);
+  size_t size() const { return ids_.size(); }
+  // The mesh (no cell data). RESOURCE_EXHAUSTED at 2^32 points or 2^31
+  // distinct ones.
+  absl::StatusOr<SimplexMesh> Finish() &&;
+
+ private:
+  int d_, grid_;
+  std::vector<uint32_t> ids_;  // per point: an alias, or filled by Finish
+  std::vector<KeyValue> items_;
+  RecentKeys<KeyValue> recent_;
+};
 
 // Decodes every record into an indexed mesh with diamond_class.
 SimplexMesh DecodeToMesh(const DiamondRecords& records);

@@ -45,11 +45,6 @@ namespace {
   std::exit(2);
 }
 
-template <typename T>
-T Must(absl::StatusOr<T> v, const std::string& what) {
-  if (!v.ok()) Die(absl::StrCat(what, ": ", v.status().ToString()));
-  return *std::move(v);
-}
 
 struct Figures {
   double cpu = std::numeric_limits<double>::infinity();
@@ -70,7 +65,7 @@ Figures TimeExtractToMesh(const client::MeshClient& c, const std::string& name,
     const long long rss0 = bench::ProcStatusBytes("VmRSS");
     uint64_t got = 0;
     const bench::RunStats s = bench::Measure([&] {
-      const client::ExtractedMesh m = Must(c.ExtractToMesh(req, {}, hint), "ExtractToMesh");
+      const client::ExtractedMesh m = bench::ValueOrDie(c.ExtractToMesh(req, {}, hint), "ExtractToMesh");
       got = m.mesh.num_simplices();
     });
     const long long hwm = bench::ProcStatusBytes("VmHWM");
@@ -136,7 +131,7 @@ int main(int argc, char** argv) {
   }
   client::ClientOptions o;
   o.deadline = std::chrono::minutes(10);
-  const client::MeshClient c = Must(client::MeshClient::Connect(server.address(), o), "connect");
+  const client::MeshClient c = bench::ValueOrDie(client::MeshClient::Connect(server.address(), o), "connect");
 
   std::printf("extract_bench: ExtractToMesh of whole uniform 3D meshes (packed vertices), "
               "best of %d runs per size; CPU is this process's (gRPC threads included)\n",
@@ -150,15 +145,15 @@ int main(int argc, char** argv) {
     cr.set_max_level(level);
     cr.set_kind(v1::MESH_KIND_CUBES);
     cr.set_storage(v1::STORAGE_FORM_DIAMOND);
-    Must(c.CreateMesh(cr), "CreateMesh " + name);
+    bench::ValueOrDie(c.CreateMesh(cr), "CreateMesh " + name);
     {
-      const CubeMesh cubes = Must(GenerateCubeMesh(d, GeneratorKind::kUniform, level), "generate");
+      const CubeMesh cubes = bench::ValueOrDie(GenerateCubeMesh(d, GeneratorKind::kUniform, level), "generate");
       const auto t0 = bench::Clock::now();
-      Must(c.UploadCubes(name, cubes), "UploadCubes " + name);
+      bench::ValueOrDie(c.UploadCubes(name, cubes), "UploadCubes " + name);
       std::printf("  %s: %zu cubes uploaded in %.1f s\n", name.c_str(), cubes.cubes.size(),
                   bench::SecondsSince(t0));
     }
-    const v1::Mesh m = Must(c.GetMesh(name), "GetMesh " + name);
+    const v1::Mesh m = bench::ValueOrDie(c.GetMesh(name), "GetMesh " + name);
     Row r{level, m.counts().simplices(), m.counts().vertices(), {}, {}};
     r.hinted = TimeExtractToMesh(c, name, {r.simplices}, r.simplices, reps);
     r.unhinted = TimeExtractToMesh(c, name, {}, r.simplices, reps);

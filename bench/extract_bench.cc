@@ -139,13 +139,9 @@ int main(int argc, char** argv) {
   std::vector<Row> rows;
   for (int level : levels) {
     const std::string name = absl::StrCat("uniform", level);
-    v1::CreateMeshRequest cr;
-    cr.set_name(name);
-    cr.set_dim(d);
-    cr.set_max_level(level);
-    cr.set_kind(v1::MESH_KIND_CUBES);
-    cr.set_storage(v1::STORAGE_FORM_DIAMOND);
-    bench::ValueOrDie(c.CreateMesh(cr), "CreateMesh " + name);
+    bench::ValueOrDie(c.CreateMesh(client::CreateMeshRequestOf(name, d, level, v1::MESH_KIND_CUBES,
+                                                             v1::STORAGE_FORM_DIAMOND)),
+                      "CreateMesh " + name);
     {
       const CubeMesh cubes = bench::ValueOrDie(GenerateCubeMesh(d, GeneratorKind::kUniform, level), "generate");
       const auto t0 = bench::Clock::now();

@@ -187,6 +187,11 @@ class MeshClient {
 // "SERVING", "NOT_SERVING", ...
 std::string ServingStatusName(grpc::health::v1::HealthCheckResponse::ServingStatus s);
 
+// A CreateMeshRequest with its required fields; the field spec is left
+// unset (no field).
+v1::CreateMeshRequest CreateMeshRequestOf(const std::string& name, int dim, int max_level,
+                                          v1::MeshKind kind, v1::StorageForm storage);
+
 }  // namespace diamesh::client
 
 #endif  // DIAMESH_CLIENT_MESH_CLIENT_H_

@@ -200,13 +200,8 @@ TEST_F(ConcurrencyTest, DiamondRefinementsEqualASerialOrder) {
   const int d = 3, N = 5;
   const std::string name = "m";
   ASSERT_OK_AND_ASSIGN(MeshClient c, server_.Client());
-  v1::CreateMeshRequest cr;
-  cr.set_name(name);
-  cr.set_dim(d);
-  cr.set_max_level(N);
-  cr.set_kind(v1::MESH_KIND_DIAMONDS);
-  cr.set_storage(v1::STORAGE_FORM_BOTH);
-  ASSERT_OK_AND_ASSIGN(v1::Mesh m, c.CreateMesh(cr));
+  ASSERT_OK_AND_ASSIGN(v1::Mesh m,
+                       c.CreateMesh(client::CreateMeshRequestOf(name, d, N, v1::MESH_KIND_DIAMONDS, v1::STORAGE_FORM_BOTH)));
   constexpr int kClients = 4, kEach = 60;
   std::vector<std::vector<v1::RefineRequest>> per_client(kClients);
   for (int t = 0; t < kClients; ++t) {
@@ -262,13 +257,8 @@ TEST_F(ConcurrencyTest, CubeRefinementsEqualASerialOrder) {
   const int d = 3, N = 6;
   const std::string name = "m";
   ASSERT_OK_AND_ASSIGN(MeshClient c, server_.Client());
-  v1::CreateMeshRequest cr;
-  cr.set_name(name);
-  cr.set_dim(d);
-  cr.set_max_level(N);
-  cr.set_kind(v1::MESH_KIND_CUBES);
-  cr.set_storage(v1::STORAGE_FORM_BOTH);
-  ASSERT_OK_AND_ASSIGN(v1::Mesh m, c.CreateMesh(cr));
+  ASSERT_OK_AND_ASSIGN(v1::Mesh m,
+                       c.CreateMesh(client::CreateMeshRequestOf(name, d, N, v1::MESH_KIND_CUBES, v1::STORAGE_FORM_BOTH)));
   constexpr int kClients = 4, kEach = 25;
   std::vector<std::vector<v1::RefineRequest>> per_client(kClients);
   for (int t = 0; t < kClients; ++t) {

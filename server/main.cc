@@ -9,8 +9,11 @@
 //   --sync=true|false       fsync the WAL before answering (default true);
 //   --no-sync               the same as --sync=false
 //   --max_message_bytes N   gRPC receive and send limit (default 64 MiB)
-//   --max_cells N           the most cubes an upload, and simplices a mesh,
-//                           may have (default 50,000,000)
+//   --max_cells N           the most simplices a mesh may have (default
+//                           50,000,000); requests whose estimated result is
+//                           over it are refused with RESOURCE_EXHAUSTED
+//                           before the work (an upload of more than N/d!
+//                           cubes, a refine_box whose lower bound passes it)
 //   --tls_cert F --tls_key F  PEM files, both or neither (then plaintext)
 //   --auth_token_file F     require "authorization: Bearer <token>"
 //   --quiet                 no per-RPC log lines
@@ -86,7 +89,7 @@ int main(int argc, char** argv) {
   app.add_option("--max_message_bytes", max_message_bytes, "gRPC message size limit")
       ->capture_default_str()
       ->check(CLI::Range(int64_t{4096}, int64_t{INT32_MAX}));
-  app.add_option("--max_cells", max_cells, "largest upload (cubes) and mesh (simplices)")
+  app.add_option("--max_cells", max_cells, "most simplices a mesh may have; larger requests are refused before the work")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   app.add_option("--tls_cert", tls_cert, "PEM certificate chain (with --tls_key)");

@@ -6,7 +6,9 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "core/grid_sampling.h"
+#include "core/hypercube.h"
 #include "core/scalar_field.h"
+#include "core/size_estimate.h"
 #include "server/storage_keys.h"
 
 namespace diamesh::server {
@@ -212,10 +214,16 @@ grpc::Status MeshServiceImpl::UploadCubes(grpc::ServerContext* context,
                                     " (a level, then d positions, per cube)"));
       }
       const size_t n = req.cubes_size() / (d + 1);
-      if (cubes.cubes.size() + n > options_.limits.max_cells) {
-        return grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED,
-                            absl::StrCat("more than the server's limit of ", options_.limits.max_cells,
-                                         " cubes"));
+      // While receiving: the balanced mesh refines these cubes, and every
+      // cube has at least d! simplices (Theorem 5.1).
+      const uint64_t so_far = cubes.cubes.size() + n;
+      if (absl::Status st = CheckCellLimit(
+              absl::StrCat("the upload's ", so_far, " cubes so far (d! = ", Factorial(d),
+                           " simplices or more each)"),
+              {SaturatingMul(so_far, static_cast<uint64_t>(Factorial(d))), CountEstimate::kAtLeast},
+              "simplices", options_.limits.max_cells);
+          !st.ok()) {
+        return ToGrpc(st);
       }
       for (size_t i = 0; i < n; ++i) {
         const uint32_t* v = req.cubes().data() + i * (d + 1);

@@ -14,6 +14,10 @@
 //                goes on; the stream itself ends OK unless the token is
 //                wrong. Deadline and cancellation are checked inside long
 //                operations (DEADLINE_EXCEEDED / CANCELLED, nothing changed).
+//   UploadCubes  refuses (RESOURCE_EXHAUSTED, nothing changed) as soon as
+//                the cubes received so far times d! pass max_cells, before
+//                reading the rest; then MeshState::ReplaceCubes (its
+//                checks before balancing and triangulating).
 //   Extract      reads a snapshot (the current version, or a held one);
 //                messages of exactly chunk_simplices simplices (the last one
 //                shorter; at least one message, possibly empty, carrying the
@@ -22,6 +26,10 @@
 //                has field samples: the field that version had (so too for
 //                lod_error), not the latest UploadVolume's.
 //                Vertices in coords, or packed_vertices when asked.
+//                Memory: one message and one block of records (or of
+//                explicit simplices) at a time, whatever the mesh's size;
+//                lod_error rebuilds the hierarchy of the stored records,
+//                O(the stored mesh), which max_cells bounds.
 //   Stats        bytes per storage form, from RocksDB's approximations for
 //                the mesh's key ranges: DIAMOND = "diamonds" CF (+ "cubes"
 //                for CUBES meshes), EXPLICIT = "simplices" CF. With

@@ -16,6 +16,7 @@
 #include "core/interpolation_error.h"
 #include "core/synthetic_fields.h"
 #include "core/triangulate.h"
+#include "core/validate.h"
 #include "server/storage_keys.h"
 
 namespace diamesh::server {
@@ -153,7 +154,60 @@ absl::StatusOr<Point> ParseCentre(int d, int grid, const google::protobuf::Repea
   return c;
 }
 
+uint64_t FactorialOf(int d) { return static_cast<uint64_t>(Factorial(d)); }
+
+// The level-L cells [i 2^-L, (i+1) 2^-L] along one axis that Meets counts
+// for the box's extent [lo, hi] on that axis. Exact: scaling by 2^L is.
+uint64_t CellsMeetingOnAxis(double lo, double hi, int level) {
+  const double side = std::ldexp(1.0, level);
+  const double a = std::ldexp(lo, level), b = std::ldexp(hi, level);
+  double first, last;
+  if (lo < hi) {
+    first = std::floor(a);     // the first i with i + 1 > a
+    last = std::ceil(b) - 1;   // the last i with i < b
+  } else {
+    first = std::ceil(a) - 1;  // i <= a <= i + 1
+    last = std::floor(a);
+  }
+  first = std::max(first, 0.0);
+  last = std::min(last, side - 1);
+  return last < first ? 0 : static_cast<uint64_t>(last - first + 1);
+}
+
+// refine_box to level L on a CUBES mesh: every level-L cell that meets the
+// box ends up covered by leaves of level >= L (distinct per cell), and
+// every leaf has at least d! simplices (Theorem 5.1).
+uint64_t CubesBoxLowerBound(int d, const UnitBox& box, int level) {
+  uint64_t cells = 1;
+  for (int k = 0; k < d; ++k) cells = SaturatingMul(cells, CellsMeetingOnAxis(box.lo[k], box.hi[k], level));
+  return SaturatingMul(cells, FactorialOf(d));
+}
+
+// refine_box to level L on a DIAMONDS mesh: afterwards every simplex over
+// the box's interior belongs to a diamond of cube level >= L, whose
+// simplices have volume <= 2^(-dL) / d!; together they cover the box. So
+// the count is at least the ceiling of the true product; the computed one
+// is within a few ulps of it, and 1e-12 below it is under the true one.
+uint64_t DiamondsBoxLowerBound(int d, const UnitBox& box, int level) {
+  double vol = 1;
+  for (int k = 0; k < d; ++k) vol *= box.hi[k] - box.lo[k];
+  const double n = std::ceil(std::ldexp(vol, d * level) * static_cast<double>(FactorialOf(d)) *
+                             (1 - 1e-12));
+  if (!(n > 0)) return 0;
+  if (n >= 1.8e19) return UINT64_MAX;
+  return static_cast<uint64_t>(n);
+}
+
 }  // namespace
+
+absl::Status CheckCellLimit(std::string_view what, const CountEstimate& estimate,
+                            std::string_view unit, uint64_t limit) {
+  if (estimate.kind == CountEstimate::kAtMost || estimate.count <= limit) return absl::OkStatus();
+  return absl::ResourceExhaustedError(absl::StrCat(
+      std::string(what), " would make ", estimate.kind == CountEstimate::kAtLeast ? "at least " : "",
+      estimate.count == UINT64_MAX ? std::string("more than 2^64") : absl::StrCat(estimate.count),
+      " ", std::string(unit), ", over the server's limit of ", limit, " (--max_cells)"));
+}
 
 absl::Status ValidateMeshName(const std::string& name, const char* field) {
   if (name.empty() || name.size() > 128) {
@@ -304,19 +358,42 @@ void MeshState::PutRecordsAndExplicit(rocksdb::WriteBatch& batch, const RecordMa
 
 absl::StatusOr<MeshState::CubesBuild> MeshState::BuildCubes(int d, int N, const CubeMesh& cubes,
                                                             const Limits& limits) {
-  if (cubes.cubes.size() > limits.max_cells) {
-    return absl::ResourceExhaustedError(absl::StrCat(
-        cubes.cubes.size(), " cubes exceed the server's limit of ", limits.max_cells, " cells"));
+  const uint64_t fact = FactorialOf(d);
+  // Balancing only splits, and every cube has at least d! simplices.
+  if (absl::Status st = CheckCellLimit(
+          absl::StrCat(cubes.cubes.size(), " cubes (d! = ", fact, " simplices or more each)"),
+          {SaturatingMul(cubes.cubes.size(), fact), CountEstimate::kAtLeast}, "simplices",
+          limits.max_cells);
+      !st.ok()) {
+    return st;
   }
   if (cubes.cubes.empty()) return absl::InvalidArgumentError("cubes: no cubes were uploaded");
   if (absl::Status st = ValidateCubeMesh(cubes); !st.ok()) {
     return absl::InvalidArgumentError(absl::StrCat("cubes: ", std::string(st.message())));
   }
+  // An upper bound that fits spares the exact counts; one that does not
+  // refuses nothing (it may be loose): the counts after balancing decide.
+  const bool may_not_fit =
+      SimplexCountBound(d, BalancedCubesBound(cubes)) > limits.max_cells;
   const CubeMesh balanced = Balance(cubes, Connectivity::kEdge);
-  if (balanced.cubes.size() > limits.max_cells) {
-    return absl::ResourceExhaustedError(absl::StrCat(
-        "the edge-balanced mesh has ", balanced.cubes.size(),
-        " cubes, more than the server's limit of ", limits.max_cells, " cells"));
+  if (may_not_fit) {
+    const uint64_t n = balanced.cubes.size();
+    if (absl::Status st = CheckCellLimit(
+            absl::StrCat("the edge-balanced mesh of ", n, " cubes (d! = ", fact,
+                         " simplices or more each)"),
+            {SaturatingMul(n, fact), CountEstimate::kAtLeast}, "simplices", limits.max_cells);
+        !st.ok()) {
+      return st;
+    }
+    if (SimplexCountBound(d, n) > limits.max_cells) {
+      const int64_t exact = ClosedFormSimplexCount(balanced);
+      if (absl::Status st = CheckCellLimit(
+              absl::StrCat("triangulating the edge-balanced mesh of ", n, " cubes"),
+              {static_cast<uint64_t>(exact), CountEstimate::kExact}, "simplices", limits.max_cells);
+          !st.ok()) {
+        return st;
+      }
+    }
   }
   CubesBuild out;
   absl::StatusOr<CubeTree> tree = CubeTree::Create(balanced, N);
@@ -369,6 +446,13 @@ absl::StatusOr<std::unique_ptr<MeshState>> MeshState::Create(MeshStore* store, u
                                                              const v1::CreateMeshRequest& req,
                                                              const Limits& limits) {
   if (absl::Status st = ValidateCreate(req); !st.ok()) return st;
+  if (absl::Status st = CheckCellLimit(
+          absl::StrCat("a new mesh of dimension ", req.dim(), " (the root ",
+                       req.kind() == v1::MESH_KIND_CUBES ? "cube" : "diamond", ")"),
+          {FactorialOf(req.dim()), CountEstimate::kExact}, "simplices", limits.max_cells);
+      !st.ok()) {
+    return st;
+  }
   std::unique_ptr<MeshState> s(new MeshState());
   s->store_ = store;
   s->limits_ = limits;
@@ -686,23 +770,27 @@ absl::StatusOr<v1::Mesh> MeshState::ReplaceCubes(const CubeMesh& cubes) {
 // --- Refine ---
 
 absl::Status MeshState::CheckSimplexLimit(const Delta& delta) const {
-  if (static_cast<int64_t>(simplices_) + delta.simplices > static_cast<int64_t>(limits_.max_cells)) {
-    return absl::ResourceExhaustedError(absl::StrCat(
-        "the refinement would make more than the server's limit of ", limits_.max_cells,
-        " simplices"));
-  }
-  return absl::OkStatus();
+  // Refinement only adds simplices: the count so far bounds the result below.
+  const int64_t now = static_cast<int64_t>(simplices_) + delta.simplices;
+  if (now < 0) return absl::OkStatus();
+  return CheckCellLimit("the refinement", {static_cast<uint64_t>(now), CountEstimate::kAtLeast},
+                        "simplices", limits_.max_cells);
 }
 
 absl::Status MeshState::SplitLeaf(const Cube& leaf, Delta& delta) {
+  // Every cube has at least d! simplices: past max_cells / d! cubes the
+  // result is over the limit, so the balancing cascade stops there.
   const uint64_t size = tree_->size();
-  const size_t budget = limits_.max_cells > size ? limits_.max_cells - size : 0;
+  const uint64_t fact = FactorialOf(d_);
+  const uint64_t most_cubes = limits_.max_cells / fact;
+  const size_t budget = most_cubes > size ? most_cubes - size : 0;
   absl::StatusOr<CubeTree::Change> ch = tree_->Split(leaf, budget);
   if (!ch.ok()) {
     if (ch.status().code() == absl::StatusCode::kResourceExhausted) {
-      return absl::ResourceExhaustedError(absl::StrCat(
-          "the refinement would make more than the server's limit of ", limits_.max_cells,
-          " cells"));
+      return CheckCellLimit(absl::StrCat("the refinement (more than ", most_cubes, " cubes, d! = ",
+                                         fact, " simplices or more each)"),
+                            {SaturatingMul(most_cubes + 1, fact), CountEstimate::kAtLeast},
+                            "simplices", limits_.max_cells);
     }
     return ch.status();
   }
@@ -901,6 +989,14 @@ absl::Status MeshState::ApplyOperation(const v1::RefineRequest& req, const Inter
           return st;
         }
         level = op.level();
+        const uint64_t lower = cubes ? CubesBoxLowerBound(d, box, level)
+                                     : DiamondsBoxLowerBound(d, box, level);
+        if (absl::Status st = CheckCellLimit(absl::StrCat("refine_box to level ", level),
+                                             {lower, CountEstimate::kAtLeast}, "simplices",
+                                             limits_.max_cells);
+            !st.ok()) {
+          return st;
+        }
       }
       if (cubes) {
         Point lo{}, hi{};
@@ -1046,10 +1142,21 @@ absl::Status MeshState::Commit(Delta& delta, const InterruptCheck& interrupt,
                                             current_.version() + 1, ": ", std::string(st.message())));
   }
   const uint64_t simplices = simplices_ - n_removed + n_added;
-  if (n_added > n_removed && simplices > limits_.max_cells) {
+  if (n_added > n_removed) {
+    if (absl::Status st = CheckCellLimit("the change", {simplices, CountEstimate::kExact},
+                                         "simplices", limits_.max_cells);
+        !st.ok()) {
+      return st;
+    }
+  }
+  // Before the response is built: each simplex takes at least d (d + 1)
+  // bytes in it (one-byte varints).
+  if (const uint64_t least = SaturatingMul(n_removed + n_added, uint64_t(d) * (d + 1));
+      least + 1024 > limits_.max_message_bytes) {
     return absl::ResourceExhaustedError(absl::StrCat(
-        "the change would make ", simplices, " simplices, more than the server's limit of ",
-        limits_.max_cells));
+        "the answer (", n_removed, " removed and ", n_added, " added simplices) would take at least ",
+        least, " bytes, over the server's max_message_bytes ", limits_.max_message_bytes,
+        "; refine in smaller steps"));
   }
   // Vertices.
   absl::flat_hash_map<uint64_t, int64_t> vertex_delta;

@@ -43,6 +43,7 @@
 #include <mutex>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "absl/container/flat_hash_map.h"
@@ -51,6 +52,7 @@
 #include "core/cube_tree.h"
 #include "core/diamond_hierarchy.h"
 #include "core/scalar_field.h"
+#include "core/size_estimate.h"
 #include "diamesh/v1/mesh_service.pb.h"
 #include "server/mesh_reader.h"
 #include "server/mesh_store.h"
@@ -58,8 +60,9 @@
 namespace diamesh::server {
 
 struct Limits {
-  // The most simplices (and cubes) a mesh may have; also the most cubes an
-  // upload may carry. RESOURCE_EXHAUSTED beyond.
+  // The most simplices (and cubes) a mesh may have. RESOURCE_EXHAUSTED
+  // beyond, decided from an estimate of the result before the work where
+  // one exists (see CheckCellLimit and the operations below).
   uint64_t max_cells = 50'000'000;
   bool sync = true;
   // A Refine response larger than this fails with RESOURCE_EXHAUSTED
@@ -68,6 +71,14 @@ struct Limits {
 };
 
 inline constexpr size_t kKeptVersions = 16;
+
+// OK unless the estimate is exact or a lower bound and over the limit; then
+// RESOURCE_EXHAUSTED, one line naming both: "WHAT would make [at least] N
+// UNIT, over the server's limit of L (--max_cells)". An upper bound
+// (kAtMost) is never refused here: a loose bound must not turn away what
+// fits; the caller runs the step and checks the exact count after it.
+absl::Status CheckCellLimit(std::string_view what, const CountEstimate& estimate,
+                            std::string_view unit, uint64_t limit);
 
 // OK for a name of 1..128 characters of [A-Za-z0-9_.-]; INVALID_ARGUMENT
 // naming `field` otherwise.
@@ -88,7 +99,11 @@ class MeshState {
   static absl::Status ValidateCreate(const diamesh::v1::CreateMeshRequest& req);
   // Builds the initial mesh (CUBES: the root cube triangulated on grid N+1;
   // DIAMONDS: the unrefined root diamond), samples a synthetic field, and
-  // commits it all as version 1 in one batch.
+  // commits it all as version 1 in one batch. The initial mesh has d!
+  // simplices (both kinds): RESOURCE_EXHAUSTED before anything is built
+  // when that is over limits.max_cells. (dim and max_level are checked by
+  // ValidateCreate: INVALID_ARGUMENT giving the range; a synthetic field's
+  // (2^N+1)^d samples are bounded there by kMaxVolumeSamples.)
   static absl::StatusOr<std::unique_ptr<MeshState>> Create(
       MeshStore* store, uint32_t id, const diamesh::v1::CreateMeshRequest& req,
       const Limits& limits);
@@ -125,13 +140,34 @@ class MeshState {
   // Applies one Refine request (see the service's contract) and fills
   // response (version, removed, added, counts; the caller sets request_id).
   // On error nothing has changed; response is left for the caller to fill.
+  // Limits (RESOURCE_EXHAUSTED, nothing changed, the message giving the
+  // estimate and the limit):
+  //   - refine_box on CUBES: before any split, the level-L cells meeting the
+  //     box times d! (each ends up covered by leaves of level >= L, each
+  //     leaf has >= d! simplices, Theorem 5.1), a lower bound;
+  //   - refine_box on DIAMONDS: before any refinement, vol(box) 2^(dL) d!
+  //     (the simplices of diamonds of cube level >= L cover the box and
+  //     have volume <= 2^(-dL) / d!), a lower bound;
+  //   - while applying any operation: the running count, a lower bound of
+  //     the result since refinement only adds simplices (CUBES also stops a
+  //     balancing cascade once the cubes times d! pass the limit);
+  //   - before commit: the exact count of the result, and a lower bound of
+  //     the response's bytes against max_message_bytes before it is built.
+  // refine_point and refine_diamond change O(L 3^d) cells, and
+  // refine_to_error depends on the field: no estimate better than the
+  // running count exists before the work.
   // A change whose simplices fail CheckSimplexDelta (core/delta_check.h:
   // volume balance, face pairing) is refused with INTERNAL naming what
   // failed, and nothing is committed.
   absl::Status Refine(const diamesh::v1::RefineRequest& request, const InterruptCheck& interrupt,
                       diamesh::v1::RefineResponse* response);
   // CUBES only: replaces the mesh by these cubes (validated, edge-balanced,
-  // triangulated), as one new version.
+  // triangulated), as one new version. Limits, each checked before the step
+  // it guards (RESOURCE_EXHAUSTED giving the estimate and the limit; nothing
+  // changed): the input's cubes times d! (a lower bound, Theorem 5.1); an
+  // upper bound from BalancedCubesBound, only to skip the next checks when
+  // it fits; after balancing, the balanced cubes times d!, then the exact
+  // ClosedFormSimplexCount before triangulating.
   absl::StatusOr<diamesh::v1::Mesh> ReplaceCubes(const CubeMesh& cubes);
   // Stores the field samples ([in] a field on the (2^N+1)^d grid) as one new
   // version; the field spec becomes `uploaded`.

@@ -12,6 +12,8 @@
 #include <random>
 #include <thread>
 
+#include "absl/strings/match.h"
+#include "absl/strings/str_cat.h"
 #include "core/balance.h"
 #include "core/diamond_encoding.h"
 #include "core/diamond_hierarchy.h"
@@ -337,6 +339,87 @@ TEST(MeshState, DiamondsRefineSequenceMatchesTheHierarchy) {
     }
     EXPECT_GT(replay.num_refined(), 3u);
   }
+}
+
+// refine_box's lower bound never refuses what fits: for random boxes (some
+// flat on an axis, some on dyadic planes) and levels, on meshes already
+// refined at a point, a limit equal to the result's exact count is granted
+// and gives that count, and one less is refused with nothing changed. For
+// the whole domain at the finest level the bound is the exact count, and
+// refuses before any split.
+TEST(MeshState, RefineBoxLimitIsTheExactResultCount) {
+  TempStore ts;
+  std::mt19937_64 rng(17);
+  uint32_t id = 1;
+  int compared = 0, from_bound = 0;
+  for (const int d : {2, 3}) {
+    for (v1::MeshKind kind : {v1::MESH_KIND_CUBES, v1::MESH_KIND_DIAMONDS}) {
+      const int N = d == 2 ? 6 : 4;
+      const int max_level = kind == v1::MESH_KIND_CUBES ? N : N - 1;
+      for (int trial = 0; trial < 12; ++trial) {
+        SCOPED_TRACE(absl::StrCat("d=", d, " kind=", kind, " trial=", trial));
+        std::vector<double> lo(d), hi(d), x(d);
+        for (int k = 0; k < d; ++k) {
+          auto coord = [&] {
+            return rng() % 3 == 0 ? static_cast<double>(rng() % 9) / 8 : (rng() % 1000) / 999.0;
+          };
+          lo[k] = coord();
+          hi[k] = rng() % 5 == 0 ? lo[k] : coord();
+          if (lo[k] > hi[k]) std::swap(lo[k], hi[k]);
+          x[k] = (rng() % 1000) / 999.0;
+        }
+        int level = 1 + static_cast<int>(rng() % max_level);
+        if (trial == 0) {  // the whole domain, finest: the bound is exact
+          std::fill(lo.begin(), lo.end(), 0.0);
+          std::fill(hi.begin(), hi.end(), 1.0);
+          level = max_level;
+        }
+        const v1::RefineRequest box = BoxRequest(lo, hi, level);
+        auto make = [&](uint64_t max_cells) -> std::unique_ptr<MeshState> {
+          Limits limits;
+          limits.max_cells = max_cells;
+          limits.sync = false;
+          const uint32_t my = id++;
+          absl::StatusOr<std::unique_ptr<MeshState>> m =
+              MeshState::Create(ts.get(), my, MakeCreate(absl::StrCat("m", my), d, N, kind), limits);
+          EXPECT_TRUE(m.ok()) << m.status();
+          if (!m.ok()) return nullptr;
+          v1::RefineResponse r;
+          EXPECT_TRUE((*m)->Refine(PointRequest(x, 2), nullptr, &r).ok());
+          return *std::move(m);
+        };
+        std::unique_ptr<MeshState> free = make(uint64_t{1} << 40);
+        ASSERT_NE(free, nullptr);
+        const uint64_t before = free->Descriptor()->counts().simplices();
+        v1::RefineResponse r;
+        ASSERT_TRUE(free->Refine(box, nullptr, &r).ok());
+        const uint64_t exact = r.counts().simplices();
+        ASSERT_GE(exact, before);
+        if (exact == before) continue;  // nothing to refine: no limit is passed
+        std::unique_ptr<MeshState> at = make(exact);
+        ASSERT_NE(at, nullptr);
+        v1::RefineResponse ra;
+        const absl::Status st = at->Refine(box, nullptr, &ra);
+        ASSERT_TRUE(st.ok()) << st;
+        EXPECT_EQ(ra.counts().simplices(), exact);
+        std::unique_ptr<MeshState> under = make(exact - 1);
+        ASSERT_NE(under, nullptr);
+        const Stored unchanged = ReadStored(*ts.get(), *under);
+        v1::RefineResponse ru;
+        const absl::Status refused = under->Refine(box, nullptr, &ru);
+        EXPECT_EQ(refused.code(), absl::StatusCode::kResourceExhausted) << refused;
+        EXPECT_NE(refused.message().find(absl::StrCat("over the server's limit of ", exact - 1)),
+                  std::string_view::npos)
+            << refused;
+        EXPECT_TRUE(ReadStored(*ts.get(), *under) == unchanged);
+        ++compared;
+        // Refused from the lower bound, before any split, when it is exact.
+        if (absl::StartsWith(refused.message(), "refine_box to level")) ++from_bound;
+      }
+    }
+  }
+  EXPECT_GT(compared, 24);
+  EXPECT_EQ(from_bound, 4);  // the whole-domain trials
 }
 
 TEST(MeshState, FailedRequestsChangeNothing) {

@@ -17,6 +17,7 @@
 #include "core/cube_mesh_generators.h"
 #include "core/cubes_format.h"
 #include "core/simplices_format.h"
+#include "core/size_estimate.h"
 #include "core/sort_prefix.h"
 #include "core/synthetic_fields.h"
 #include "google/protobuf/descriptor.pb.h"
@@ -910,6 +911,160 @@ TEST_F(ServiceTest, RefineErrorsAreAnsweredInTheStreamAndChangeNothing) {
   EXPECT_TRUE(ce == cs);
   ASSERT_OK_AND_ASSIGN(SimplexSet de, ExtractSet("d", v1::EXTRACT_SOURCE_EXPLICIT));
   EXPECT_TRUE(de == ds);
+}
+
+// refine_box is refused from its lower bound, before any split: the level-L
+// cells meeting the box times d! (CUBES), vol(box) 2^(dL) d! (DIAMONDS).
+// For the whole domain both equal the uniform level-L mesh exactly, so one
+// simplex less than that is refused naming the estimate, and the limit
+// itself is granted and makes exactly that many.
+TEST_F(ServiceTest, RefineBoxOverTheLimitIsRefusedFromItsLowerBound) {
+  const int d = 3, N = 7, L = 4;
+  const uint64_t uniform = 6 * (uint64_t{1} << (d * L));  // 24576
+  StartServer({absl::StrCat("--max_cells=", uniform - 1)});
+  for (v1::MeshKind kind : {v1::MESH_KIND_CUBES, v1::MESH_KIND_DIAMONDS}) {
+    const std::string name = kind == v1::MESH_KIND_CUBES ? "c" : "d";
+    ASSERT_OK(StatusOf(Create(name, d, N, kind, v1::STORAGE_FORM_BOTH)));
+  }
+  // A point refinement first, so that the meshes are not the initial ones.
+  ASSERT_OK_AND_ASSIGN(std::vector<v1::RefineResponse> small,
+                       c().RefineAll({PointRequest("c", {0.3, 0.3, 0.3}, 2, 1),
+                                      PointRequest("d", {0.3, 0.3, 0.3}, 2, 2)}));
+  for (const auto& r : small) ASSERT_OK(RequestStatusToAbsl(r.status()));
+  for (const std::string name : {"c", "d"}) {
+    SCOPED_TRACE(name);
+    ASSERT_OK_AND_ASSIGN(Snapshot before, Take(name));
+    ASSERT_OK_AND_ASSIGN(std::vector<v1::RefineResponse> big,
+                         c().RefineAll({BoxRequest(name, {0, 0, 0}, {1, 1, 1}, L, 3)}));
+    const absl::Status st = RequestStatusToAbsl(big[0].status());
+    EXPECT_CODE(st, kResourceExhausted);
+    EXPECT_THAT(std::string(st.message()),
+                HasSubstr(absl::StrCat("refine_box to level ", L, " would make at least ", uniform,
+                                       " simplices, over the server's limit of ", uniform - 1)));
+    EXPECT_EQ(big[0].version(), before.mesh.version());
+    ExpectUnchanged(before, "refine_box over --max_cells");
+  }
+  // A box of one level-L cell's half-width around a cell corner meets 2^d
+  // cells: CUBES refuses 8 d! = 48 simplices or more against a limit of 47,
+  // however small the box's volume.
+  StartServer({"--max_cells=47"});
+  ASSERT_OK(StatusOf(Create("tiny", d, N, v1::MESH_KIND_CUBES)));
+  ASSERT_OK_AND_ASSIGN(Snapshot tiny, Take("tiny"));
+  ASSERT_OK_AND_ASSIGN(std::vector<v1::RefineResponse> corner,
+                       c().RefineAll({BoxRequest("tiny", {0.49, 0.49, 0.49}, {0.51, 0.51, 0.51}, 1, 4)}));
+  const absl::Status corner_st = RequestStatusToAbsl(corner[0].status());
+  EXPECT_CODE(corner_st, kResourceExhausted);
+  EXPECT_THAT(std::string(corner_st.message()), HasSubstr("refine_box to level 1 would make at least 48 simplices, over the server's limit of 47"));
+  ExpectUnchanged(tiny, "refine_box meeting 8 cells over a limit of 47");
+
+  // At the limit: granted, exactly the uniform mesh.
+  StartServer({absl::StrCat("--max_cells=", uniform)});
+  for (const std::string name : {"c", "d"}) {
+    SCOPED_TRACE(name);
+    ASSERT_OK_AND_ASSIGN(std::vector<v1::RefineResponse> ok,
+                         c().RefineAll({BoxRequest(name, {0, 0, 0}, {1, 1, 1}, L, 5)}));
+    ASSERT_OK(RequestStatusToAbsl(ok[0].status()));
+    EXPECT_EQ(ok[0].counts().simplices(), uniform);
+    ASSERT_OK_AND_ASSIGN(SimplexSet now, ExtractSet(name));
+    EXPECT_EQ(now.size(), uniform);
+  }
+}
+
+// Refused at once: a refine_box whose lower bound (6 * 2^36 simplices) is
+// far over the default limit returns without building anything (the
+// running count alone would first build 50M simplices: minutes).
+TEST_F(ServiceTest, RefineBoxFarOverTheLimitIsRefusedQuickly) {
+  const int d = 3, N = 12;
+  for (v1::MeshKind kind : {v1::MESH_KIND_CUBES, v1::MESH_KIND_DIAMONDS}) {
+    const std::string name = kind == v1::MESH_KIND_CUBES ? "c" : "d";
+    SCOPED_TRACE(name);
+    ASSERT_OK(StatusOf(Create(name, d, N, kind)));
+    ASSERT_OK_AND_ASSIGN(Snapshot before, Take(name));
+    const int level = kind == v1::MESH_KIND_CUBES ? N : N - 1;
+    const auto start = std::chrono::steady_clock::now();
+    ASSERT_OK_AND_ASSIGN(std::vector<v1::RefineResponse> r,
+                         c().RefineAll({BoxRequest(name, {0, 0, 0}, {1, 1, 1}, level, 1)}));
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const absl::Status st = RequestStatusToAbsl(r[0].status());
+    EXPECT_CODE(st, kResourceExhausted);
+    EXPECT_THAT(std::string(st.message()),
+                HasSubstr(absl::StrCat("would make at least ", 6 * (uint64_t{1} << (d * level)),
+                                       " simplices, over the server's limit of 50000000")));
+    EXPECT_LT(seconds, 5.0);
+    ExpectUnchanged(before, "refine_box far over the limit");
+  }
+}
+
+// UploadCubes checks, each before the step it guards: the cubes received
+// times d!, then (the balance bound being over) the balanced cubes times
+// d!, then the exact ClosedFormSimplexCount before triangulating. Each
+// refusal names its estimate and the limit and changes nothing; the exact
+// count as the limit is granted.
+TEST_F(ServiceTest, UploadCubesOverTheLimitIsRefusedBeforeEachStep) {
+  const int d = 3, N = 6;
+  ASSERT_OK_AND_ASSIGN(CubeMesh cubes, GenerateCubeMesh(d, GeneratorKind::kPoint, 5, 5));
+  const CubeMesh balanced = Balance(cubes, Connectivity::kEdge);
+  const uint64_t K = cubes.cubes.size(), B = balanced.cubes.size();
+  const uint64_t S = static_cast<uint64_t>(ClosedFormSimplexCount(balanced));
+  const uint64_t upper = SimplexCountBound(d, BalancedCubesBound(cubes));
+  // The premises: each limit below is past the checks before it.
+  ASSERT_LT(6 * K, 6 * B);
+  ASSERT_LT(6 * B, S);
+  ASSERT_GT(upper, S);
+  struct Case {
+    uint64_t limit;
+    std::string says;
+  };
+  const std::vector<Case> cases = {
+      {6 * K - 1, absl::StrCat("the upload's ", K, " cubes so far (d! = 6 simplices or more each) "
+                               "would make at least ", 6 * K, " simplices, over the server's limit of ",
+                               6 * K - 1)},
+      {6 * B - 1, absl::StrCat("the edge-balanced mesh of ", B, " cubes (d! = 6 simplices or more "
+                               "each) would make at least ", 6 * B, " simplices, over the server's "
+                               "limit of ", 6 * B - 1)},
+      {S - 1, absl::StrCat("triangulating the edge-balanced mesh of ", B, " cubes would make ", S,
+                           " simplices, over the server's limit of ", S - 1)},
+  };
+  bool created = false;
+  for (const Case& cs : cases) {
+    SCOPED_TRACE(cs.limit);
+    StartServer({absl::StrCat("--max_cells=", cs.limit)});
+    if (!created) {
+      ASSERT_OK(StatusOf(Create("m", d, N, v1::MESH_KIND_CUBES, v1::STORAGE_FORM_BOTH)));
+      created = true;
+    }
+    ASSERT_OK_AND_ASSIGN(Snapshot before, Take("m"));
+    const absl::Status st = StatusOf(c().UploadCubes("m", cubes));
+    EXPECT_CODE(st, kResourceExhausted);
+    EXPECT_THAT(std::string(st.message()), HasSubstr(cs.says));
+    ExpectUnchanged(before, cs.says);
+  }
+  StartServer({absl::StrCat("--max_cells=", S)});
+  ASSERT_OK_AND_ASSIGN(v1::UploadCubesResponse up, c().UploadCubes("m", cubes));
+  EXPECT_EQ(up.mesh().counts().cubes(), B);
+  EXPECT_EQ(up.mesh().counts().simplices(), S);
+  ASSERT_OK_AND_ASSIGN(SimplexSet now, ExtractSet("m"));
+  EXPECT_EQ(now.size(), S);
+}
+
+// CreateMesh: the initial mesh has d! simplices; over the limit it is
+// refused naming both, and nothing is stored.
+TEST_F(ServiceTest, CreateMeshOverTheLimitIsRefused) {
+  StartServer({"--max_cells=100"});
+  ASSERT_OK(StatusOf(Create("four", 4, 3, v1::MESH_KIND_CUBES)));  // 24 simplices
+  for (v1::MeshKind kind : {v1::MESH_KIND_CUBES, v1::MESH_KIND_DIAMONDS}) {
+    const absl::StatusOr<v1::Mesh> five = Create("five", 5, 3, kind);
+    EXPECT_CODE(five, kResourceExhausted);
+    EXPECT_THAT(std::string(five.status().message()),
+                HasSubstr("a new mesh of dimension 5 (the root " +
+                          std::string(kind == v1::MESH_KIND_CUBES ? "cube" : "diamond") +
+                          ") would make 120 simplices, over the server's limit of 100"));
+    EXPECT_CODE(c().GetMesh("five"), kNotFound);
+  }
+  ASSERT_OK_AND_ASSIGN(std::vector<v1::Mesh> all, c().ListMeshes());
+  ASSERT_EQ(all.size(), 1u);
+  EXPECT_EQ(all[0].name(), "four");
 }
 
 TEST_F(ServiceTest, RefineBeyondMaxCellsIsResourceExhaustedAndChangesNothing) {

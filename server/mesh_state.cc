@@ -179,7 +179,9 @@ uint64_t CellsMeetingOnAxis(double lo, double hi, int level) {
 // every leaf has at least d! simplices (Theorem 5.1).
 uint64_t CubesBoxLowerBound(int d, const UnitBox& box, int level) {
   uint64_t cells = 1;
-  for (int k = 0; k < d; ++k) cells = SaturatingMul(cells, CellsMeetingOnAxis(box.lo[k], box.hi[k], level));
+  for (int k = 0; k < d; ++k) {
+    cells = SaturatingMul(cells, CellsMeetingOnAxis(box.lo[k], box.hi[k], level));
+  }
   return SaturatingMul(cells, FactorialOf(d));
 }
 
@@ -1152,7 +1154,7 @@ absl::Status MeshState::Commit(Delta& delta, const InterruptCheck& interrupt,
   // Before the response is built: each simplex takes at least d (d + 1)
   // bytes in it (one-byte varints).
   if (const uint64_t least = SaturatingMul(n_removed + n_added, uint64_t(d) * (d + 1));
-      least + 1024 > limits_.max_message_bytes) {
+      SaturatingAdd(least, 1024) > limits_.max_message_bytes) {
     return absl::ResourceExhaustedError(absl::StrCat(
         "the answer (", n_removed, " removed and ", n_added, " added simplices) would take at least ",
         least, " bytes, over the server's max_message_bytes ", limits_.max_message_bytes,

@@ -33,7 +33,7 @@ for a in "$@"; do
     *) echo "bench.sh: unknown argument '$a' (see --help)" >&2; exit 2 ;;
   esac
 done
-((${#benches[@]})) || benches=(balance triangulate encoding pipeline service)
+((${#benches[@]})) || benches=(balance triangulate encoding pipeline service extract)
 
 if ((build)); then
   scripts/install-deps.sh --bench
@@ -53,6 +53,7 @@ headline() {
     encoding) grep -E 'sphere octree level|in memory  |serialized|decode whole|key ranges|targets' ;;
     pipeline) grep -E '^pipeline_bench|whole pipeline|Sigma_p build time' ;;
     service) grep -E '^(sphere|torus): [0-9]+ simplices|explicit/diamond =|Extract as|diamonds/explicit throughput|^  Refine|goals:' ;;
+    extract) grep -E '^extract_bench|max/min per simplex' ;;
   esac
 }
 
@@ -79,6 +80,8 @@ for b in "${benches[@]}"; do
     pipeline) run pipeline "${quick[@]}" ;;
     # diameshd on loopback: bytes on disk, Extract, Refine latency.
     service) run service "${quick[@]}" ;;
+    # ExtractToMesh's client time and peak memory per simplex, 2e5 to 1.3e7.
+    extract) run extract "${quick[@]}" ;;
   esac
 done
 if ((instructions)); then

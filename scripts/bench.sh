@@ -6,7 +6,7 @@
 #
 #   bash scripts/bench.sh [--quick] [--instructions] [--no-build] [BENCH ...]
 #
-#   BENCH           any of: balance triangulate encoding pipeline service
+#   BENCH           any of: balance triangulate encoding pipeline service extract
 #                   (default: all six, in that order; about 10-15 minutes
 #                   on two cores, plus the first build)
 #   --quick         the benchmarks' smoke sizes (seconds; the figures mean

@@ -292,6 +292,14 @@ absl::Status CheckSimplexDelta(int d, int grid, const uint64_t* removed, size_t 
         return Fail(absl::StrCat("an ", set.name, " simplex is degenerate (its first ", d,
                                  " vertices: ", FacetString(d, f), ")"));
       }
+      // What diamesh adds it makes positively oriented; what it removes may
+      // come from a store written before that held.
+      if (det < 0 && which == 1) {
+        Facet f{};
+        std::copy(set.s + i * (d + 1), set.s + i * (d + 1) + d, f.begin());
+        return Fail(absl::StrCat("added simplex ", i, " is negatively oriented (its first ", d,
+                                 " vertices: ", FacetString(d, f), ")"));
+      }
       volume[which] += Abs(det);
     }
   }

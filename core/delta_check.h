@@ -5,7 +5,8 @@
 // being stored.
 //
 // What it checks, with exact integer arithmetic on the vertex grid:
-//   - every simplex of both sets is non-degenerate;
+//   - every simplex of both sets is non-degenerate, and every added one
+//     positively oriented (det > 0);
 //   - volume balance: the removed simplices' volumes sum to the added ones';
 //   - within each set no facet is shared by more than two simplices;
 //   - face pairing: the facets that bound the removed set and lie inside
@@ -16,7 +17,7 @@
 // These are necessary for the mesh after the change to be a conforming
 // cover of [0,1]^d when it was one before (not sufficient: an inverted
 // pair of simplices inside the region can balance).
-// Volumes are |det|: orientation is not assumed. Cost: one determinant and
+// Removed volumes are |det| (a store may predate oriented output). Cost: one determinant and
 // d+1 facets per simplex, the facets radix-sorted by a 64-bit fingerprint;
 // a failure is confirmed exactly (core/delta_check.cc).
 #ifndef DIAMESH_CORE_DELTA_CHECK_H_

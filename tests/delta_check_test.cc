@@ -54,7 +54,8 @@ absl::Status Check(int d, int grid, const std::vector<Simplex>& removed,
   const std::vector<uint64_t> r = Flat(removed), a = Flat(added);
   const absl::Status st = CheckSimplexDelta(d, grid, r.data(), removed.size(), a.data(), added.size());
   if (st.message().find("volume") == std::string_view::npos &&
-      st.message().find("degenerate") == std::string_view::npos) {
+      st.message().find("degenerate") == std::string_view::npos &&
+      st.message().find("negatively oriented") == std::string_view::npos) {
     for (bool exact : {true, false}) {
       const absl::Status f = CheckDeltaFacets(d, grid, r.data(), removed.size(), a.data(), added.size(), exact);
       EXPECT_EQ(f.ok(), st.ok()) << (exact ? "exact: " : "fingerprints: ") << f << " vs " << st;
@@ -205,10 +206,22 @@ TEST(CheckSimplexDelta, DegenerateAndOverSharedFacetsFail) {
   // Three triangles on one edge (two overlap), the same on both sides.
   const std::vector<Simplex> three = {Packed(d, {{2, 2}, {4, 2}, {3, 4}}),
                                       Packed(d, {{2, 2}, {4, 2}, {3, 5}}),
-                                      Packed(d, {{2, 2}, {4, 2}, {3, 0}})};
+                                      Packed(d, {{4, 2}, {2, 2}, {3, 0}})};
   st = Check(d, grid, three, three);
   EXPECT_EQ(st.code(), absl::StatusCode::kInternal);
   EXPECT_NE(st.message().find("shared by more than 2"), std::string_view::npos) << st;
+}
+
+TEST(CheckSimplexDelta, AnInvertedAddedSimplexFails) {
+  // The same triangle with two vertices swapped: same facets, same |det|.
+  const int d = 2, grid = 3;
+  const Simplex good = Packed(d, {{0, 0}, {2, 0}, {0, 2}});
+  const Simplex inverted = Packed(d, {{2, 0}, {0, 0}, {0, 2}});
+  EXPECT_TRUE(Check(d, grid, {good}, {good}).ok()) << Check(d, grid, {good}, {good});
+  const absl::Status st = Check(d, grid, {good}, {inverted});
+  EXPECT_EQ(st.code(), absl::StatusCode::kInternal);
+  EXPECT_NE(st.message().find("added simplex 0 is negatively oriented"), std::string_view::npos)
+      << st;
 }
 
 }  // namespace

@@ -40,13 +40,19 @@ int RunGenerate(const GenerateOptions& o) {
         absl::StrCat("--level ", o.level, " is outside [0, ", MaxLevel(o.dim),
                      "], the supported range for dim ", o.dim)));
   }
-  // Refuse what cannot fit before making any of it. A bound over the limit
-  // is settled by counting (no cube stored), which stops past the limit.
+  // Refuse what cannot fit before making any of it. An upper bound over the
+  // limit is settled by a lower bound over it, or else by counting (no cube
+  // stored), which stops past the limit.
   const CellLimit limit = ResolveCellLimit(o.max_cells, kGenerateBytesPerCube);
   CountEstimate estimate = EstimateGeneratedCubes(o.dim, *kind, o.level, o.seed);
   if (estimate.kind != CountEstimate::kExact && estimate.count > limit.cells) {
-    const uint64_t n = CountGeneratedCubes(o.dim, *kind, o.level, o.seed, limit.cells);
-    estimate = {n, n > limit.cells ? CountEstimate::kAtLeast : CountEstimate::kExact};
+    const uint64_t at_least = GeneratedCubesLowerBound(o.dim, *kind, o.level, o.seed);
+    if (at_least > limit.cells) {
+      estimate = {at_least, CountEstimate::kAtLeast};
+    } else {
+      const uint64_t n = CountGeneratedCubes(o.dim, *kind, o.level, o.seed, limit.cells);
+      estimate = {n, n > limit.cells ? CountEstimate::kAtLeast : CountEstimate::kExact};
+    }
   }
   if (absl::Status st = CheckCellLimit(absl::StrCat("generate --dim ", o.dim, " --kind ",
                                                     o.kind, " --level ", o.level),

@@ -81,6 +81,25 @@ CountEstimate EstimateGeneratedCubes(int d, GeneratorKind kind, int level, uint6
   return {GridCells(d, level), E::kAtMost};
 }
 
+uint64_t GeneratedCubesLowerBound(int d, GeneratorKind kind, int level, uint64_t seed) {
+  switch (kind) {
+    case GeneratorKind::kUniform:
+    case GeneratorKind::kPoint:
+      return EstimateGeneratedCubes(d, kind, level, seed).count;
+    case GeneratorKind::kSphere: {
+      const double r = kGeneratorSphereRadius;
+      // |S| = d vol(B_r) / r for the sphere of radius r in d dimensions.
+      const double surface = d * BallVolume(d, r) / r;
+      const double cubes = 0.5 * surface * std::ldexp(1.0, level * (d - 1)) / (2.0 * d);
+      if (cubes >= 1.8e19) return kMax;
+      return std::max<uint64_t>(1, static_cast<uint64_t>(cubes));
+    }
+    case GeneratorKind::kRandom:
+      return 1;
+  }
+  return 1;
+}
+
 uint64_t CountGeneratedCubes(int d, GeneratorKind kind, int level, uint64_t seed,
                              uint64_t stop_above) {
   const std::function<bool(const Cube&)> split = GeneratorRefineTest(d, kind, seed);

@@ -30,6 +30,14 @@ struct CountEstimate {
 // [in] d supported, level in [0, MaxLevel(d)].
 CountEstimate EstimateGeneratedCubes(int d, GeneratorKind kind, int level, uint64_t seed = 1);
 
+// A lower bound on the cubes GenerateCubeMesh(d, kind, level, seed) makes,
+// in O(1): exact for kUniform and kPoint; for kSphere, the level-L cubes
+// meeting the sphere are leaves, and each holds at most 2d h^(d-1) of its
+// surface (a convex body inside a cube has no more boundary than the cube:
+// apply it to ball and cube), so there are at least |S| / (2d h^(d-1)) of
+// them, halved for the generator's rounding; kRandom: 1.
+uint64_t GeneratedCubesLowerBound(int d, GeneratorKind kind, int level, uint64_t seed = 1);
+
 // The exact number of cubes GenerateCubeMesh(d, kind, level, seed) makes,
 // found by running its refinement test on the split cubes only (nothing is
 // stored: O(level 2^d) memory), but once the count exceeds stop_above it

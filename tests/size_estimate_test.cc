@@ -72,6 +72,23 @@ TEST(EstimateGeneratedCubes, SphereBoundIsWithinASmallFactor) {
   }
 }
 
+TEST(GeneratedCubesLowerBound, NeverExceedsTheGeneratedCount) {
+  for (int d = kMinDim; d <= kMaxDim; ++d) {
+    for (int level = 0; level <= SmallTop(d); ++level) {
+      for (GeneratorKind kind : {GeneratorKind::kUniform, GeneratorKind::kSphere,
+                                 GeneratorKind::kPoint, GeneratorKind::kRandom}) {
+        const uint64_t actual = Generate(d, kind, level, 1).cubes.size();
+        EXPECT_LE(GeneratedCubesLowerBound(d, kind, level, 1), actual)
+            << "d " << d << " level " << level << " kind " << static_cast<int>(kind);
+      }
+    }
+    // The sphere's bound grows as 2^((d-1) L): far past any memory at the
+    // finest level, where it lets generate refuse without counting.
+    EXPECT_GT(GeneratedCubesLowerBound(d, GeneratorKind::kSphere, MaxLevel(d)), uint64_t{1} << 28)
+        << "d " << d;
+  }
+}
+
 TEST(EstimateGeneratedCubes, TheFinestUniformLevelsAreExactWithoutOverflow) {
   for (int d = kMinDim; d <= kMaxDim; ++d) {
     const CountEstimate e = EstimateGeneratedCubes(d, GeneratorKind::kUniform, MaxLevel(d));

@@ -9,44 +9,12 @@
 #include "absl/hash/hash.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
+#include "core/exact_det.h"
 #include "core/hypercube.h"
 #include "core/radix_sort.h"
 
 namespace diamesh {
 namespace {
-
-// The determinant of the n x n matrix a (n <= d <= kMaxDim, entries at most
-// 2^grid in magnitude, grid <= MaxGridLevel(d)), by expansion along the rows
-// over column subsets: O(n 2^n) products, every intermediate value a minor
-// of a. A minor of k < n rows is at most (k-1)! 2^(k grid) < 2^51 for every
-// supported (d, grid) (e.g. 4! 2^45 in 6D), so those are int64; only the
-// last row's products need __int128 (d! 2^(d grid) < 2^72). This runs on
-// every simplex of every commit.
-__int128 Det(int n, const std::array<std::array<int64_t, kMaxDim>, kMaxDim>& a) {
-  std::array<int64_t, 1u << kMaxDim> minor{};
-  minor[0] = 1;
-  const unsigned full = (1u << n) - 1;
-  for (unsigned mask = 1; mask < full; ++mask) {
-    const int row = std::popcount(mask) - 1;
-    // Laplace along row `row` over the columns in mask, in increasing order:
-    // the t-th gets the sign (-1)^(row + t).
-    int64_t sum = 0;
-    int t = 0;
-    for (int c = 0; c < n; ++c) {
-      if (!((mask >> c) & 1u)) continue;
-      const int64_t term = a[row][c] * minor[mask & ~(1u << c)];
-      sum += ((row + t) & 1) ? -term : term;
-      ++t;
-    }
-    minor[mask] = sum;
-  }
-  __int128 det = 0;
-  for (int c = 0, t = 0; c < n; ++c, ++t) {
-    const __int128 term = static_cast<__int128>(a[n - 1][c]) * minor[full & ~(1u << c)];
-    det += ((n - 1 + t) & 1) ? -term : term;
-  }
-  return det;
-}
 
 std::string Int128String(unsigned __int128 v) {
   if (v == 0) return "0";
@@ -118,7 +86,7 @@ int DomainFace(int d, int grid, const Facet& f) {
 unsigned __int128 FacetArea(int d, const Facet& f, int k) {
   Point p[kMaxDim];
   for (int j = 0; j < d; ++j) p[j] = UnpackPoint(d, f[j]);
-  std::array<std::array<int64_t, kMaxDim>, kMaxDim> a{};
+  GridMatrix a{};
   for (int i = 1; i < d; ++i) {
     int col = 0;
     for (int c = 0; c < d; ++c) {
@@ -126,7 +94,7 @@ unsigned __int128 FacetArea(int d, const Facet& f, int k) {
       a[i - 1][col++] = static_cast<int64_t>(p[i][c]) - static_cast<int64_t>(p[0][c]);
     }
   }
-  return Abs(Det(d - 1, a));
+  return Abs(ExactDet(d - 1, a));
 }
 
 std::string FacetString(int d, const Facet& f) {
@@ -270,12 +238,12 @@ absl::Status CheckDeltaFacets(int d, int grid, const uint64_t* removed, size_t n
 
 __int128 PackedSimplexDet(int d, const uint64_t* v) {
   const Point o = UnpackPoint(d, v[0]);
-  std::array<std::array<int64_t, kMaxDim>, kMaxDim> a{};
+  GridMatrix a{};
   for (int i = 1; i <= d; ++i) {
     const Point p = UnpackPoint(d, v[i]);
     for (int k = 0; k < d; ++k) a[i - 1][k] = static_cast<int64_t>(p[k]) - static_cast<int64_t>(o[k]);
   }
-  return Det(d, a);
+  return ExactDet(d, a);
 }
 
 absl::Status CheckSimplexDelta(int d, int grid, const uint64_t* removed, size_t n_removed,

@@ -10,6 +10,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "core/cube_template.h"
+#include "core/exact_det.h"
 #include "core/sort_prefix.h"
 #include "core/vertex_cache.h"
 
@@ -47,34 +48,14 @@ bool OnDomainBoundary(const SimplexMesh& mesh, const Facet& f) {
 __int128 SignedScaledVolume(const SimplexMesh& mesh, size_t t) {
   const int d = mesh.dim;
   const uint32_t* s = mesh.simplex(t);
-  // Fraction-free Gaussian elimination (Bareiss): every intermediate is a
-  // minor of the matrix, so it fits in 128 bits for supported grids.
-  __int128 a[kMaxDim][kMaxDim];
+  GridMatrix a{};
   for (int r = 0; r < d; ++r) {
     for (int c = 0; c < d; ++c) {
-      a[r][c] = static_cast<__int128>(mesh.coords[size_t{s[r + 1]} * d + c]) -
-                static_cast<__int128>(mesh.coords[size_t{s[0]} * d + c]);
+      a[r][c] = int64_t{mesh.coords[size_t{s[r + 1]} * d + c]} -
+                int64_t{mesh.coords[size_t{s[0]} * d + c]};
     }
   }
-  __int128 prev = 1;
-  int sign = 1;
-  for (int k = 0; k < d; ++k) {
-    int piv = k;
-    while (piv < d && a[piv][k] == 0) ++piv;
-    if (piv == d) return 0;
-    if (piv != k) {
-      for (int c = 0; c < d; ++c) std::swap(a[k][c], a[piv][c]);
-      sign = -sign;
-    }
-    for (int r = k + 1; r < d; ++r) {
-      for (int c = k + 1; c < d; ++c) {
-        a[r][c] = (a[r][c] * a[k][k] - a[r][k] * a[k][c]) / prev;
-      }
-      a[r][k] = 0;
-    }
-    prev = a[k][k];
-  }
-  return a[d - 1][d - 1] * sign;
+  return ExactDet(d, a);
 }
 
 unsigned __int128 ScaledVolume(const SimplexMesh& mesh, size_t t) {

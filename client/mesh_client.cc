@@ -9,7 +9,6 @@
 #include <thread>
 #include <utility>
 
-#include "absl/container/flat_hash_map.h"
 #include "absl/strings/str_cat.h"
 #include "core/diamond_encoding.h"
 #include "core/hypercube.h"

@@ -34,10 +34,16 @@ find_package(Protobuf REQUIRED)
 find_package(gRPC CONFIG REQUIRED)
 find_package(RocksDB CONFIG REQUIRED)
 
+# The modules, bottom up: each folder is one target (or one per subfolder)
+# that links, and includes, only the modules below it.
+include(cmake/diamesh_module.cmake)
 add_subdirectory(core)
 add_subdirectory(proto)
+add_subdirectory(store)
 add_subdirectory(server)
 add_subdirectory(client)
+add_subdirectory(cli)
+diamesh_check_layers()
 
 enable_testing()
 add_subdirectory(tests)

@@ -26,10 +26,10 @@
 
 #include "absl/container/flat_hash_set.h"
 #include "bench/bench_util.h"
-#include "core/balance.h"
-#include "core/cube_mesh.h"
-#include "core/cube_mesh_generators.h"
-#include "core/hypercube.h"
+#include "core/cubes/balance.h"
+#include "core/cubes/cube_mesh_generators.h"
+#include "core/grid/cube_mesh.h"
+#include "core/grid/hypercube.h"
 
 #ifdef DIAMESH_HAVE_P4EST
 #include <p8est.h>

@@ -25,9 +25,9 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
-#include "core/balance.h"
-#include "core/cube_mesh.h"
-#include "core/cube_mesh_generators.h"
+#include "core/cubes/balance.h"
+#include "core/cubes/cube_mesh_generators.h"
+#include "core/grid/cube_mesh.h"
 
 namespace diamesh::bench {
 

@@ -18,11 +18,11 @@
 #include <string>
 #include <vector>
 
-#include "core/balance.h"
-#include "core/cube_mesh_generators.h"
-#include "core/diamond_encoding.h"
-#include "core/diamond_file.h"
-#include "core/triangulate.h"
+#include "core/bisection/triangulate.h"
+#include "core/cubes/balance.h"
+#include "core/cubes/cube_mesh_generators.h"
+#include "core/encoding/diamond_encoding.h"
+#include "core/encoding/diamond_file.h"
 
 using namespace diamesh;
 

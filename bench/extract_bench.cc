@@ -32,8 +32,8 @@
 #include "absl/strings/str_cat.h"
 #include "bench/bench_util.h"
 #include "client/mesh_client.h"
-#include "core/cube_mesh_generators.h"
-#include "tests/server_process.h"
+#include "core/cubes/cube_mesh_generators.h"
+#include "tests/server/server_process.h"
 
 using namespace diamesh;
 namespace v1 = diamesh::v1;

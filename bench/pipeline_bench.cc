@@ -47,17 +47,17 @@
 #include <vector>
 
 #include "bench/bench_util.h"
-#include "core/balance.h"
-#include "core/diamond_encoding.h"
-#include "core/epsilon_search.h"
-#include "core/error_refinement.h"
-#include "core/field_interpolation.h"
-#include "core/interpolation_error.h"
-#include "core/isosurface.h"
-#include "core/plantinga_vegter.h"
-#include "core/synthetic_fields.h"
-#include "core/triangulate.h"
-#include "core/volume_reader.h"
+#include "core/adapt/epsilon_search.h"
+#include "core/adapt/error_refinement.h"
+#include "core/adapt/interpolation_error.h"
+#include "core/baseline/plantinga_vegter.h"
+#include "core/bisection/triangulate.h"
+#include "core/cubes/balance.h"
+#include "core/encoding/diamond_encoding.h"
+#include "core/field/field_interpolation.h"
+#include "core/field/synthetic_fields.h"
+#include "core/field/volume_reader.h"
+#include "core/surface/isosurface.h"
 
 using namespace diamesh;
 using diamesh::bench::Clock;

@@ -57,10 +57,10 @@
 #include "absl/strings/str_cat.h"
 #include "bench/bench_util.h"
 #include "client/mesh_client.h"
-#include "core/cube_mesh_generators.h"
-#include "core/diamond.h"
-#include "core/diamond_encoding.h"
-#include "tests/server_process.h"
+#include "core/bisection/diamond.h"
+#include "core/cubes/cube_mesh_generators.h"
+#include "core/encoding/diamond_encoding.h"
+#include "tests/server/server_process.h"
 
 using namespace diamesh;
 using diamesh::bench::Clock;

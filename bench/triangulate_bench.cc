@@ -41,9 +41,9 @@
 #include <vector>
 
 #include "bench/bench_util.h"
-#include "core/cube_mesh.h"
-#include "core/simplex_mesh.h"
-#include "core/triangulate.h"
+#include "core/bisection/triangulate.h"
+#include "core/grid/cube_mesh.h"
+#include "core/grid/simplex_mesh.h"
 
 #ifdef DIAMESH_HAVE_CGAL
 #include <CGAL/Delaunay_triangulation_3.h>

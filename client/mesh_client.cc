@@ -10,8 +10,8 @@
 #include <utility>
 
 #include "absl/strings/str_cat.h"
-#include "core/diamond_encoding.h"
-#include "core/hypercube.h"
+#include "core/encoding/diamond_encoding.h"
+#include "core/grid/hypercube.h"
 
 namespace diamesh::client {
 namespace {

@@ -22,8 +22,8 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
-#include "core/cube_mesh.h"
-#include "core/simplex_mesh.h"
+#include "core/grid/cube_mesh.h"
+#include "core/grid/simplex_mesh.h"
 #include "diamesh/v1/mesh_service.grpc.pb.h"
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "grpcpp/grpcpp.h"

@@ -37,3 +37,4 @@ target_include_directories(diamesh_proto PUBLIC ${gen_dir})
 target_link_libraries(diamesh_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
 # Generated code is not ours to lint.
 target_compile_options(diamesh_proto PRIVATE -w)
+diamesh_declare_module(diamesh_proto)

@@ -38,9 +38,9 @@
 #include "absl/strings/str_cat.h"
 #include "server/auth.h"
 #include "server/mesh_service.h"
-#include "server/mesh_store.h"
 #include "server/reflection_v1.h"
 #include "server/request_log.h"
+#include "store/mesh_store.h"
 
 namespace {
 

@@ -5,11 +5,11 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
-#include "core/grid_sampling.h"
-#include "core/hypercube.h"
-#include "core/scalar_field.h"
-#include "core/size_estimate.h"
-#include "server/storage_keys.h"
+#include "core/cubes/size_estimate.h"
+#include "core/field/grid_sampling.h"
+#include "core/field/scalar_field.h"
+#include "core/grid/hypercube.h"
+#include "store/storage_keys.h"
 
 namespace diamesh::server {
 

@@ -47,8 +47,8 @@
 #include "diamesh/v1/mesh_service.grpc.pb.h"
 #include "server/auth.h"
 #include "server/mesh_state.h"
-#include "server/mesh_store.h"
 #include "server/request_log.h"
+#include "store/mesh_store.h"
 
 namespace diamesh::server {
 

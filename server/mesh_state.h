@@ -49,13 +49,13 @@
 #include "absl/container/flat_hash_map.h"
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
-#include "core/cube_tree.h"
-#include "core/diamond_hierarchy.h"
-#include "core/scalar_field.h"
-#include "core/size_estimate.h"
+#include "core/cubes/cube_tree.h"
+#include "core/cubes/size_estimate.h"
+#include "core/field/scalar_field.h"
+#include "core/hierarchy/diamond_hierarchy.h"
 #include "diamesh/v1/mesh_service.pb.h"
-#include "server/mesh_reader.h"
-#include "server/mesh_store.h"
+#include "store/mesh_reader.h"
+#include "store/mesh_store.h"
 
 namespace diamesh::server {
 
@@ -156,7 +156,7 @@ class MeshState {
   // refine_point and refine_diamond change O(L 3^d) cells, and
   // refine_to_error depends on the field: no estimate better than the
   // running count exists before the work.
-  // A change whose simplices fail CheckSimplexDelta (core/delta_check.h:
+  // A change whose simplices fail CheckSimplexDelta (core/validate/delta_check.h:
   // volume balance, face pairing) is refused with INTERNAL naming what
   // failed, and nothing is committed.
   absl::Status Refine(const diamesh::v1::RefineRequest& request, const InterruptCheck& interrupt,

@@ -1,0 +1,238 @@
+#include "cli/file_io.h"
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <iterator>
+#include <optional>
+#include <string_view>
+
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_split.h"
+#include "core/field/volume_reader.h"
+#include "core/io/cubes_format.h"
+#include "core/io/simplices_format.h"
+#include "core/io/vtu_writer.h"
+
+namespace diamesh::cli {
+namespace {
+
+// Opens path for reading or says why not.
+absl::Status OpenInput(const std::string& path, std::ifstream& in) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("cannot read '", path, "': it is a directory"));
+  }
+  errno = 0;
+  in.open(path, std::ios::binary);
+  if (!in) {
+    const int err = errno;
+    return absl::NotFoundError(absl::StrCat("cannot open '", path, "': ",
+                                            err ? std::strerror(err) : "unknown error"));
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+absl::StatusOr<CubeMesh> ReadCubesFile(const std::string& path,
+                                       std::vector<int64_t>* line_numbers) {
+  std::ifstream in;
+  if (absl::Status st = OpenInput(path, in); !st.ok()) return st;
+  return ReadCubes(in, path, line_numbers);
+}
+
+bool IsDiamondsPath(const std::string& path) {
+  constexpr std::string_view kMagic = "DIAMONDS";
+  if (path.ends_with(".diamonds")) return true;
+  std::ifstream in(path, std::ios::binary);
+  char head[8] = {};
+  if (!in.read(head, sizeof(head))) return false;
+  return std::string_view(head, sizeof(head)) == kMagic;
+}
+
+absl::StatusOr<DiamondFile> ReadDiamondsFile(const std::string& path) {
+  std::ifstream in;
+  if (absl::Status st = OpenInput(path, in); !st.ok()) return st;
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (in.bad()) return absl::DataLossError(absl::StrCat(path, ": read error"));
+  // A file cut inside the magic number is truncated, not some other file.
+  constexpr std::string_view kMagic = "DIAMONDS";
+  if (bytes.size() < kMagic.size() && kMagic.starts_with(bytes)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        path, ": truncated: ", bytes.size(), " bytes is shorter than the header"));
+  }
+  return ParseDiamonds(bytes, path);
+}
+
+absl::StatusOr<ScalarField> ReadVolumeFile(const VolumeFileSpec& v, std::string* description) {
+  namespace fs = std::filesystem;
+  std::string ignored;
+  if (description == nullptr) description = &ignored;
+  std::error_code ec;
+  if (fs::is_directory(v.path, ec)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("cannot read '", v.path, "': it is a directory"));
+  }
+  std::ifstream in(v.path, std::ios::binary);
+  if (!in) {
+    return absl::NotFoundError(
+        absl::StrCat("cannot open '", v.path, "': ", std::strerror(errno)));
+  }
+  if (v.path.ends_with(".nrrd") || v.path.ends_with(".nhdr")) {
+    if (!v.dims.empty() || !v.type.empty() || !v.endian.empty()) {
+      return absl::InvalidArgumentError(
+          "--dims, --type and --endian are for raw volumes; a NRRD header gives them");
+    }
+    *description = "NRRD";
+    const fs::path dir = fs::path(v.path).parent_path();
+    return ReadNrrd(in, v.path,
+                    [dir](std::string name) -> absl::StatusOr<std::unique_ptr<std::istream>> {
+                      fs::path p(name);
+                      if (p.is_relative()) p = dir / p;
+                      auto s = std::make_unique<std::ifstream>(p, std::ios::binary);
+                      if (!*s) {
+                        return absl::NotFoundError(absl::StrCat(
+                            "cannot open '", p.string(), "': ", std::strerror(errno)));
+                      }
+                      return std::unique_ptr<std::istream>(std::move(s));
+                    });
+  }
+  RawVolumeSpec spec;
+  if (v.dims.empty()) {
+    std::optional<RawVolumeSpec> named = RawVolumeSpecFromName(v.path);
+    if (!named) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "--dims and --type are required: '", v.path,
+          "' is not named NAME_XxYxZ_TYPE.raw[.gz]"));
+    }
+    spec = *named;
+  } else {
+    std::string text = v.dims;
+    for (char& ch : text) {
+      if (ch == 'x') ch = ',';
+    }
+    for (absl::string_view part : absl::StrSplit(text, ',')) {
+      int64_t n = 0;
+      if (!absl::SimpleAtoi(part, &n) || n < 1) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            "--dims '", v.dims, "': '", part, "' is not a positive integer"));
+      }
+      spec.dims.push_back(n);
+    }
+    if (spec.dims.size() < kMinDim || spec.dims.size() > kMaxDim) {
+      return absl::InvalidArgumentError(absl::StrCat("--dims '", v.dims, "': ", spec.dims.size(),
+                                                     " values; expected ", kMinDim, " to ",
+                                                     kMaxDim));
+    }
+    if (v.type.empty()) {
+      return absl::InvalidArgumentError(
+          "--type (uint8, uint16 or float32) is required with --dims");
+    }
+  }
+  if (!v.type.empty()) {
+    std::optional<SampleType> type = ParseSampleType(v.type);
+    if (!type) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("--type '", v.type, "': expected uint8, uint16 or float32"));
+    }
+    spec.type = *type;
+  }
+  if (!v.endian.empty()) {
+    std::optional<Endian> endian = ParseEndian(v.endian);
+    if (!endian) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("--endian '", v.endian, "': expected little or big"));
+    }
+    spec.endian = *endian;
+  }
+  *description = std::string(SampleTypeName(spec.type));
+  if (spec.type != SampleType::kUint8) {
+    absl::StrAppend(description, spec.endian == Endian::kLittle ? " little" : " big",
+                    "-endian");
+  }
+  return ReadRawVolume(in, v.path, spec);
+}
+
+absl::StatusOr<SimplexMesh> ReadSimplicesFile(const std::string& path) {
+  std::ifstream in;
+  if (absl::Status st = OpenInput(path, in); !st.ok()) return st;
+  return ReadSimplices(in, path);
+}
+
+OutputFile::OutputFile(const std::string& path) : path_(path), tmp_(path + ".tmp") {}
+
+absl::StatusOr<std::unique_ptr<OutputFile>> OutputFile::Create(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("cannot write '", path, "': it is a directory"));
+  }
+  std::unique_ptr<OutputFile> f(new OutputFile(path));
+  errno = 0;
+  f->out_.open(f->tmp_, std::ios::binary | std::ios::trunc);
+  if (!f->out_) {
+    const int err = errno;
+    return absl::InvalidArgumentError(
+        absl::StrCat("cannot write '", path, "': ",
+                     err ? std::strerror(err) : "cannot create the file"));
+  }
+  return f;
+}
+
+absl::Status OutputFile::Commit() {
+  errno = 0;
+  out_.flush();
+  out_.close();
+  if (out_.fail()) {
+    const int err = errno;
+    std::remove(tmp_.c_str());
+    return absl::DataLossError(absl::StrCat("cannot write '", path_, "': ",
+                                            err ? std::strerror(err) : "write failed"));
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp_, path_, ec);
+  if (ec) {
+    std::remove(tmp_.c_str());
+    return absl::DataLossError(
+        absl::StrCat("cannot write '", path_, "': ", ec.message()));
+  }
+  committed_ = true;
+  return absl::OkStatus();
+}
+
+OutputFile::~OutputFile() {
+  if (!committed_) {
+    out_.close();
+    std::remove(tmp_.c_str());
+  }
+}
+
+absl::StatusOr<MeshOutputFiles> CreateMeshOutputFiles(const std::string& simplices_path,
+                                                      const std::string& vtu_path) {
+  MeshOutputFiles files;
+  absl::StatusOr<std::unique_ptr<OutputFile>> out = OutputFile::Create(simplices_path);
+  if (!out.ok()) return out.status();
+  files.simplices = std::move(*out);
+  if (!vtu_path.empty()) {
+    absl::StatusOr<std::unique_ptr<OutputFile>> vtu = OutputFile::Create(vtu_path);
+    if (!vtu.ok()) return vtu.status();
+    files.vtu = std::move(*vtu);
+  }
+  return files;
+}
+
+absl::Status WriteMeshOutputFiles(const SimplexMesh& mesh, MeshOutputFiles& files) {
+  WriteSimplices(mesh, files.simplices->stream());
+  if (files.vtu) {
+    if (absl::Status st = WriteVtu(mesh, files.vtu->stream()); !st.ok()) return st;
+  }
+  if (absl::Status st = files.simplices->Commit(); !st.ok()) return st;
+  if (files.vtu) return files.vtu->Commit();
+  return absl::OkStatus();
+}
+
+}  // namespace diamesh::cli

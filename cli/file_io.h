@@ -1,0 +1,96 @@
+// File access for the CLI (core only sees streams). Messages name the file.
+#ifndef DIAMESH_CLI_FILE_IO_H_
+#define DIAMESH_CLI_FILE_IO_H_
+
+#include <cstdint>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "core/encoding/diamond_file.h"
+#include "core/field/scalar_field.h"
+#include "core/grid/cube_mesh.h"
+#include "core/grid/simplex_mesh.h"
+
+namespace diamesh::cli {
+
+// [in] path: a .cubes file. [out] line_numbers: as ReadCubes.
+// Errors: "cannot open 'PATH': reason", or ReadCubes's "PATH:LINE: ...".
+absl::StatusOr<CubeMesh> ReadCubesFile(const std::string& path,
+                                       std::vector<int64_t>* line_numbers = nullptr);
+
+// [in] path: a .simplices file. Errors as ReadCubesFile.
+absl::StatusOr<SimplexMesh> ReadSimplicesFile(const std::string& path);
+
+// True if path should be read as a .diamonds file: it starts with the magic
+// bytes "DIAMONDS", or (whatever it holds) its name ends in ".diamonds".
+bool IsDiamondsPath(const std::string& path);
+
+// [in] path: a .diamonds file. Errors: "cannot open 'PATH': reason", or
+// "PATH: reason" (ReadDiamonds's message: bad magic, truncated, checksum...).
+absl::StatusOr<DiamondFile> ReadDiamondsFile(const std::string& path);
+
+// How to read a volume file: a raw volume (.raw, .raw.gz) or NRRD (.nrrd
+// with data, .nhdr with a detached data file). The flags are the CLI's
+// --dims X,Y,Z (or XxYxZ), --type and --endian; empty when not given.
+struct VolumeFileSpec {
+  std::string path;
+  std::string dims;
+  std::string type;    // uint8, uint16 or float32 (already checked by CLI11)
+  std::string endian;  // little or big
+};
+
+// A raw volume's shape and type come from the flags or, without --dims, from
+// a file name NAME_XxYxZ_TYPE.raw[.gz] (--type then overrides the name's).
+// The flags are refused for NRRD, whose header gives them.
+// [out] description (optional): "NRRD", "uint8", "uint16 big-endian", ...
+// Errors name the file or the flag: a directory, a missing file, bad
+// --dims, a missing --type, and ReadRawVolume's and ReadNrrd's errors.
+absl::StatusOr<ScalarField> ReadVolumeFile(const VolumeFileSpec& spec,
+                                           std::string* description = nullptr);
+
+// An output file written as PATH.tmp and renamed over PATH by Commit(), so
+// that a failed run leaves no half-written PATH. The temporary is removed
+// when the object goes away uncommitted.
+class OutputFile {
+ public:
+  // [in] path: the final path. Errors: "cannot write 'PATH': reason".
+  static absl::StatusOr<std::unique_ptr<OutputFile>> Create(const std::string& path);
+  ~OutputFile();
+
+  const std::string& path() const { return path_; }
+  std::ostream& stream() { return out_; }
+  // Flushes and closes the temporary, checks that every write succeeded and
+  // renames it to path(). Errors: "cannot write 'PATH': reason".
+  absl::Status Commit();
+
+ private:
+  explicit OutputFile(const std::string& path);
+  std::string path_;
+  std::string tmp_;
+  std::ofstream out_;
+  bool committed_ = false;
+};
+
+// A mesh's outputs: a .simplices file and, optionally, a .vtu beside it.
+// Created before the work, so that a bad path fails early; written and
+// committed together afterwards.
+struct MeshOutputFiles {
+  std::unique_ptr<OutputFile> simplices;
+  std::unique_ptr<OutputFile> vtu;  // null without a .vtu path
+};
+
+// [in] vtu_path: empty for none. Errors as OutputFile::Create.
+absl::StatusOr<MeshOutputFiles> CreateMeshOutputFiles(const std::string& simplices_path,
+                                                      const std::string& vtu_path);
+
+// Writes mesh to every file of files and commits them. Errors: WriteVtu's,
+// or OutputFile::Commit's.
+absl::Status WriteMeshOutputFiles(const SimplexMesh& mesh, MeshOutputFiles& files);
+
+}  // namespace diamesh::cli
+
+#endif  // DIAMESH_CLI_FILE_IO_H_

@@ -1,0 +1,82 @@
+// diamesh: bisection triangulations of nested hypercubic meshes.
+//
+// Exit status: 0 success, 1 a check failed (check), 2 bad input or flags,
+// 3 an RPC error (server subcommands, server_commands.h).
+#include <cstdio>
+#include <exception>
+#include <new>
+#include <string>
+#include <vector>
+
+#include "CLI/CLI.hpp"
+#include "cli/commands.h"
+#include "cli/remote/server_commands.h"
+#include "fmt/core.h"
+
+namespace diamesh::cli {
+
+int ReportError(const absl::Status& status) {
+  std::string message(status.message());
+  for (char& c : message) {
+    if (c == '\n') c = ' ';
+  }
+  fmt::print(stderr, "diamesh: {}\n", message);
+  return kExitBadInput;
+}
+
+namespace {
+
+int Main(int argc, char** argv) {
+  CLI::App app{"Bisection triangulations of nested hypercubic meshes "
+               "(Weiss & De Floriani, IMR 2010).",
+               "diamesh"};
+  app.require_subcommand(1);
+  const std::vector<Command> commands = {
+      AddGenerateCommand(app), AddBalanceCommand(app), AddTriangulateCommand(app),
+      AddCheckCommand(app),    AddEncodeCommand(app),  AddDecodeCommand(app),
+      AddHierarchyCommand(app), AddTable1Command(app),
+      // Server subcommands (server_commands.h).
+      AddCreateCommand(app), AddUploadCommand(app), AddRefineCommand(app),
+      AddExtractCommand(app), AddStatsCommand(app), AddListCommand(app),
+      AddDeleteCommand(app), AddHealthCommand(app)};
+  // CLI11 would call an unknown subcommand a missing one: say what it is.
+  if (argc > 1 && argv[1][0] != '-') {
+    bool known = false;
+    for (const Command& c : commands) known = known || c.app->check_name(argv[1]);
+    if (!known) {
+      fmt::print(stderr,
+                 "diamesh: unknown subcommand '{}': expected generate, balance, "
+                 "triangulate, check, encode, decode, hierarchy, table1, create, upload, "
+                 "refine, extract, stats, list, delete or health (see 'diamesh "
+                 "--help')\n",
+                 argv[1]);
+      return kExitBadInput;
+    }
+  }
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    // --help and friends exit 0 with their text on stdout.
+    if (e.get_exit_code() == 0) return app.exit(e);
+    fmt::print(stderr, "diamesh: {} (see 'diamesh --help')\n", e.what());
+    return kExitBadInput;
+  }
+  for (const Command& c : commands) {
+    if (c.app->parsed()) return c.run();
+  }
+  return kExitBadInput;  // unreachable: a subcommand is required
+}
+
+}  // namespace
+}  // namespace diamesh::cli
+
+int main(int argc, char** argv) {
+  try {
+    return diamesh::cli::Main(argc, argv);
+  } catch (const std::bad_alloc&) {
+    std::fputs("diamesh: out of memory\n", stderr);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "diamesh: internal error: %s\n", e.what());
+  }
+  return diamesh::cli::kExitBadInput;
+}

@@ -1,0 +1,203 @@
+// diamesh triangulate --in IN.cubes --out OUT.simplices [--vtu OUT.vtu]
+//                     [--no-balance] [--json]
+//
+// An input .diamonds file (magic "DIAMONDS" or that extension) is already
+// a triangulation: it is decoded as by decode, and --no-balance is ignored.
+#include <algorithm>
+#include <chrono>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "cli/commands.h"
+#include "cli/file_io.h"
+#include "cli/resource_limits.h"
+#include "core/bisection/triangulate.h"
+#include "core/cubes/balance.h"
+#include "core/cubes/size_estimate.h"
+#include "core/validate/validate.h"
+#include "fmt/core.h"
+
+namespace diamesh::cli {
+namespace {
+
+// FindUnbalancedPair's message names cubes as "cube level L position ...";
+// adds " (line N)" after each and returns the first such line (0 if none).
+int64_t AddCubeLines(const CubeMesh& mesh, const std::vector<int64_t>& lines,
+                     std::string& message) {
+  struct Mention {
+    size_t end;  // where the cube's text ends in message
+    int64_t line;
+  };
+  std::vector<Mention> found;
+  for (size_t i = 0; i < mesh.cubes.size(); ++i) {
+    const std::string text = absl::StrCat("cube ", CubeToString(mesh.dim, mesh.cubes[i]));
+    for (size_t at = message.find(text); at != std::string::npos;
+         at = message.find(text, at + 1)) {
+      const size_t end = at + text.size();
+      if (end == message.size() || message[end] == ' ') found.push_back({end, lines[i]});
+    }
+  }
+  std::sort(found.begin(), found.end(),
+            [](const Mention& a, const Mention& b) { return a.end > b.end; });
+  for (const Mention& m : found) {
+    message.insert(m.end, absl::StrCat(" (line ", m.line, ")"));
+  }
+  return found.empty() ? 0 : found.back().line;
+}
+
+struct TriangulateFlags {
+  std::string in;
+  std::string out;
+  std::string vtu;
+  bool no_balance = false;
+  bool json = false;
+  uint64_t max_cells = 0;
+};
+
+int RunTriangulate(const TriangulateFlags& o) {
+  using Clock = std::chrono::steady_clock;
+  if (!o.vtu.empty() && o.vtu == o.out) {
+    return ReportError(absl::InvalidArgumentError(
+        absl::StrCat("--vtu and --out name the same file '", o.out, "'")));
+  }
+  if (IsDiamondsPath(o.in)) {
+    if (o.no_balance) {
+      fmt::print(stderr,
+                 "diamesh: note: '{}' is a .diamonds file, already triangulated: "
+                 "decoding it; --no-balance is ignored\n",
+                 o.in);
+    }
+    return RunDecode({o.in, o.out, o.vtu, o.json, o.max_cells});
+  }
+  std::vector<int64_t> lines;
+  absl::StatusOr<CubeMesh> in = ReadCubesFile(o.in, o.no_balance ? &lines : nullptr);
+  if (!in.ok()) return ReportError(in.status());
+  const int d = in->dim;
+  const size_t cubes_in = in->cubes.size();
+  if (!o.vtu.empty() && d != 2 && d != 3) {
+    return ReportError(absl::InvalidArgumentError(absl::StrCat(
+        "--vtu needs dim 2 or 3, but '", o.in, "' has dim ", d)));
+  }
+  // Create the outputs first: a bad output path fails before the work.
+  absl::StatusOr<MeshOutputFiles> outputs = CreateMeshOutputFiles(o.out, o.vtu);
+  if (!outputs.ok()) return ReportError(outputs.status());
+  if (absl::Status st = CheckTriangulationInputFits(*in, o.no_balance, o.max_cells, o.in);
+      !st.ok()) {
+    return ReportError(st);
+  }
+  const Clock::time_point start = Clock::now();
+  absl::StatusOr<CubeMesh> balanced_mesh =
+      EdgeBalancedCubes(std::move(*in), lines, o.in, o.no_balance);
+  if (!balanced_mesh.ok()) return ReportError(balanced_mesh.status());
+  CubeMesh cubes = std::move(*balanced_mesh);
+  if (absl::Status st = CheckTriangulationFits(cubes, o.max_cells, o.in); !st.ok()) {
+    return ReportError(st);
+  }
+  const Clock::time_point balanced = Clock::now();
+  // The input is valid (ReadCubes) and edge-balanced (checked or made so).
+  TriangulateOptions topt;
+  topt.validate = false;
+  absl::StatusOr<SimplexMesh> mesh = Triangulate(cubes, topt);
+  if (!mesh.ok()) return ReportError(mesh.status());
+  const Clock::time_point done = Clock::now();
+  const int64_t diamonds = CountDiamonds(*mesh);
+
+  if (absl::Status st = WriteMeshOutputFiles(*mesh, *outputs); !st.ok()) return ReportError(st);
+
+  const int64_t lower = static_cast<int64_t>(cubes.cubes.size()) * Factorial(d);
+  const int64_t upper = lower << d;
+  const double seconds = std::chrono::duration<double>(done - start).count();
+  if (o.json) {
+    fmt::print(
+        "{{\"dim\": {}, \"cubes_in\": {}, \"cubes\": {}, \"vertices\": {}, "
+        "\"simplices\": {}, \"diamonds\": {}, \"theorem51_lower\": {}, "
+        "\"theorem51_upper\": {}, \"seconds\": {:.6f}}}\n",
+        d, cubes_in, cubes.cubes.size(), mesh->num_vertices(), mesh->num_simplices(),
+        diamonds, lower, upper, seconds);
+    return kExitOk;
+  }
+  fmt::print("dim:        {}\n", d);
+  fmt::print("cubes in:   {}\n", cubes_in);
+  fmt::print("cubes:      {}{}\n", cubes.cubes.size(),
+             o.no_balance ? " (input already edge-balanced)" : " (after edge balancing)");
+  fmt::print("vertices:   {}\n", mesh->num_vertices());
+  fmt::print("simplices:  {}  (Theorem 5.1: |C| d! = {} <= {} <= |C| 2^d d! = {})\n",
+             mesh->num_simplices(), lower, mesh->num_simplices(), upper);
+  fmt::print("diamonds:   {}\n", diamonds);
+  fmt::print("time:       {:.3f} s (balance {:.3f} s, triangulate {:.3f} s)\n", seconds,
+             std::chrono::duration<double>(balanced - start).count(),
+             std::chrono::duration<double>(done - balanced).count());
+  fmt::print("wrote {}{}\n", o.out, o.vtu.empty() ? "" : absl::StrCat(" and ", o.vtu));
+  return kExitOk;
+}
+
+}  // namespace
+
+absl::Status CheckTriangulationInputFits(const CubeMesh& in, bool no_balance,
+                                         uint64_t max_cells, const std::string& path) {
+  const int d = in.dim;
+  const CellLimit simplices = ResolveCellLimit(max_cells, SimplexBytes(d));
+  const CountEstimate least{SaturatingMul(in.cubes.size(), Factorial(d)),
+                            CountEstimate::kAtLeast};
+  if (absl::Status st = CheckCellLimit(absl::StrCat("triangulating '", path, "' (",
+                                                    in.cubes.size(), " cubes, dim ", d, ")"),
+                                       least, "simplices", simplices);
+      !st.ok() || no_balance) {
+    return st;
+  }
+  const CellLimit cubes = ResolveCellLimit(0, kBalanceBytesPerCube);
+  CountEstimate balanced{BalancedCubesBound(in), CountEstimate::kAtMost};
+  if (balanced.count > cubes.cells) balanced.count = BalancedCubesCloserBound(in);
+  return CheckCellLimit(absl::StrCat("edge-balancing '", path, "' (", in.cubes.size(),
+                                     " cubes, dim ", d, ")"),
+                        balanced, "cubes", cubes);
+}
+
+absl::Status CheckTriangulationFits(const CubeMesh& balanced, uint64_t max_cells,
+                                    const std::string& path) {
+  const int d = balanced.dim;
+  const CellLimit limit = ResolveCellLimit(max_cells, SimplexBytes(d));
+  CountEstimate n{SimplexCountBound(d, balanced.cubes.size()), CountEstimate::kAtMost};
+  if (n.count > limit.cells) {
+    n = {static_cast<uint64_t>(ClosedFormSimplexCount(balanced)), CountEstimate::kExact};
+  }
+  return CheckCellLimit(absl::StrCat("triangulating '", path, "' (", balanced.cubes.size(),
+                                     " edge-balanced cubes, dim ", d, ")"),
+                        n, "simplices", limit);
+}
+
+absl::StatusOr<CubeMesh> EdgeBalancedCubes(CubeMesh in, const std::vector<int64_t>& lines,
+                                           const std::string& path, bool no_balance) {
+  if (!no_balance) return Balance(in, Connectivity::kEdge);
+  if (std::optional<std::string> bad = FindUnbalancedPair(in, Connectivity::kEdge)) {
+    const int64_t line = lines.size() == in.cubes.size() ? AddCubeLines(in, lines, *bad) : 0;
+    return absl::InvalidArgumentError(absl::StrCat(
+        path, line > 0 ? absl::StrCat(":", line) : "",
+        ": the mesh is not edge-balanced, as --no-balance requires: ", *bad));
+  }
+  return in;
+}
+
+Command AddTriangulateCommand(CLI::App& app) {
+  auto o = std::make_shared<TriangulateFlags>();
+  CLI::App* sub = app.add_subcommand(
+      "triangulate",
+      "Edge-balance a .cubes mesh and write its bisection triangulation (Algorithm 2)");
+  sub->add_option("--in", o->in, "input .cubes file (a .diamonds file is decoded)")
+      ->required();
+  sub->add_option("--out", o->out, "output .simplices file")->required();
+  sub->add_option("--vtu", o->vtu, "also write a VTK .vtu file (dim 2 or 3)");
+  sub->add_flag("--no-balance", o->no_balance,
+                "do not balance: an input that is not edge-balanced is an error");
+  sub->add_flag("--json", o->json, "print the figures as one JSON object");
+  sub->add_option("--max-cells", o->max_cells,
+                  MaxCellsHelp("simplices", SimplexBytes(3),
+                               absl::StrCat("that is in 3D; per simplex d=2: ", SimplexBytes(2),
+                                            " bytes, d=6: ", SimplexBytes(6),
+                                            "; a cube makes d! to 2^d d! simplices")));
+  return {sub, [o] { return RunTriangulate(*o); }};
+}
+
+}  // namespace diamesh::cli

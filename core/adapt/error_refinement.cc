@@ -1,0 +1,75 @@
+#include "core/adapt/error_refinement.h"
+
+#include "absl/strings/str_cat.h"
+#include "core/adapt/interpolation_error.h"
+#include "core/field/grid_sampling.h"
+#include "core/grid/grid_bits.h"
+
+namespace diamesh {
+
+absl::StatusOr<CubeMesh> RefineCubesByError(const ScalarField& field, int N, double epsilon) {
+  if (absl::Status st = CheckVertexGrid(field, N); !st.ok()) return st;
+  return RefineWhile(field.dim, N, [&](const Cube& c) {
+    return CubeError(field, N, c, epsilon) > epsilon;
+  });
+}
+
+absl::StatusOr<DiamondHierarchy> RefineDiamondsByError(const ScalarField& field, int N,
+                                                       double epsilon) {
+  if (absl::Status st = CheckVertexGrid(field, N); !st.ok()) return st;
+  const int d = field.dim;
+  const int K = N + 1;  // the hierarchy's grid: the samples are its even points
+  if (K > MaxGridLevel(d)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "Sigma_d of a level-", N, " field needs the vertex grid of level ", K,
+        ", above the limit of ", MaxGridLevel(d), " for dim ", d));
+  }
+  const absl::StatusOr<DiamondHierarchy> empty = DiamondHierarchy::Create(d, K);
+  if (!empty.ok()) return empty.status();
+  // Every diamond refined or tested here is centred at a sample (an even
+  // point of grid K), so bitmaps over the field's own grid (1/32 of the
+  // field's size), indexed by the halved centre, hold them: a hash set of
+  // the refined diamonds missed the cache on every probe once the hierarchy
+  // outgrew it.
+  GridBits refined(d, N);
+  // A leaf is pushed once per refined parent (up to 2d times), and its
+  // error does not change: remember the ones found within epsilon.
+  GridBits within(d, N);
+  auto half = [d](const Point& c) {
+    Point h{};
+    for (int k = 0; k < d; ++k) h[k] = c[k] >> 1;
+    return h;
+  };
+  std::vector<Point> order;  // refined centres, parents first
+  std::vector<Point> work{empty->Root()};
+  std::vector<std::pair<Point, bool>> stack;
+  while (!work.empty()) {
+    const Point c = work.back();
+    work.pop_back();
+    const Diamond dm = *Diamond::FromCentre(d, K, c);
+    // Scale 0: a level-N cell (class 0; the only scale-0 leaves, since
+    // nothing of scale 0 is refined). Its centre is no sample and its
+    // error is 0: the end of the field's resolution.
+    if (dm.scale() == 0) continue;
+    const Point hc = half(c);
+    if (refined.Test(hc) || within.Test(hc)) continue;
+    if (!(DiamondError(field, N, dm, epsilon) > epsilon)) {
+      within.Set(hc);
+      continue;
+    }
+    // Refine c with its closure (its ancestors have larger scales, so they
+    // are centred at samples too), and queue the children of every diamond
+    // this refines.
+    RefineWithClosure(
+        d, K, c, [&](const Point& p) { return refined.Test(half(p)); },
+        [&](const Diamond& p) {
+          refined.Set(half(p.centre()));
+          order.push_back(p.centre());
+          p.ForEachChild([&](const Point& child, int) { work.push_back(child); });
+        },
+        stack);
+  }
+  return DiamondHierarchy::FromRefined(d, K, order);
+}
+
+}  // namespace diamesh

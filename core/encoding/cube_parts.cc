@@ -1,0 +1,103 @@
+#include "core/encoding/cube_parts.h"
+
+#include "absl/container/flat_hash_set.h"
+#include "core/bisection/cube_template.h"
+#include "core/bisection/diamond.h"
+#include "core/encoding/diamond_encoding.h"
+
+namespace diamesh {
+
+void AppendCubeParts(int d, int grid, const Cube& cube,
+                     const std::function<bool(uint64_t)>& is_vertex,
+                     bool refine_every_cube_centre, std::vector<DiamondPart>& parts) {
+  const CubeTemplate& tpl = CubeTemplateFor(d);
+  const CubeFrame frame = CubeFrameOf(d, grid, cube);
+  LocalSet refined;
+  bool any = false;
+  for (size_t e = 0; e < tpl.edges.size(); ++e) {
+    if (is_vertex(frame.Key(tpl.rho[tpl.edges[e]], d))) {
+      const LocalSet& add = tpl.faces_containing_edge[e];
+      for (int w = 0; w < tpl.words; ++w) refined.w[w] |= add.w[w];
+      any = true;
+    }
+  }
+  if (!any && refine_every_cube_centre) {
+    refined.set(tpl.centre);
+    any = true;
+  }
+  auto add = [&](const CubeTemplate::Group& g) {
+    // The group's simplices share one part; its first simplex names it.
+    const uint16_t* pts = &tpl.points[size_t{g.first} * (d + 1)];
+    SimplexPoints s{};
+    for (int v = 0; v <= d; ++v) s[v] = UnpackPoint(d, frame.Key(tpl.rho[pts[v]], d));
+    Point c{};
+    for (int k = 0; k < d; ++k) c[k] = static_cast<uint32_t>((uint64_t{s[0][k]} + s[d - g.cls][k]) / 2);
+    // The Kuhn group holds all d parts of the cube's 0-diamond.
+    if (&g == &tpl.kuhn) {
+      for (int k = 0; k < d; ++k) parts.push_back({CentreKey(d, c), k});
+      return;
+    }
+    parts.push_back({CentreKey(d, c), MaskBitOf(d, g.cls, c, s)});
+  };
+  if (!any) {
+    add(tpl.kuhn);
+    return;
+  }
+  for (const CubeTemplate::Group& g : tpl.groups) {
+    if ((g.face == CubeTemplate::kNever || !refined.test(g.face)) && refined.test(g.parent)) add(g);
+  }
+}
+
+PartsDelta CubePartsDelta(const CubeTree& tree, const CubeTree::Change& change,
+                          bool refine_every_cube_centre) {
+  const int d = tree.dim();
+  const int grid = tree.grid();
+  const absl::flat_hash_set<uint64_t> created(change.created_vertices.begin(),
+                                              change.created_vertices.end());
+  const absl::flat_hash_set<uint64_t> deleted(change.deleted_vertices.begin(),
+                                              change.deleted_vertices.end());
+  // (anchor, level) names a cube. Not packed as anchor * 64 + level: that
+  // takes d * max_level + 6 bits, 66 in 2D at MaxLevel(2) = 30, where it
+  // made the root's four children one cube.
+  auto anchor = [&](const Cube& c) { return std::make_pair(AnchorKey(d, tree.max_level(), c), c.level); };
+  absl::flat_hash_set<std::pair<uint64_t, int>> seen_new, added_set;
+  std::vector<Cube> now;  // affected leaves after the change
+  for (const Cube& c : change.added) {
+    added_set.insert(anchor(c));
+    if (seen_new.insert(anchor(c)).second) now.push_back(c);
+  }
+  for (const auto* set : {&change.created_vertices, &change.deleted_vertices}) {
+    for (uint64_t v : *set) {
+      for (const Cube& c : tree.LeavesAround(UnpackPoint(d, v))) {
+        if (seen_new.insert(anchor(c)).second) now.push_back(c);
+      }
+    }
+  }
+  std::vector<Cube> before(change.removed.begin(), change.removed.end());
+  for (const Cube& c : now) {
+    if (!added_set.contains(anchor(c))) before.push_back(c);
+  }
+  auto is_vertex_now = [&](uint64_t k) { return tree.IsVertex(k); };
+  auto was_vertex = [&](uint64_t k) {
+    if (created.contains(k)) return false;
+    if (deleted.contains(k)) return true;
+    return tree.IsVertex(k);
+  };
+  std::vector<DiamondPart> old_parts, new_parts;
+  for (const Cube& c : before) AppendCubeParts(d, grid, c, was_vertex, refine_every_cube_centre, old_parts);
+  for (const Cube& c : now) AppendCubeParts(d, grid, c, is_vertex_now, refine_every_cube_centre, new_parts);
+  auto code = [](const DiamondPart& p) { return std::make_pair(p.key, p.bit); };
+  absl::flat_hash_set<std::pair<uint64_t, int>> old_set, new_set;
+  for (const auto& p : old_parts) old_set.insert(code(p));
+  for (const auto& p : new_parts) new_set.insert(code(p));
+  PartsDelta delta;
+  for (const auto& p : old_parts) {
+    if (!new_set.contains(code(p))) delta.removed.push_back(p);
+  }
+  for (const auto& p : new_parts) {
+    if (!old_set.contains(code(p))) delta.added.push_back(p);
+  }
+  return delta;
+}
+
+}  // namespace diamesh

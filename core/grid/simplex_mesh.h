@@ -1,0 +1,40 @@
+// An indexed simplicial mesh on an integer vertex grid.
+#ifndef DIAMESH_CORE_GRID_SIMPLEX_MESH_H_
+#define DIAMESH_CORE_GRID_SIMPLEX_MESH_H_
+
+#include <cstdint>
+#include <vector>
+
+#include "core/grid/hypercube.h"
+
+namespace diamesh {
+
+// Vertex v is the point coords[v*dim .. v*dim+dim) / 2^grid. Simplex t has
+// the vertex indices simplices[t*(dim+1) .. t*(dim+1)+dim]. Every mesh
+// diamesh makes is positively oriented: det(v_1 - v_0, ..., v_d - v_0) > 0.
+// When a simplex comes from a diamond, its vertices are in the order of
+// Diamond's file comment with the spine's ends possibly swapped (the
+// orientation), so its spine is {vertex 0, vertex dim - class}.
+struct SimplexMesh {
+  int dim = 0;
+  int grid = 0;
+  std::vector<uint32_t> coords;
+  std::vector<uint32_t> simplices;
+  // Optional per-simplex cell data (empty when unknown): the level of the
+  // cube holding the simplex, and the class of its diamond.
+  std::vector<uint8_t> level;
+  std::vector<uint8_t> diamond_class;
+
+  size_t num_vertices() const { return dim ? coords.size() / dim : 0; }
+  size_t num_simplices() const { return simplices.size() / (dim + 1); }
+  Point vertex(size_t v) const {
+    Point p{};
+    for (int k = 0; k < dim; ++k) p[k] = coords[v * dim + k];
+    return p;
+  }
+  const uint32_t* simplex(size_t t) const { return &simplices[t * (dim + 1)]; }
+};
+
+}  // namespace diamesh
+
+#endif  // DIAMESH_CORE_GRID_SIMPLEX_MESH_H_

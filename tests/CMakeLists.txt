@@ -101,3 +101,12 @@ add_test(NAME vtu_readers_test
          COMMAND ${DIAMESH_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/vtu_readers_test.py
                  $<TARGET_FILE:diamesh> ${CMAKE_CURRENT_BINARY_DIR}/vtu_readers)
 set_tests_properties(vtu_readers_test PROPERTIES SKIP_RETURN_CODE 77)
+
+# The layering check (cmake/check_layers.cmake) on a fixture with one upward
+# include and one include of a header of no module: it must name both.
+add_test(NAME layering_test
+         COMMAND ${CMAKE_COMMAND} -DLAYERS=${CMAKE_CURRENT_SOURCE_DIR}/layering/layers.cmake
+                 -DROOT=${CMAKE_CURRENT_SOURCE_DIR}/layering
+                 -P ${PROJECT_SOURCE_DIR}/cmake/check_layers.cmake)
+set_tests_properties(layering_test PROPERTIES PASS_REGULAR_EXPRESSION
+  "low/low.h: includes high/high.h of high, but low may include only itself and the modules below it \\(none\\).*high/high.h: includes orphan/orphan.h, which belongs to no module")

@@ -1,0 +1,2 @@
+// Fixture: an upward include.
+#include "high/high.h"

@@ -1,0 +1,1 @@
+// Fixture: a header that no module lists.

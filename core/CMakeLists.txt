@@ -3,10 +3,12 @@
 # them; each may include only the modules in its DEPS and theirs
 # (cmake/diamesh_module.cmake checks it at build time).
 
-# Speed plumbing: sorting, deduplication, numbering, huge pages.
+# Speed plumbing (sorting, deduplication, numbering, huge pages) and the
+# byte coding of every binary format.
 diamesh_module(diamesh_util FILES
   util/huge_page_vector.h util/radix_sort.h util/recent_keys.h util/key_numbering.h
-  util/sort_prefix.h)
+  util/sort_prefix.h util/coding.h util/coding.cc
+  LIBS ZLIB::ZLIB)
 
 # The grid: points, cubes, Morton codes, and the two mesh types.
 diamesh_module(diamesh_grid FILES
@@ -40,10 +42,10 @@ diamesh_module(diamesh_bisection FILES
 
 # The diamond encoding, its file form and incremental cube parts.
 diamesh_module(diamesh_encoding FILES
-  encoding/diamond_encoding.h encoding/diamond_encoding.cc encoding/cube_parts.h
+  encoding/mask.h encoding/diamond_encoding.h encoding/diamond_encoding.cc encoding/cube_parts.h
   encoding/cube_parts.cc encoding/diamond_file.h encoding/diamond_file.cc
   DEPS diamesh_bisection
-  LIBS absl::flat_hash_set ZLIB::ZLIB)
+  LIBS absl::flat_hash_set)
 
 # Sigma_d: the diamond hierarchy.
 diamesh_module(diamesh_hierarchy FILES
@@ -74,7 +76,7 @@ diamesh_module(diamesh_baseline FILES
 # Isosurfaces by marching simplices.
 diamesh_module(diamesh_surface FILES
   surface/isosurface.h surface/isosurface.cc
-  DEPS diamesh_cubes)
+  DEPS diamesh_cubes diamesh_field)
 
 # Validators: conformity, orientation, volume, Theorem 5.1, deltas.
 diamesh_module(diamesh_validate FILES

@@ -29,16 +29,10 @@ std::string PointString(int d, const Point& p) {
   return absl::StrCat("(", absl::StrJoin(p.begin(), p.begin() + d, ", "), ")");
 }
 
-bool TestBit(const Mask& m, int bit) { return (m[bit >> 3] >> (bit & 7)) & 1u; }
-void SetBit(Mask& m, int bit) { m[bit >> 3] |= static_cast<uint8_t>(1u << (bit & 7)); }
-void ClearBit(Mask& m, int bit) { m[bit >> 3] &= static_cast<uint8_t>(~(1u << (bit & 7))); }
-bool IsEmpty(const Mask& m) {
-  return std::all_of(m.begin(), m.end(), [](uint8_t b) { return b == 0; });
-}
 
 // The class of the diamond whose centre has this key.
 int ClassOfKey(int d, uint64_t key) {
-  const Point c = FastCentreOfKey(d, key);
+  const Point c = CentreOfKey(d, key);
   uint32_t all = 0;
   for (int k = 0; k < d; ++k) all |= c[k];
   const int s = std::countr_zero(all | (uint32_t{1} << 31));
@@ -311,9 +305,8 @@ void MeshState::InitConstants(uint32_t id, const v1::Mesh& m) {
 }
 
 uint64_t MeshState::CountOfSimplices(uint64_t key, const Mask& mask) const {
-  int ones = 0;
-  for (uint8_t b : mask) ones += std::popcount(b);
-  return static_cast<uint64_t>(ones) * SimplicesPerMaskBit(d_, ClassOfKey(d_, key));
+  return static_cast<uint64_t>(MaskOnes(mask.data(), kMaxMaskBytes)) *
+         SimplicesPerMaskBit(d_, ClassOfKey(d_, key));
 }
 
 void MeshState::FillCounts(v1::MeshCounts* counts) const {
@@ -347,7 +340,7 @@ void MeshState::PutRecordsAndExplicit(rocksdb::WriteBatch& batch, const RecordMa
   std::vector<uint64_t> pts;
   for (const auto& [key, mask] : records) {
     for (int bit = 0; bit < MaskBits(d_); ++bit) {
-      if (!TestBit(mask, bit)) continue;
+      if (!TestMaskBit(mask.data(), bit)) continue;
       pts.clear();
       const size_t n = DecodePart(d_, grid_, key, bit, pts);
       for (size_t t = 0; t < n; ++t) {
@@ -414,9 +407,7 @@ absl::StatusOr<MeshState::CubesBuild> MeshState::BuildCubes(int d, int N, const 
   absl::StatusOr<DiamondRecords> rec = EncodeSimplices(*tri);
   if (!rec.ok()) return rec.status();
   for (size_t r = 0; r < rec->size(); ++r) {
-    Mask m{};
-    std::copy(rec->mask(r), rec->mask(r) + MaskBytes(d), m.begin());
-    out.records.emplace_hint(out.records.end(), rec->keys[r], m);
+    out.records.emplace_hint(out.records.end(), rec->keys[r], MaskFromBytes(d, rec->mask(r)));
   }
   std::vector<uint64_t> packed(tri->num_vertices());
   for (size_t v = 0; v < packed.size(); ++v) packed[v] = PackPoint(d, tri->vertex(v));
@@ -487,9 +478,7 @@ absl::StatusOr<std::unique_ptr<MeshState>> MeshState::Create(MeshStore* store, u
     if (!h.ok()) return h.status();
     const DiamondRecords rec = h->Encode();
     for (size_t r = 0; r < rec.size(); ++r) {
-      Mask mk{};
-      std::copy(rec.mask(r), rec.mask(r) + MaskBytes(d), mk.begin());
-      s->records_.emplace(rec.keys[r], mk);
+      s->records_.emplace(rec.keys[r], MaskFromBytes(d, rec.mask(r)));
     }
     s->simplices_ = CountSimplices(rec, 0, rec.size());
     s->vertices_ = (uint64_t{1} << d) + h->num_refined();
@@ -1071,10 +1060,10 @@ absl::Status MeshState::Commit(Delta& delta, const InterruptCheck& interrupt,
   if (kind_ == v1::MESH_KIND_CUBES) {
     for (const auto& [part, net] : delta.parts) {
       RecordChange& rc = change_of(part.first);
-      if (net == 1 && !TestBit(rc.old_mask, part.second)) {
-        SetBit(rc.new_mask, part.second);
-      } else if (net == -1 && TestBit(rc.old_mask, part.second)) {
-        ClearBit(rc.new_mask, part.second);
+      if (net == 1 && !TestMaskBit(rc.old_mask.data(), part.second)) {
+        SetMaskBit(rc.new_mask.data(), part.second);
+      } else if (net == -1 && TestMaskBit(rc.old_mask.data(), part.second)) {
+        ClearMaskBit(rc.new_mask.data(), part.second);
       } else {
         return absl::InternalError(absl::StrCat("inconsistent part change at key ", part.first,
                                                 " bit ", part.second));
@@ -1088,8 +1077,7 @@ absl::Status MeshState::Commit(Delta& delta, const InterruptCheck& interrupt,
       }
     }
     for (RecordChange& rc : changes) {
-      const std::vector<uint8_t> m = hierarchy_->MaskOf(CentreOfKey(d, rc.key));
-      std::copy(m.begin(), m.end(), rc.new_mask.begin());
+      rc.new_mask = hierarchy_->MaskOf(CentreOfKey(d, rc.key));
     }
   }
   if (commit_hook_) commit_hook_(changes);
@@ -1122,7 +1110,7 @@ absl::Status MeshState::Commit(Delta& delta, const InterruptCheck& interrupt,
   int64_t diamonds = static_cast<int64_t>(records_.size());
   for (const RecordChange& rc : changes) {
     for (int bit = 0; bit < MaskBits(d); ++bit) {
-      const bool o = TestBit(rc.old_mask, bit), n = TestBit(rc.new_mask, bit);
+      const bool o = TestMaskBit(rc.old_mask.data(), bit), n = TestMaskBit(rc.new_mask.data(), bit);
       if (o == n) continue;
       auto& parts = o ? removed_parts : added_parts;
       auto& pts = o ? removed_pts : added_pts;
@@ -1130,7 +1118,7 @@ absl::Status MeshState::Commit(Delta& delta, const InterruptCheck& interrupt,
       const size_t count = DecodePart(d, grid_, rc.key, bit, pts);
       parts.push_back({rc.key, bit, first, count});
     }
-    const bool now = !IsEmpty(rc.new_mask);
+    const bool now = !IsEmptyMask(rc.new_mask);
     diamonds += (now && !rc.had) - (!now && rc.had);
   }
   const uint64_t n_removed = removed_pts.size() / (d + 1);
@@ -1208,7 +1196,7 @@ absl::Status MeshState::Commit(Delta& delta, const InterruptCheck& interrupt,
     std::vector<uint64_t> keys;
     std::vector<uint8_t> masks;
     auto keep = [&](uint64_t key, const Mask& m) {
-      if (IsEmpty(m)) return;
+      if (IsEmptyMask(m)) return;
       keys.push_back(key);
       masks.insert(masks.end(), m.begin(), m.begin() + mb);
     };
@@ -1261,7 +1249,7 @@ absl::Status MeshState::Commit(Delta& delta, const InterruptCheck& interrupt,
 
   // Committed: now the in-memory view follows.
   for (const RecordChange& rc : changes) {
-    if (IsEmpty(rc.new_mask)) {
+    if (IsEmptyMask(rc.new_mask)) {
       records_.erase(rc.key);
     } else {
       records_[rc.key] = rc.new_mask;

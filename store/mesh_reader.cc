@@ -5,31 +5,14 @@
 
 #include "absl/strings/str_cat.h"
 #include "core/adapt/interpolation_error.h"
+#include "core/field/field_interpolation.h"
 #include "core/hierarchy/diamond_hierarchy.h"
 #include "store/storage_keys.h"
 
 namespace diamesh::server {
 
 float FieldSampler::At(uint64_t packed) const {
-  const int d = f_->dim;
-  const Point p = UnpackPoint(d, packed);
-  if (shift_ == 0) return f_->at(p);
-  // shift 1: coordinates on the field's grid are p/2; odd ones sit halfway.
-  int odd[kMaxDim];
-  int m = 0;
-  Point base{};
-  for (int k = 0; k < d; ++k) {
-    base[k] = p[k] >> 1;
-    if (p[k] & 1u) odd[m++] = k;
-  }
-  if (m == 0) return f_->at(base);
-  double sum = 0;
-  for (unsigned j = 0; j < (1u << m); ++j) {
-    Point q = base;
-    for (int i = 0; i < m; ++i) q[odd[i]] += (j >> i) & 1u;
-    sum += f_->at(q);
-  }
-  return static_cast<float>(sum / (1u << m));
+  return static_cast<float>(FieldAtGridPoint(*f_, field_level_, grid_, UnpackPoint(f_->dim, packed)));
 }
 
 namespace {
@@ -178,7 +161,7 @@ absl::Status ScanMesh(const MeshStore& store, rocksdb::ColumnFamilyHandle* cf,
         return absl::DataLossError(absl::StrCat("corrupt record: ", what, " key size"));
       }
       const uint64_t centre = DiamondKeyCentre(k.data());
-      if (box && page_shift == 0 && !box->Contains(d, FastCentreOfKey(d, centre))) continue;
+      if (box && page_shift == 0 && !box->Contains(d, CentreOfKey(d, centre))) continue;
       const rocksdb::Slice v = it.value();
       if (absl::Status st = visit(std::string_view(k.data(), k.size()), centre,
                                   std::string_view(v.data(), v.size()));
@@ -226,7 +209,7 @@ absl::Status AppendPage(int d, int grid, uint64_t page, std::string_view value,
   const int mb = MaskBytes(d);
   size_t kept = first;
   for (size_t i = first; i < keys.size(); ++i) {
-    if (!box->Contains(d, FastCentreOfKey(d, keys[i]))) continue;
+    if (!box->Contains(d, CentreOfKey(d, keys[i]))) continue;
     if (kept != i) {
       keys[kept] = keys[i];
       std::memmove(masks.data() + kept * mb, masks.data() + i * mb, mb);
@@ -294,7 +277,7 @@ absl::Status LoadRecordsFromExplicit(const MeshStore& store, const rocksdb::Snap
         const int bit = static_cast<uint8_t>(k[12]);
         if (bit >= MaskBits(d)) return absl::DataLossError("corrupt record: simplex key mask bit");
         Mask& m = (*records)[key];
-        m[bit >> 3] |= static_cast<uint8_t>(1u << (bit & 7));
+        SetMaskBit(m.data(), bit);
         return absl::OkStatus();
       });
   if (!st.ok()) return st;
@@ -332,7 +315,7 @@ absl::Status LoadField(const MeshStore& store, const rocksdb::Snapshot* snap, ui
   uint32_t expect = 0;
   for (; it.Valid(); it.Next()) {
     const rocksdb::Slice k = it.key();
-    if (k.size() != 8 || ReadU32BE(k.data() + 4) != expect || expect >= chunks) {
+    if (k.size() != 8 || GetFixedBE<uint32_t>(k.data() + 4) != expect || expect >= chunks) {
       return absl::DataLossError(absl::StrCat("corrupt record: field chunk ", expect, " missing"));
     }
     const size_t n = static_cast<size_t>(
@@ -360,7 +343,7 @@ size_t DecodePart(int d, int grid, uint64_t key, int bit, std::vector<uint64_t>&
   one.grid = grid;
   one.keys.push_back(key);
   one.masks.assign(MaskBytes(d), 0);
-  one.masks[bit >> 3] = static_cast<uint8_t>(1u << (bit & 7));
+  SetMaskBit(one.masks.data(), bit);
   const size_t cap = MaxSimplicesPerRecord(d);
   const size_t at = packed.size();
   packed.resize(at + cap * (d + 1));
@@ -488,7 +471,7 @@ absl::Status ExtractLevelOfDetail(const MeshStore& store, const rocksdb::Snapsho
     kept.grid = grid;
     const int mb = MaskBytes(d);
     for (size_t r = 0; r < rec.size(); ++r) {
-      if (!box->Contains(d, FastCentreOfKey(d, rec.keys[r]))) continue;
+      if (!box->Contains(d, CentreOfKey(d, rec.keys[r]))) continue;
       kept.keys.push_back(rec.keys[r]);
       kept.masks.insert(kept.masks.end(), rec.mask(r), rec.mask(r) + mb);
     }

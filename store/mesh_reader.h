@@ -26,8 +26,7 @@
 
 namespace diamesh::server {
 
-// A record's mask, MaskBytes(d) <= 20 bytes used.
-using Mask = std::array<uint8_t, 20>;
+// The records of a mesh by centre key (core's Mask, encoding/mask.h).
 using RecordMap = absl::btree_map<uint64_t, Mask>;
 
 // Returns OK, or DEADLINE_EXCEEDED / CANCELLED when the caller should stop.
@@ -52,12 +51,14 @@ struct GridBox {
 class FieldSampler {
  public:
   FieldSampler(const ScalarField* field, int field_level, int grid)
-      : f_(field), shift_(grid - field_level) {}
+      : f_(field), field_level_(field_level), grid_(grid) {}
+  // FieldAtGridPoint (field_interpolation.h) at a PackPoint of the grid.
   float At(uint64_t packed) const;
 
  private:
   const ScalarField* f_;
-  int shift_;
+  int field_level_;
+  int grid_;
 };
 
 // How a Simplices message carries vertices: coords (d uint32 each) or

@@ -1,80 +1,14 @@
 #include "store/storage_keys.h"
 
-#include <zlib.h>
-
 #include <algorithm>
 #include <cstring>
 
 #include "absl/strings/str_cat.h"
 #include "core/bisection/diamond.h"
 #include "core/encoding/diamond_encoding.h"
+#include "core/util/coding.h"
 
 namespace diamesh::server {
-namespace {
-
-uint32_t Crc32(const char* data, size_t n) {
-  uLong crc = crc32(0L, Z_NULL, 0);
-  while (n > 0) {
-    const size_t step = std::min<size_t>(n, size_t{1} << 30);
-    crc = crc32(crc, reinterpret_cast<const Bytef*>(data), static_cast<uInt>(step));
-    data += step;
-    n -= step;
-  }
-  return static_cast<uint32_t>(crc);
-}
-
-void AppendU32LE(std::string& s, uint32_t v) {
-  for (int i = 0; i < 4; ++i) s.push_back(static_cast<char>((v >> (8 * i)) & 0xff));
-}
-uint32_t ReadU32LE(const char* p) {
-  uint32_t v = 0;
-  for (int i = 3; i >= 0; --i) v = (v << 8) | static_cast<uint8_t>(p[i]);
-  return v;
-}
-void AppendU64LE(std::string& s, uint64_t v) {
-  for (int i = 0; i < 8; ++i) s.push_back(static_cast<char>((v >> (8 * i)) & 0xff));
-}
-uint64_t ReadU64LE(const char* p) {
-  uint64_t v = 0;
-  for (int i = 7; i >= 0; --i) v = (v << 8) | static_cast<uint8_t>(p[i]);
-  return v;
-}
-
-// Morton decoding by bit compaction for d = 2 and 3 (the hot path of reading
-// records); CentreOfKey otherwise.
-uint64_t Compact1By1(uint64_t x) {
-  x &= 0x5555555555555555ull;
-  x = (x | (x >> 1)) & 0x3333333333333333ull;
-  x = (x | (x >> 2)) & 0x0f0f0f0f0f0f0f0full;
-  x = (x | (x >> 4)) & 0x00ff00ff00ff00ffull;
-  x = (x | (x >> 8)) & 0x0000ffff0000ffffull;
-  x = (x | (x >> 16)) & 0x00000000ffffffffull;
-  return x;
-}
-uint64_t Compact1By2(uint64_t x) {
-  x &= 0x1249249249249249ull;
-  x = (x | (x >> 2)) & 0x10c30c30c30c30c3ull;
-  x = (x | (x >> 4)) & 0x100f00f00f00f00full;
-  x = (x | (x >> 8)) & 0x001f0000ff0000ffull;
-  x = (x | (x >> 16)) & 0x001f00000000ffffull;
-  x = (x | (x >> 32)) & 0x00000000001fffffull;
-  return x;
-}
-}  // namespace
-
-Point FastCentreOfKey(int d, uint64_t key) {
-  Point p{};
-  if (d == 2) {
-    p[0] = static_cast<uint32_t>(Compact1By1(key));
-    p[1] = static_cast<uint32_t>(Compact1By1(key >> 1));
-  } else if (d == 3) {
-    for (int k = 0; k < 3; ++k) p[k] = static_cast<uint32_t>(Compact1By2(key >> k));
-  } else {
-    p = CentreOfKey(d, key);
-  }
-  return p;
-}
-
 namespace {
 
 absl::Status Loss(std::string_view what) {
@@ -83,26 +17,9 @@ absl::Status Loss(std::string_view what) {
 
 }  // namespace
 
-void AppendU32BE(std::string& s, uint32_t v) {
-  for (int i = 3; i >= 0; --i) s.push_back(static_cast<char>((v >> (8 * i)) & 0xff));
-}
-void AppendU64BE(std::string& s, uint64_t v) {
-  for (int i = 7; i >= 0; --i) s.push_back(static_cast<char>((v >> (8 * i)) & 0xff));
-}
-uint32_t ReadU32BE(const char* p) {
-  uint32_t v = 0;
-  for (int i = 0; i < 4; ++i) v = (v << 8) | static_cast<uint8_t>(p[i]);
-  return v;
-}
-uint64_t ReadU64BE(const char* p) {
-  uint64_t v = 0;
-  for (int i = 0; i < 8; ++i) v = (v << 8) | static_cast<uint8_t>(p[i]);
-  return v;
-}
-
 std::string MeshPrefix(uint32_t id) {
   std::string s;
-  AppendU32BE(s, id);
+  PutFixedBE<uint32_t>(s, id);
   return s;
 }
 
@@ -116,7 +33,7 @@ std::string MeshEnd(uint32_t id) {
 std::string EncodeMeshValue(uint32_t id, const diamesh::v1::Mesh& mesh) {
   std::string s;
   s.push_back(static_cast<char>(kFormatV1));
-  AppendU32BE(s, id);
+  PutFixedBE<uint32_t>(s, id);
   mesh.AppendToString(&s);
   return s;
 }
@@ -126,7 +43,7 @@ absl::Status DecodeMeshValue(std::string_view name, std::string_view value, uint
   if (value.size() < 5 || static_cast<uint8_t>(value[0]) != kFormatV1) {
     return Loss(absl::StrCat("mesh descriptor '", std::string(name), "': bad format or size"));
   }
-  *id = ReadU32BE(value.data() + 1);
+  *id = GetFixedBE<uint32_t>(value.data() + 1);
   if (!mesh->ParseFromArray(value.data() + 5, static_cast<int>(value.size() - 5)) ||
       mesh->name() != name) {
     return Loss(absl::StrCat("mesh descriptor '", std::string(name), "' does not parse"));
@@ -139,15 +56,15 @@ absl::Status DecodeMeshValue(std::string_view name, std::string_view value, uint
 std::string CubeKey(uint32_t id, uint64_t anchor, int level) {
   std::string s;
   s.reserve(kCubeKeySize);
-  AppendU32BE(s, id);
-  AppendU64BE(s, anchor);
+  PutFixedBE<uint32_t>(s, id);
+  PutFixedBE<uint64_t>(s, anchor);
   s.push_back(static_cast<char>(level));
   return s;
 }
 
 absl::Status DecodeCubeKey(std::string_view key, int d, int max_level, Cube* cube) {
   if (key.size() != kCubeKeySize) return Loss("cube key size");
-  const uint64_t anchor = ReadU64BE(key.data() + 4);
+  const uint64_t anchor = GetFixedBE<uint64_t>(key.data() + 4);
   const int level = static_cast<uint8_t>(key[12]);
   if (level > max_level) return Loss(absl::StrCat("cube level ", level, " > ", max_level));
   const int shift = d * (max_level - level);
@@ -174,44 +91,20 @@ absl::Status CheckCubeValue(std::string_view value) {
 std::string DiamondKey(uint32_t id, uint64_t centre_key) {
   std::string s;
   s.reserve(kDiamondKeySize);
-  AppendU32BE(s, id);
-  AppendU64BE(s, centre_key);
+  PutFixedBE<uint32_t>(s, id);
+  PutFixedBE<uint64_t>(s, centre_key);
   return s;
 }
-
-namespace {
-
-void AppendLeb128(std::string& s, uint64_t v) {
-  while (v >= 0x80) {
-    s.push_back(static_cast<char>((v & 0x7f) | 0x80));
-    v >>= 7;
-  }
-  s.push_back(static_cast<char>(v));
-}
-
-// False when the bytes end first or the number takes more than 64 bits.
-bool ReadLeb128(const uint8_t*& p, const uint8_t* end, uint64_t& v) {
-  v = 0;
-  for (int shift = 0; shift < 64; shift += 7) {
-    if (p == end) return false;
-    const uint8_t b = *p++;
-    v |= uint64_t{b & 0x7fu} << shift;
-    if (b < 0x80) return shift < 63 || b <= 1;
-  }
-  return false;
-}
-
-}  // namespace
 
 std::string DiamondPageValue(int d, const uint64_t* keys, const uint8_t* masks, size_t n) {
   const int mb = MaskBytes(d);
   std::string s;
   s.reserve(1 + 10 + n * (2 + mb));
   s.push_back(static_cast<char>(kDiamondPageFormat));
-  AppendLeb128(s, n);
+  PutVarint64(s, n);
   uint64_t prev = n ? DiamondPageOf(d, keys[0]) : 0;
   for (size_t i = 0; i < n; ++i) {
-    AppendLeb128(s, keys[i] - prev);
+    PutVarint64(s, keys[i] - prev);
     prev = keys[i];
   }
   s.append(reinterpret_cast<const char*>(masks), n * mb);
@@ -229,13 +122,13 @@ absl::Status DecodeDiamondPage(int d, int grid, uint64_t page, std::string_view 
   const uint8_t* end = p + value.size();
   if (p == end || *p++ != kDiamondPageFormat) return bad("bad format");
   uint64_t n = 0;
-  if (!ReadLeb128(p, end, n) || n == 0 || n > span) return bad("bad record count");
+  if (GetVarint64(p, end, n) != VarintResult::kOk || n == 0 || n > span) return bad("bad record count");
   const int mb = MaskBytes(d);
   const size_t first = keys.size();
   uint64_t key = page;
   for (uint64_t i = 0; i < n; ++i) {
     uint64_t step = 0;
-    if (!ReadLeb128(p, end, step)) return bad("truncated keys");
+    if (GetVarint64(p, end, step) != VarintResult::kOk) return bad("truncated keys");
     // Each step stays in the page, and only the first may be 0.
     if ((i > 0 && step == 0) || step >= span || key - page + step >= span) {
       return bad("keys out of order or outside the page");
@@ -268,7 +161,7 @@ absl::Status CheckDiamondMask(int d, int grid, uint64_t centre_key, const uint8_
   const int total_bits = d * PointKeyBits(d);
   bool centre_ok = total_bits >= 64 || (centre_key >> total_bits) == 0;
   if (centre_ok) {
-    const Point c = FastCentreOfKey(d, centre_key);
+    const Point c = CentreOfKey(d, centre_key);
     const uint32_t top = uint32_t{1} << grid;
     bool corner = true;
     for (int k = 0; k < d; ++k) {
@@ -287,8 +180,8 @@ absl::Status CheckDiamondMask(int d, int grid, uint64_t centre_key, const uint8_
 
 std::string FieldKey(uint32_t id, uint32_t chunk) {
   std::string s;
-  AppendU32BE(s, id);
-  AppendU32BE(s, chunk);
+  PutFixedBE<uint32_t>(s, id);
+  PutFixedBE<uint32_t>(s, chunk);
   return s;
 }
 
@@ -299,9 +192,9 @@ std::string FieldValue(const float* samples, size_t n) {
   for (size_t i = 0; i < n; ++i) {
     uint32_t bits;
     std::memcpy(&bits, &samples[i], 4);
-    AppendU32LE(s, bits);
+    PutFixedLE<uint32_t>(s, bits);
   }
-  AppendU32LE(s, Crc32(s.data(), s.size()));
+  PutFixedLE<uint32_t>(s, Crc32(s));
   return s;
 }
 
@@ -310,13 +203,13 @@ absl::Status DecodeFieldValue(std::string_view value, size_t expected, std::vect
     return Loss("field chunk: bad format or size");
   }
   const size_t body = value.size() - 4;
-  if (Crc32(value.data(), body) != ReadU32LE(value.data() + body)) {
+  if (Crc32(value.substr(0, body)) != GetFixedLE<uint32_t>(value.data() + body)) {
     return Loss("field chunk: CRC mismatch");
   }
   const size_t at = out.size();
   out.resize(at + expected);
   for (size_t i = 0; i < expected; ++i) {
-    const uint32_t bits = ReadU32LE(value.data() + 1 + 4 * i);
+    const uint32_t bits = GetFixedLE<uint32_t>(value.data() + 1 + 4 * i);
     std::memcpy(&out[at + i], &bits, 4);
   }
   return absl::OkStatus();
@@ -327,8 +220,8 @@ absl::Status DecodeFieldValue(std::string_view value, size_t expected, std::vect
 std::string SimplexKey(uint32_t id, uint64_t centre_key, int bit, int ordinal) {
   std::string s;
   s.reserve(kSimplexKeySize);
-  AppendU32BE(s, id);
-  AppendU64BE(s, centre_key);
+  PutFixedBE<uint32_t>(s, id);
+  PutFixedBE<uint64_t>(s, centre_key);
   s.push_back(static_cast<char>(bit));
   s.push_back(static_cast<char>(ordinal));
   return s;
@@ -338,7 +231,7 @@ std::string SimplexValue(int d, const uint64_t* packed) {
   std::string s;
   s.reserve(1 + 8 * (d + 1));
   s.push_back(static_cast<char>(kFormatV1));
-  for (int v = 0; v <= d; ++v) AppendU64LE(s, packed[v]);
+  for (int v = 0; v <= d; ++v) PutFixedLE<uint64_t>(s, packed[v]);
   return s;
 }
 
@@ -347,7 +240,7 @@ absl::Status DecodeSimplexValue(int d, std::string_view value, uint64_t* packed)
       static_cast<uint8_t>(value[0]) != kFormatV1) {
     return Loss("explicit simplex: bad format or size");
   }
-  for (int v = 0; v <= d; ++v) packed[v] = ReadU64LE(value.data() + 1 + 8 * v);
+  for (int v = 0; v <= d; ++v) packed[v] = GetFixedLE<uint64_t>(value.data() + 1 + 8 * v);
   return absl::OkStatus();
 }
 

@@ -55,6 +55,7 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "core/grid/hypercube.h"
+#include "core/util/coding.h"
 #include "diamesh/v1/mesh_service.pb.h"
 
 namespace diamesh::server {
@@ -67,12 +68,6 @@ inline constexpr const char* kCubesCf = "cubes";
 inline constexpr const char* kDiamondsCf = "diamonds";
 inline constexpr const char* kFieldsCf = "fields";
 inline constexpr const char* kSimplicesCf = "simplices";
-
-// Big-endian and little-endian helpers.
-void AppendU32BE(std::string& s, uint32_t v);
-void AppendU64BE(std::string& s, uint64_t v);
-uint32_t ReadU32BE(const char* p);
-uint64_t ReadU64BE(const char* p);
 
 // [MeshPrefix(id), MeshEnd(id)) holds every key of mesh id in a data CF.
 std::string MeshPrefix(uint32_t id);
@@ -96,7 +91,7 @@ absl::Status CheckCubeValue(std::string_view value);
 // --- diamonds ---
 std::string DiamondKey(uint32_t id, uint64_t centre_key);
 inline constexpr size_t kDiamondKeySize = 12;
-inline uint64_t DiamondKeyCentre(const char* key) { return ReadU64BE(key + 4); }
+inline uint64_t DiamondKeyCentre(const char* key) { return GetFixedBE<uint64_t>(key + 4); }
 inline constexpr uint8_t kDiamondPageFormat = 2;
 // 12 bits of key (4096 centres, 16^3 in 3D) or the nearest multiple of d.
 inline constexpr int DiamondPageShift(int d) { return d * (12 / d > 0 ? 12 / d : 1); }
@@ -110,8 +105,6 @@ std::string DiamondPageValue(int d, const uint64_t* keys, const uint8_t* masks, 
 // page otherwise; then keys and masks may have been appended to.
 absl::Status DecodeDiamondPage(int d, int grid, uint64_t page, std::string_view value,
                                std::vector<uint64_t>& keys, std::vector<uint8_t>& masks);
-// CentreOfKey, by bit compaction for d = 2 and 3 (the hot path of reads).
-Point FastCentreOfKey(int d, uint64_t centre_key);
 // Checks a record of a mesh of dimension d on vertex grid `grid`: a valid
 // centre, a non-empty mask with no bit past MaskBits(d). DATA_LOSS naming
 // the key otherwise.

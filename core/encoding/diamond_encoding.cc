@@ -15,8 +15,6 @@
 
 namespace diamesh {
 
-int MaskBits(int d) { return std::max(d, (d - 1) << (d - 1)); }
-
 uint64_t CentreKey(int d, const Point& centre) {
   return MortonEncode(d, PointKeyBits(d), centre);
 }
@@ -157,7 +155,6 @@ const DecodeTable& DecodeTableFor(int d) {
   return *table[d];
 }
 
-bool MaskTest(const uint8_t* mask, int bit) { return (mask[bit >> 3] >> (bit & 7)) & 1u; }
 
 // The geometry of a record's diamond, from its key alone.
 struct RecordFrame {
@@ -212,7 +209,7 @@ absl::StatusOr<DiamondRecords> EncodeSimplices(const SimplexMesh& mesh) {
   }
   const int mask_bytes = MaskBytes(d);
   struct Entry {
-    std::array<uint8_t, 20> mask{};
+    Mask mask{};
     uint32_t count = 0;
   };
   absl::flat_hash_map<uint64_t, uint32_t> index;
@@ -242,7 +239,7 @@ absl::StatusOr<DiamondRecords> EncodeSimplices(const SimplexMesh& mesh) {
       keys.push_back(key);
     }
     Entry& e = entries[it->second];
-    e.mask[bit >> 3] |= static_cast<uint8_t>(1u << (bit & 7));
+    SetMaskBit(e.mask.data(), bit);
     ++e.count;
   }
   std::vector<uint32_t> order(keys.size());
@@ -259,8 +256,7 @@ absl::StatusOr<DiamondRecords> EncodeSimplices(const SimplexMesh& mesh) {
     // Each simplex names one part, and a part has per_bit distinct
     // simplices, so (without duplicates) the parts are whole iff the count
     // is per_bit times the number of parts.
-    int parts = 0;
-    for (int b = 0; b < mask_bytes; ++b) parts += std::popcount(e.mask[b]);
+    const int parts = MaskOnes(e.mask.data(), mask_bytes);
     const int64_t per_bit = SimplicesPerMaskBit(d, cls);
     if (e.count != parts * per_bit) {
       return absl::InvalidArgumentError(absl::StrCat(
@@ -304,7 +300,7 @@ absl::Status ValidateRecords(const DiamondRecords& records) {
     });
     bool any = false;
     for (int b = 0; b < mask_bytes * 8; ++b) {
-      if (!MaskTest(records.mask(r), b)) continue;
+      if (!TestMaskBit(records.mask(r), b)) continue;
       if (b >= MaskBits(d) || !allowed[b]) {
         return absl::InvalidArgumentError(absl::StrCat(
             "record ", r, ": mask bit ", b, " names no part of a class-", dm->cls(),
@@ -326,9 +322,7 @@ int64_t CountSimplices(const DiamondRecords& records, size_t begin, size_t end) 
   int64_t total = 0;
   for (size_t r = begin; r < end; ++r) {
     const RecordFrame f = FrameOfKey(d, t, records.keys[r]);
-    int ones = 0;
-    for (int b = 0; b < mask_bytes; ++b) ones += std::popcount(records.masks[r * mask_bytes + b]);
-    total += ones * SimplicesPerMaskBit(d, f.cls);
+    total += MaskOnes(records.mask(r), mask_bytes) * SimplicesPerMaskBit(d, f.cls);
   }
   return total;
 }
@@ -359,8 +353,7 @@ size_t DecodeChunkD(const DiamondRecords& records, size_t& next, size_t end,
     const std::array<int8_t, kMaxDim>* const rho_table =
         f.mirrored ? t.mirrored_rho.data() : t.rho.data();
     const uint8_t* mask = &records.masks[r * mask_bytes];
-    int ones = 0;
-    for (int byte = 0; byte < mask_bytes; ++byte) ones += std::popcount(mask[byte]);
+    const int ones = MaskOnes(mask, mask_bytes);
     if (written + ones * per_bit[f.cls] > capacity) break;
     for (int byte = 0; byte < mask_bytes; ++byte) {
       for (unsigned m = mask[byte]; m != 0; m &= m - 1) {

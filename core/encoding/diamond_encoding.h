@@ -32,14 +32,12 @@
 
 #include "absl/status/statusor.h"
 #include "core/bisection/diamond.h"
+#include "core/encoding/mask.h"
 #include "core/grid/simplex_mesh.h"
 #include "core/util/radix_sort.h"
 #include "core/util/recent_keys.h"
 
 namespace diamesh {
-
-int MaskBits(int d);
-inline int MaskBytes(int d) { return (MaskBits(d) + 7) / 8; }
 
 // The encoding in memory: records sorted by strictly increasing key.
 struct DiamondRecords {

@@ -1,11 +1,10 @@
 #include "core/encoding/diamond_file.h"
 
-#include <zlib.h>
-
 #include <cstring>
 #include <iterator>
 
 #include "absl/strings/str_cat.h"
+#include "core/util/coding.h"
 
 namespace diamesh {
 namespace {
@@ -13,40 +12,6 @@ namespace {
 constexpr char kMagic[8] = {'D', 'I', 'A', 'M', 'O', 'N', 'D', 'S'};
 constexpr uint16_t kVersion = 1;
 constexpr size_t kHeaderBytes = 32;
-
-template <typename T>
-void Put(std::string& s, T v) {
-  for (size_t i = 0; i < sizeof(T); ++i) s.push_back(static_cast<char>((v >> (8 * i)) & 0xff));
-}
-
-template <typename T>
-T Get(std::string_view s, size_t at) {
-  T v = 0;
-  for (size_t i = 0; i < sizeof(T); ++i) {
-    v |= static_cast<T>(static_cast<uint8_t>(s[at + i])) << (8 * i);
-  }
-  return v;
-}
-
-void PutVarint(std::string& s, uint64_t v) {
-  while (v >= 0x80) {
-    s.push_back(static_cast<char>((v & 0x7f) | 0x80));
-    v >>= 7;
-  }
-  s.push_back(static_cast<char>(v));
-}
-
-uint32_t Crc(std::string_view s) {
-  uLong crc = crc32(0L, Z_NULL, 0);
-  // zlib takes uInt lengths: feed large inputs in pieces.
-  size_t at = 0;
-  while (at < s.size()) {
-    const size_t n = std::min<size_t>(s.size() - at, 1u << 30);
-    crc = crc32(crc, reinterpret_cast<const Bytef*>(s.data() + at), static_cast<uInt>(n));
-    at += n;
-  }
-  return static_cast<uint32_t>(crc);
-}
 
 }  // namespace
 
@@ -60,23 +25,23 @@ std::string SerializeDiamonds(const DiamondFile& file, uint32_t block_records) {
   for (uint32_t b = 0; b < blocks; ++b) {
     const size_t lo = size_t{b} * block_records;
     const size_t hi = std::min<size_t>(n, lo + block_records);
-    Put<uint64_t>(index, r.keys[lo]);
-    Put<uint64_t>(index, data.size());
-    for (size_t i = lo + 1; i < hi; ++i) PutVarint(data, r.keys[i] - r.keys[i - 1]);
+    PutFixedLE<uint64_t>(index, r.keys[lo]);
+    PutFixedLE<uint64_t>(index, data.size());
+    for (size_t i = lo + 1; i < hi; ++i) PutVarint64(data, r.keys[i] - r.keys[i - 1]);
     data.append(reinterpret_cast<const char*>(&r.masks[lo * mask_bytes]), (hi - lo) * mask_bytes);
   }
   std::string out(kMagic, sizeof(kMagic));
-  Put<uint16_t>(out, kVersion);
-  Put<uint8_t>(out, static_cast<uint8_t>(r.dim));
-  Put<uint8_t>(out, static_cast<uint8_t>(r.grid));
-  Put<uint8_t>(out, static_cast<uint8_t>(file.family));
+  PutFixedLE<uint16_t>(out, kVersion);
+  PutFixedLE<uint8_t>(out, static_cast<uint8_t>(r.dim));
+  PutFixedLE<uint8_t>(out, static_cast<uint8_t>(r.grid));
+  PutFixedLE<uint8_t>(out, static_cast<uint8_t>(file.family));
   out.append(3, '\0');
-  Put<uint64_t>(out, n);
-  Put<uint32_t>(out, block_records);
-  Put<uint32_t>(out, blocks);
+  PutFixedLE<uint64_t>(out, n);
+  PutFixedLE<uint32_t>(out, block_records);
+  PutFixedLE<uint32_t>(out, blocks);
   out += index;
   out += data;
-  Put<uint32_t>(out, Crc(out));
+  PutFixedLE<uint32_t>(out, Crc32(out));
   return out;
 }
 
@@ -95,17 +60,17 @@ absl::StatusOr<DiamondFile> ParseDiamonds(std::string_view s, std::string_view s
   if (s.size() < kHeaderBytes + 4) {
     return bad("truncated: ", s.size(), " bytes is shorter than the header");
   }
-  const uint32_t stored_crc = Get<uint32_t>(s, s.size() - 4);
-  if (Crc(s.substr(0, s.size() - 4)) != stored_crc) {
+  const uint32_t stored_crc = GetFixedLE<uint32_t>(s.data() + s.size() - 4);
+  if (Crc32(s.substr(0, s.size() - 4)) != stored_crc) {
     return bad("checksum mismatch: the file is truncated or corrupted");
   }
-  const uint16_t version = Get<uint16_t>(s, 8);
+  const uint16_t version = GetFixedLE<uint16_t>(s.data() + 8);
   if (version != kVersion) return bad("version ", version, " is not supported (expected ", kVersion, ")");
   DiamondFile file;
   DiamondRecords& r = file.records;
-  r.dim = Get<uint8_t>(s, 10);
-  r.grid = Get<uint8_t>(s, 11);
-  const uint8_t family = Get<uint8_t>(s, 12);
+  r.dim = GetFixedLE<uint8_t>(s.data() + 10);
+  r.grid = GetFixedLE<uint8_t>(s.data() + 11);
+  const uint8_t family = GetFixedLE<uint8_t>(s.data() + 12);
   if (!IsSupportedDim(r.dim)) {
     return bad("dim ", r.dim, " is outside the supported range [", kMinDim, ", ", kMaxDim, "]");
   }
@@ -115,9 +80,9 @@ absl::StatusOr<DiamondFile> ParseDiamonds(std::string_view s, std::string_view s
   if (family > 1) return bad("unknown mesh family ", int{family});
   file.family = static_cast<MeshFamily>(family);
   if (s[13] != 0 || s[14] != 0 || s[15] != 0) return bad("reserved header bytes are not zero");
-  const uint64_t n = Get<uint64_t>(s, 16);
-  const uint32_t per_block = Get<uint32_t>(s, 24);
-  const uint32_t blocks = Get<uint32_t>(s, 28);
+  const uint64_t n = GetFixedLE<uint64_t>(s.data() + 16);
+  const uint32_t per_block = GetFixedLE<uint32_t>(s.data() + 24);
+  const uint32_t blocks = GetFixedLE<uint32_t>(s.data() + 28);
   if (per_block == 0) return bad("zero records per block");
   if (blocks != (n + per_block - 1) / per_block) {
     return bad("block count ", blocks, " does not match ", n, " records of ", per_block, " per block");
@@ -132,9 +97,9 @@ absl::StatusOr<DiamondFile> ParseDiamonds(std::string_view s, std::string_view s
   r.keys.reserve(n);
   r.masks.reserve(n * mask_bytes);
   for (uint32_t b = 0; b < blocks; ++b) {
-    const uint64_t first = Get<uint64_t>(s, kHeaderBytes + size_t{b} * 16);
-    const uint64_t off = Get<uint64_t>(s, kHeaderBytes + size_t{b} * 16 + 8);
-    const uint64_t end = b + 1 < blocks ? Get<uint64_t>(s, kHeaderBytes + size_t{b + 1} * 16 + 8)
+    const uint64_t first = GetFixedLE<uint64_t>(s.data() + kHeaderBytes + size_t{b} * 16);
+    const uint64_t off = GetFixedLE<uint64_t>(s.data() + kHeaderBytes + size_t{b} * 16 + 8);
+    const uint64_t end = b + 1 < blocks ? GetFixedLE<uint64_t>(s.data() + kHeaderBytes + size_t{b + 1} * 16 + 8)
                                         : body_end - data_begin;
     if (off > end || end > body_end - data_begin) return bad("block ", b, ": offsets out of range");
     const size_t count = std::min<uint64_t>(per_block, n - uint64_t{b} * per_block);
@@ -144,15 +109,13 @@ absl::StatusOr<DiamondFile> ParseDiamonds(std::string_view s, std::string_view s
     r.keys.push_back(first);
     for (size_t i = 1; i < count; ++i) {
       uint64_t delta = 0;
-      int shift = 0;
-      for (;;) {
-        if (at >= stop) return bad("block ", b, ": truncated key deltas");
-        const uint8_t byte = static_cast<uint8_t>(s[at++]);
-        if (shift > 63 || (shift == 63 && (byte & 0x7e))) return bad("block ", b, ": key delta overflows");
-        delta |= static_cast<uint64_t>(byte & 0x7f) << shift;
-        shift += 7;
-        if (!(byte & 0x80)) break;
+      const auto* p = reinterpret_cast<const uint8_t*>(s.data() + at);
+      switch (GetVarint64(p, reinterpret_cast<const uint8_t*>(s.data() + stop), delta)) {
+        case VarintResult::kOk: break;
+        case VarintResult::kTruncated: return bad("block ", b, ": truncated key deltas");
+        case VarintResult::kTooLong: return bad("block ", b, ": key delta overflows");
       }
+      at = static_cast<size_t>(reinterpret_cast<const char*>(p) - s.data());
       if (delta == 0 || delta > ~r.keys.back()) return bad("block ", b, ": bad key delta");
       r.keys.push_back(r.keys.back() + delta);
     }

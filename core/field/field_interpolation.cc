@@ -36,14 +36,61 @@ double InterpolateField(const ScalarField& field, int N, const double* x) {
   return sum;
 }
 
+double FieldAtGridPoint(const ScalarField& field, int N, int grid, const Point& p) {
+  const int d = field.dim;
+  const int shift = grid - N;
+  if (shift == 0) return field.at(p);
+  const uint32_t frac_mask = (uint32_t{1} << shift) - 1;
+  const double unit = std::ldexp(1.0, -shift);
+  Point base{};
+  int axes[kMaxDim];
+  double t[kMaxDim];
+  int m = 0;  // the axes where p is between samples
+  for (int k = 0; k < d; ++k) {
+    base[k] = p[k] >> shift;
+    if (const uint32_t frac = p[k] & frac_mask; frac != 0) {
+      axes[m] = k;
+      t[m++] = frac * unit;
+    }
+  }
+  if (m == 0) return field.at(base);
+  double sum = 0;
+  for (unsigned j = 0; j < (1u << m); ++j) {
+    Point q = base;
+    double w = 1;
+    for (int i = 0; i < m; ++i) {
+      const bool up = (j >> i) & 1u;
+      q[axes[i]] += up;
+      w *= up ? t[i] : 1 - t[i];
+    }
+    sum += w * field.at(q);
+  }
+  return sum;
+}
+
 std::vector<float> FieldAtVertices(const ScalarField& field, int N, const SimplexMesh& mesh) {
+  if (mesh.grid < N) {
+    return SampleAtVertices(mesh, [&](const double* x) { return InterpolateField(field, N, x); });
+  }
+  const int d = mesh.dim;
+  std::vector<float> values(mesh.num_vertices());
+  Point p{};
+  for (size_t v = 0; v < values.size(); ++v) {
+    for (int k = 0; k < d; ++k) p[k] = mesh.coords[v * d + k];
+    values[v] = static_cast<float>(FieldAtGridPoint(field, N, mesh.grid, p));
+  }
+  return values;
+}
+
+std::vector<float> SampleAtVertices(const SimplexMesh& mesh,
+                                    const std::function<double(const double*)>& f) {
+  const int d = mesh.dim;
+  const double scale = std::ldexp(1.0, -mesh.grid);
   std::vector<float> values(mesh.num_vertices());
   double x[kMaxDim];
   for (size_t v = 0; v < values.size(); ++v) {
-    for (int k = 0; k < mesh.dim; ++k) {
-      x[k] = std::ldexp(double(mesh.coords[v * mesh.dim + k]), -mesh.grid);
-    }
-    values[v] = static_cast<float>(InterpolateField(field, N, x));
+    for (int k = 0; k < d; ++k) x[k] = mesh.coords[v * d + k] * scale;
+    values[v] = static_cast<float>(f(x));
   }
   return values;
 }

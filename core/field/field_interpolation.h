@@ -5,6 +5,7 @@
 #ifndef DIAMESH_CORE_FIELD_FIELD_INTERPOLATION_H_
 #define DIAMESH_CORE_FIELD_FIELD_INTERPOLATION_H_
 
+#include <functional>
 #include <vector>
 
 #include "core/field/scalar_field.h"
@@ -17,8 +18,18 @@ namespace diamesh {
 // points of grid N+1, the average of the 2^k samples around them.
 double InterpolateField(const ScalarField& field, int N, const double* x);
 
-// InterpolateField at every vertex of mesh (mesh.dim == field.dim).
+// InterpolateField at the point p / 2^grid of a vertex grid grid >= N, in
+// integers: [in] 0 <= p_k <= 2^grid. Exact at the samples (then no
+// arithmetic at all), which is every point when grid == N.
+double FieldAtGridPoint(const ScalarField& field, int N, int grid, const Point& p);
+
+// The field at every vertex of mesh (mesh.dim == field.dim): FieldAtGridPoint
+// when mesh.grid >= N, InterpolateField otherwise.
 std::vector<float> FieldAtVertices(const ScalarField& field, int N, const SimplexMesh& mesh);
+
+// Any function f of x in [0,1]^d at every vertex of mesh, x = coords / 2^grid.
+std::vector<float> SampleAtVertices(const SimplexMesh& mesh,
+                                    const std::function<double(const double*)>& f);
 
 }  // namespace diamesh
 

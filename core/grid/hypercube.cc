@@ -24,6 +24,27 @@ const SpreadTables& Tables() {
   return t;
 }
 
+// Every second (third) bit of x, packed: the inverse of spreading a
+// coordinate over a 2D (3D) Morton code.
+uint64_t Compact1By1(uint64_t x) {
+  x &= 0x5555555555555555ull;
+  x = (x | (x >> 1)) & 0x3333333333333333ull;
+  x = (x | (x >> 2)) & 0x0f0f0f0f0f0f0f0full;
+  x = (x | (x >> 4)) & 0x00ff00ff00ff00ffull;
+  x = (x | (x >> 8)) & 0x0000ffff0000ffffull;
+  x = (x | (x >> 16)) & 0x00000000ffffffffull;
+  return x;
+}
+uint64_t Compact1By2(uint64_t x) {
+  x &= 0x1249249249249249ull;
+  x = (x | (x >> 2)) & 0x10c30c30c30c30c3ull;
+  x = (x | (x >> 4)) & 0x100f00f00f00f00full;
+  x = (x | (x >> 8)) & 0x001f0000ff0000ffull;
+  x = (x | (x >> 16)) & 0x001f00000000ffffull;
+  x = (x | (x >> 32)) & 0x00000000001fffffull;
+  return x;
+}
+
 }  // namespace
 
 uint64_t MortonEncode(int d, int level, const Point& pos) {
@@ -40,7 +61,18 @@ uint64_t MortonEncode(int d, int level, const Point& pos) {
 }
 
 Point MortonDecode(int d, int level, uint64_t code) {
+  if (d * level < 64) code &= (uint64_t{1} << (d * level)) - 1;
   Point p{};
+  // Bit compaction for d = 2 and 3, the hot path of reading records.
+  if (d == 2) {
+    p[0] = static_cast<uint32_t>(Compact1By1(code));
+    p[1] = static_cast<uint32_t>(Compact1By1(code >> 1));
+    return p;
+  }
+  if (d == 3) {
+    for (int k = 0; k < 3; ++k) p[k] = static_cast<uint32_t>(Compact1By2(code >> k));
+    return p;
+  }
   for (int b = 0; b < level && code != 0; ++b) {  // high zero bits: done
     for (int k = 0; k < d; ++k) {
       p[k] |= static_cast<uint32_t>(code & 1u) << b;

@@ -15,13 +15,12 @@ std::string PointToString(int d, const Point& p) {
   return absl::StrCat("(", absl::StrJoin(p.begin(), p.begin() + d, " "), ")");
 }
 
-void SetBit(uint8_t* mask, int bit) { mask[bit >> 3] |= static_cast<uint8_t>(1u << (bit & 7)); }
 
 // Sets the mask bits of every part of child made by its parent in slot
 // (Diamond::ParentSlot): all of that parent's sectors inside the domain.
 void SetPartsOfSlot(const Diamond& child, int slot, uint8_t* mask) {
   if (child.cls() == 0) {
-    SetBit(mask, slot);
+    SetMaskBit(mask, slot);
     return;
   }
   const int d = child.dim();
@@ -45,7 +44,7 @@ void SetPartsOfSlot(const Diamond& child, int slot, uint8_t* mask) {
       inside = inside && v >= 0 && v <= top;
       ++bit;
     }
-    if (inside) SetBit(mask, ((2 * r + side) << (i - 1)) | static_cast<int>(signs));
+    if (inside) SetMaskBit(mask, ((2 * r + side) << (i - 1)) | static_cast<int>(signs));
   }
 }
 
@@ -176,12 +175,12 @@ std::vector<Point> DiamondHierarchy::RefinedCentres() const {
   return out;
 }
 
-std::vector<uint8_t> DiamondHierarchy::MaskOf(const Point& c) const {
-  std::vector<uint8_t> mask(MaskBytes(d_), 0);
+Mask DiamondHierarchy::MaskOf(const Point& c) const {
+  Mask mask{};
   const auto dm = Diamond::FromCentre(d_, grid_, c);
   if (!dm || IsRefined(c)) return mask;
   if (c == Root()) {
-    for (int k = 0; k < d_; ++k) SetBit(mask.data(), k);
+    for (int k = 0; k < d_; ++k) SetMaskBit(mask.data(), k);
     return mask;
   }
   for (const Point& p : dm->Parents()) {
@@ -208,7 +207,7 @@ DiamondRecords DiamondHierarchy::Encode() const {
     // Nothing is refined (refining anything refines the root first).
     out.keys.push_back(CentreKey(d, root));
     out.masks.assign(mask_bytes, 0);
-    for (int k = 0; k < d; ++k) SetBit(out.masks.data(), k);
+    for (int k = 0; k < d; ++k) SetMaskBit(out.masks.data(), k);
     return out;
   }
   // The refined centres' keys, ascending.
@@ -304,7 +303,7 @@ absl::StatusOr<DiamondHierarchy> DiamondHierarchy::FromRecords(const DiamondReco
     const Diamond dm = *Diamond::FromCentre(d, records.grid, CentreOfKey(d, records.keys[r]));
     const std::vector<Point> parents = dm.Parents();
     const uint8_t* mask = records.mask(r);
-    auto has = [&](int bit) { return (mask[bit >> 3] >> (bit & 7)) & 1u; };
+    auto has = [&](int bit) { return TestMaskBit(mask, bit); };
     if (dm.cls() == 0) {
       if (parents.empty()) continue;  // the root: its parts have no parent
       for (int k = 0; k < d; ++k) {

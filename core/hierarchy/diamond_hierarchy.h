@@ -88,11 +88,11 @@ class DiamondHierarchy {
   // on shared faces go to the first simplex found).
   Point LocateLeaf(const std::array<double, kMaxDim>& x) const;
 
-  // The present parts of the diamond centred at c (MaskBytes(d) bytes, all
-  // zero when c is refined or has no refined parent): the record c has in
-  // Encode(), for incremental updates. After Refine or Coarsen, only the
-  // records of the diamonds it touched and of their children change.
-  std::vector<uint8_t> MaskOf(const Point& c) const;
+  // The present parts of the diamond centred at c (all zero when c is
+  // refined or has no refined parent): the record c has in Encode(), for
+  // incremental updates. After Refine or Coarsen, only the records of the
+  // diamonds it touched and of their children change.
+  Mask MaskOf(const Point& c) const;
 
   // The current mesh Sigma_d as records (sorted, valid).
   DiamondRecords Encode() const;

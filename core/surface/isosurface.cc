@@ -11,6 +11,7 @@
 #include "absl/container/flat_hash_map.h"
 #include "absl/strings/str_cat.h"
 #include "core/cubes/vertex_cache.h"
+#include "core/field/field_interpolation.h"
 
 namespace diamesh {
 namespace {
@@ -239,19 +240,6 @@ absl::StatusOr<TriangleMesh> ExtractIsosurface(
     }
   }
   return Extractor(mesh, vertex_values, iso).Run();
-}
-
-std::vector<float> SampleAtVertices(const SimplexMesh& mesh,
-                                    const std::function<double(const double*)>& f) {
-  const int d = mesh.dim;
-  const double scale = std::ldexp(1.0, -mesh.grid);
-  std::vector<float> values(mesh.num_vertices());
-  double x[kMaxDim];
-  for (size_t v = 0; v < values.size(); ++v) {
-    for (int k = 0; k < d; ++k) x[k] = mesh.coords[v * d + k] * scale;
-    values[v] = static_cast<float>(f(x));
-  }
-  return values;
 }
 
 absl::StatusOr<TriangleMesh> ExtractIsosurfaceFromCubes(

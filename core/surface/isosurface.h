@@ -55,10 +55,6 @@ absl::StatusOr<TriangleMesh> ExtractIsosurface(
     const SimplexMesh& mesh, const std::vector<float>& vertex_values,
     double iso);
 
-// The values of f at the mesh's vertices, x = coords / 2^grid.
-std::vector<float> SampleAtVertices(const SimplexMesh& mesh,
-                                    const std::function<double(const double*)>& f);
-
 // The contrast: marching simplices straight on the non-conforming octree C,
 // cell by cell. Each cube is split into its own d! Kuhn simplices using only
 // its own 2^d corner values f(corner); crossing points are keyed by the

@@ -41,7 +41,7 @@ TEST(StorageKeys, BigEndianKeysSortLikeTheirFields) {
     for (int i = 0; i < 1000; ++i) {
       Point p{};
       for (int k = 0; k < d; ++k) p[k] = static_cast<uint32_t>(rng() & ((uint64_t{1} << PointKeyBits(d)) - 1));
-      EXPECT_EQ(FastCentreOfKey(d, CentreKey(d, p)), p);
+      EXPECT_EQ(CentreOfKey(d, CentreKey(d, p)), p);
     }
   }
 }

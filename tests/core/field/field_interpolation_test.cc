@@ -72,6 +72,34 @@ TEST(FieldInterpolationTest, HalfWayPointsAverageTheirSamples) {
   EXPECT_EQ(InterpolateField(field, N, outside), field.at(Point{0, 2, 4}));
 }
 
+// The integer form agrees with the floating one at every point of grids
+// N to N+2 (random fields, d = 2..4), and is the sample itself on grid N.
+TEST(FieldInterpolationTest, FieldAtGridPointMatchesInterpolateField) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> value(-5, 5);
+  for (int d = 2; d <= 4; ++d) {
+    const int N = 2;
+    const ScalarField field = Grid(d, N, [&](const Point&) { return value(rng); });
+    for (int grid = N; grid <= N + 2; ++grid) {
+      const uint32_t side = uint32_t{1} << grid;
+      std::uniform_int_distribution<uint32_t> coord(0, side);
+      for (int trial = 0; trial < 300; ++trial) {
+        Point p{};
+        double x[kMaxDim];
+        for (int k = 0; k < d; ++k) {
+          p[k] = coord(rng);
+          x[k] = std::ldexp(double(p[k]), -grid);
+        }
+        const double got = FieldAtGridPoint(field, N, grid, p);
+        ASSERT_NEAR(got, InterpolateField(field, N, x), 1e-12) << "d " << d << " grid " << grid;
+        if (grid == N) {
+          ASSERT_EQ(got, field.at(p));
+        }
+      }
+    }
+  }
+}
+
 TEST(FieldInterpolationTest, FieldAtVerticesUsesTheMeshGrid) {
   const int d = 2, N = 2;
   const ScalarField field = Grid(d, N, [](const Point& p) { return p[0] + 10.0 * p[1]; });

@@ -39,8 +39,8 @@ Point RandomRefinableCentre(int d, int grid, std::mt19937_64& rng) {
 void ExpectConformingMesh(const DiamondHierarchy& h) {
   const DiamondRecords records = h.Encode();
   for (size_t r = 0; r < records.size(); ++r) {
-    const std::vector<uint8_t> m = h.MaskOf(CentreOfKey(h.dim(), records.keys[r]));
-    ASSERT_EQ(m, std::vector<uint8_t>(records.mask(r), records.mask(r) + MaskBytes(h.dim())));
+    ASSERT_EQ(h.MaskOf(CentreOfKey(h.dim(), records.keys[r])),
+              MaskFromBytes(h.dim(), records.mask(r)));
   }
   ASSERT_TRUE(ValidateRecords(records).ok()) << ValidateRecords(records);
   const SimplexMesh mesh = DecodeToMesh(records);

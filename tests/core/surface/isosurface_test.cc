@@ -15,6 +15,7 @@
 #include "core/bisection/triangulate.h"
 #include "core/cubes/balance.h"
 #include "core/cubes/cube_mesh_generators.h"
+#include "core/field/field_interpolation.h"
 #include "core/validate/validate.h"
 
 namespace diamesh {

@@ -473,13 +473,15 @@ absl::StatusOr<HealthStatus> MeshClient::Health(const std::string& service) cons
 }
 
 v1::CreateMeshRequest CreateMeshRequestOf(const std::string& name, int dim, int max_level,
-                                          v1::MeshKind kind, v1::StorageForm storage) {
+                                          v1::MeshKind kind, v1::StorageForm storage,
+                                          const std::string& synthetic_field) {
   v1::CreateMeshRequest r;
   r.set_name(name);
   r.set_dim(dim);
   r.set_max_level(max_level);
   r.set_kind(kind);
   r.set_storage(storage);
+  if (!synthetic_field.empty()) r.mutable_field()->mutable_synthetic()->set_kind(synthetic_field);
   return r;
 }
 

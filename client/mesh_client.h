@@ -187,10 +187,11 @@ class MeshClient {
 // "SERVING", "NOT_SERVING", ...
 std::string ServingStatusName(grpc::health::v1::HealthCheckResponse::ServingStatus s);
 
-// A CreateMeshRequest with its required fields; the field spec is left
-// unset (no field).
+// A CreateMeshRequest with its required fields, and the synthetic field
+// synthetic_field ("sphere", ...) when not empty; no field otherwise.
 v1::CreateMeshRequest CreateMeshRequestOf(const std::string& name, int dim, int max_level,
-                                          v1::MeshKind kind, v1::StorageForm storage);
+                                          v1::MeshKind kind, v1::StorageForm storage,
+                                          const std::string& synthetic_field = "");
 
 }  // namespace diamesh::client
 

@@ -158,13 +158,11 @@ TEST(CrashRecoveryTest, KillNineLosesNoAcknowledgedRequestAndLeavesNoPartialOne)
     rounds.push_back(MakeRound(round, 1000 + round));
     Round& r = rounds.back();
     ASSERT_GT(r.requests.size(), 500u);
-    v1::CreateMeshRequest cr;
-    cr.set_name(r.name);
-    cr.set_dim(kDim);
-    cr.set_max_level(r.kind == v1::MESH_KIND_DIAMONDS ? kDiamondGrid : kCubeLevel);
-    cr.set_kind(r.kind);
-    cr.set_storage(v1::STORAGE_FORM_BOTH);
-    ASSERT_OK_AND_ASSIGN(v1::Mesh created, c.CreateMesh(cr));
+    ASSERT_OK_AND_ASSIGN(
+        v1::Mesh created,
+        c.CreateMesh(client::CreateMeshRequestOf(
+            r.name, kDim, r.kind == v1::MESH_KIND_DIAMONDS ? kDiamondGrid : kCubeLevel, r.kind,
+            v1::STORAGE_FORM_BOTH)));
     ASSERT_EQ(created.version(), 1u);
 
     Acks acks;

@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <set>
 
+#include "client/mesh_client.h"
 #include "core/encoding/diamond_encoding.h"
 #include "core/validate/validate.h"
 #include "google/protobuf/descriptor.pb.h"
@@ -71,13 +72,7 @@ class ServiceTest : public ::testing::Test {
   grpc::Status Create(const std::string& name, int d, int N, v1::MeshKind kind,
                       v1::StorageForm storage = v1::STORAGE_FORM_BOTH, const std::string& field = "",
                       v1::Mesh* out = nullptr) {
-    v1::CreateMeshRequest r;
-    r.set_name(name);
-    r.set_dim(d);
-    r.set_max_level(N);
-    r.set_kind(kind);
-    r.set_storage(storage);
-    if (!field.empty()) r.mutable_field()->mutable_synthetic()->set_kind(field);
+    const v1::CreateMeshRequest r = client::CreateMeshRequestOf(name, d, N, kind, storage, field);
     v1::Mesh m;
     auto ctx = Ctx();
     grpc::Status st = stub_->CreateMesh(ctx.get(), r, &m);

@@ -14,6 +14,7 @@
 
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
+#include "client/mesh_client.h"
 #include "core/adapt/interpolation_error.h"
 #include "core/bisection/triangulate.h"
 #include "core/cubes/balance.h"
@@ -61,14 +62,7 @@ class TempStore {
 v1::CreateMeshRequest MakeCreate(const std::string& name, int d, int N, v1::MeshKind kind,
                                  v1::StorageForm storage = v1::STORAGE_FORM_BOTH,
                                  const std::string& field = "") {
-  v1::CreateMeshRequest r;
-  r.set_name(name);
-  r.set_dim(d);
-  r.set_max_level(N);
-  r.set_kind(kind);
-  r.set_storage(storage);
-  if (!field.empty()) r.mutable_field()->mutable_synthetic()->set_kind(field);
-  return r;
+  return client::CreateMeshRequestOf(name, d, N, kind, storage, field);
 }
 
 // The mesh as stored at its latest version.

@@ -59,17 +59,9 @@ class ServiceTest : public ::testing::Test {
   absl::StatusOr<v1::Mesh> Create(const std::string& name, int d, int level, v1::MeshKind kind,
                                   v1::StorageForm storage = v1::STORAGE_FORM_DIAMOND,
                                   const std::string& field = "") {
-    v1::CreateMeshRequest r;
-    r.set_name(name);
-    r.set_dim(d);
-    r.set_max_level(level);
-    r.set_kind(kind);
-    r.set_storage(storage);
-    if (field == "uploaded") {
-      r.mutable_field()->mutable_uploaded();
-    } else if (!field.empty()) {
-      r.mutable_field()->mutable_synthetic()->set_kind(field);
-    }
+    v1::CreateMeshRequest r = client::CreateMeshRequestOf(name, d, level, kind, storage,
+                                                          field == "uploaded" ? "" : field);
+    if (field == "uploaded") r.mutable_field()->mutable_uploaded();
     return c().CreateMesh(r);
   }
 
@@ -1463,12 +1455,9 @@ TEST_F(ServiceTest, BearerTokenIsRequiredWhenConfigured) {
   ASSERT_OK_AND_ASSIGN(v1::Mesh m, Create("m", 3, 3, v1::MESH_KIND_CUBES));
   for (const MeshClient* bad : {&none, &wrong}) {
     SCOPED_TRACE(bad == &none ? "no token" : "wrong token");
-    v1::CreateMeshRequest cr;
-    cr.set_name("x");
-    cr.set_dim(3);
-    cr.set_max_level(3);
-    cr.set_kind(v1::MESH_KIND_CUBES);
-    EXPECT_CODE(bad->CreateMesh(cr), kUnauthenticated);
+    EXPECT_CODE(bad->CreateMesh(client::CreateMeshRequestOf("x", 3, 3, v1::MESH_KIND_CUBES,
+                                                            v1::STORAGE_FORM_DIAMOND)),
+                kUnauthenticated);
     EXPECT_CODE(bad->GetMesh("m"), kUnauthenticated);
     EXPECT_CODE(bad->ListMeshes(), kUnauthenticated);
     EXPECT_CODE(bad->Stats("m"), kUnauthenticated);

@@ -12,6 +12,8 @@ packages=(g++ cmake ninja-build pkg-config libabsl-dev libcli11-dev libfmt-dev
 # python3-vtk9 and python3-meshio read the written files back in the tests,
 # as ParaView and meshio users do. VTK brings Open MPI's runtime, and then
 # CMake's FindMPI needs the headers too (libopenmpi-dev).
+# clang checks the server's lock annotations (thread_safety_test).
+packages+=(clang-14)
 if [[ "${1:-}" == "--bench" ]]; then
   packages+=(libp4est-dev libcgal-dev valgrind)
 fi

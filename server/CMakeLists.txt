@@ -6,7 +6,7 @@ diamesh_module(diamesh_server FILES
   mesh_state.h mesh_state.cc auth.h auth.cc request_log.h request_log.cc
   mesh_service.h mesh_service.cc reflection_v1.h reflection_v1.cc
   DEPS diamesh_store diamesh_validate
-  LIBS gRPC::grpc++ absl::flat_hash_map absl::str_format)
+  LIBS gRPC::grpc++ absl::flat_hash_map absl::str_format absl::synchronization)
 
 diamesh_module(diameshd EXECUTABLE FILES main.cc
   DEPS diamesh_server

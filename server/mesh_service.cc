@@ -23,8 +23,9 @@ grpc::Status ToGrpc(const absl::Status& st) {
 
 namespace {
 
-grpc::Status Invalid(const std::string& msg) {
-  return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, msg);
+// INVALID_ARGUMENT "field: what", as MeshState's checks say it.
+grpc::Status Invalid(const std::string& field, const std::string& what) {
+  return ToGrpc(BadArg(field, what));
 }
 
 InterruptCheck ContextCheck(grpc::ServerContext* context) {
@@ -54,6 +55,9 @@ const char* OperationName(const v1::RefineRequest& r) {
 absl::StatusOr<std::unique_ptr<MeshServiceImpl>> MeshServiceImpl::Create(MeshStore* store,
                                                                          const Options& options) {
   std::unique_ptr<MeshServiceImpl> s(new MeshServiceImpl(store, options));
+  // s is not shared yet: the lock costs nothing and lets the analysis check
+  // the registry below.
+  absl::MutexLock lock(&s->mu_);
   RangeIterator it(store->db(), store->meshes(), nullptr, "", std::string(1, '\x7f'));
   uint32_t max_id = 0;
   for (; it.Valid(); it.Next()) {
@@ -89,13 +93,13 @@ absl::StatusOr<std::unique_ptr<MeshServiceImpl>> MeshServiceImpl::Create(MeshSto
 }
 
 size_t MeshServiceImpl::num_meshes() const {
-  std::lock_guard<std::mutex> lock(mu_);
+  absl::MutexLock lock(&mu_);
   return meshes_.size();
 }
 
 absl::StatusOr<std::shared_ptr<MeshState>> MeshServiceImpl::Find(const std::string& name) const {
   if (absl::Status st = ValidateMeshName(name); !st.ok()) return st;
-  std::lock_guard<std::mutex> lock(mu_);
+  absl::MutexLock lock(&mu_);
   auto it = meshes_.find(name);
   if (it == meshes_.end()) return absl::NotFoundError(absl::StrCat("mesh '", name, "' not found"));
   return it->second;
@@ -119,7 +123,7 @@ grpc::Status MeshServiceImpl::CreateMesh(grpc::ServerContext* context,
     if (absl::Status st = MeshState::ValidateCreate(*request); !st.ok()) return ToGrpc(st);
     uint32_t id;
     {
-      std::lock_guard<std::mutex> lock(mu_);
+      absl::MutexLock lock(&mu_);
       if (meshes_.contains(request->name()) || creating_.contains(request->name())) {
         return grpc::Status(grpc::StatusCode::ALREADY_EXISTS,
                             absl::StrCat("mesh '", request->name(), "' already exists"));
@@ -129,7 +133,7 @@ grpc::Status MeshServiceImpl::CreateMesh(grpc::ServerContext* context,
     }
     absl::StatusOr<std::unique_ptr<MeshState>> m =
         MeshState::Create(store_, id, *request, options_.limits);
-    std::lock_guard<std::mutex> lock(mu_);
+    absl::MutexLock lock(&mu_);
     creating_.erase(request->name());
     if (!m.ok()) return ToGrpc(m.status());
     *response = *(*m)->ListEntry();
@@ -155,7 +159,7 @@ grpc::Status MeshServiceImpl::ListMeshes(grpc::ServerContext* context, const v1:
   return Serve("ListMeshes", context, [&]() -> grpc::Status {
     std::vector<std::shared_ptr<MeshState>> all;
     {
-      std::lock_guard<std::mutex> lock(mu_);
+      absl::MutexLock lock(&mu_);
       for (const auto& [name, m] : meshes_) all.push_back(m);
     }
     for (const auto& m : all) {
@@ -172,7 +176,7 @@ grpc::Status MeshServiceImpl::DeleteMesh(grpc::ServerContext* context,
     absl::StatusOr<std::shared_ptr<MeshState>> m = Find(request->name());
     if (!m.ok()) return ToGrpc(m.status());
     if (absl::Status st = (*m)->Delete(); !st.ok()) return ToGrpc(st);
-    std::lock_guard<std::mutex> lock(mu_);
+    absl::MutexLock lock(&mu_);
     auto it = meshes_.find(request->name());
     if (it != meshes_.end() && it->second == *m) meshes_.erase(it);
     return grpc::Status::OK;
@@ -205,11 +209,11 @@ grpc::Status MeshServiceImpl::UploadCubes(grpc::ServerContext* context,
         N = mesh->max_level();
         cubes.dim = d;
       } else if (!req.name().empty() && req.name() != name) {
-        return Invalid(absl::StrCat("name: message ", message, " names '", req.name(),
+        return Invalid("name", absl::StrCat("message ", message, " names '", req.name(),
                                     "', the first named '", name, "'"));
       }
       if (req.cubes_size() % (d + 1) != 0) {
-        return Invalid(absl::StrCat("cubes: message ", message, " has ", req.cubes_size(),
+        return Invalid("cubes", absl::StrCat("message ", message, " has ", req.cubes_size(),
                                     " values, not a multiple of d+1 = ", d + 1,
                                     " (a level, then d positions, per cube)"));
       }
@@ -229,13 +233,13 @@ grpc::Status MeshServiceImpl::UploadCubes(grpc::ServerContext* context,
         const uint32_t* v = req.cubes().data() + i * (d + 1);
         const size_t index = cubes.cubes.size();
         if (v[0] > static_cast<uint32_t>(N)) {
-          return Invalid(absl::StrCat("cubes: cube ", index, " has level ", v[0],
+          return Invalid("cubes", absl::StrCat("cube ", index, " has level ", v[0],
                                       ", above the mesh's max_level ", N));
         }
         Cube c{static_cast<int>(v[0]), {}};
         for (int k = 0; k < d; ++k) {
           if (uint64_t{v[1 + k]} >= (uint64_t{1} << c.level)) {
-            return Invalid(absl::StrCat("cubes: cube ", index, " of level ", c.level, " has position ",
+            return Invalid("cubes", absl::StrCat("cube ", index, " of level ", c.level, " has position ",
                                         v[1 + k], " on axis ", k, ", outside [0, 2^", c.level, ")"));
           }
           c.pos[k] = v[1 + k];
@@ -248,7 +252,7 @@ grpc::Status MeshServiceImpl::UploadCubes(grpc::ServerContext* context,
         if (absl::Status st = interrupt(); !st.ok()) return ToGrpc(st);
       }
     }
-    if (!mesh) return Invalid("name: no message was received");
+    if (!mesh) return Invalid("name", "no message was received");
     if (absl::Status st = interrupt(); !st.ok()) return ToGrpc(st);
     absl::StatusOr<v1::Mesh> done = mesh->ReplaceCubes(cubes);
     if (!done.ok()) return ToGrpc(done.status());
@@ -279,19 +283,19 @@ grpc::Status MeshServiceImpl::UploadVolume(grpc::ServerContext* context,
         mesh = *m;
         const int d = mesh->dim();
         if (req.dims_size() != d) {
-          return Invalid(absl::StrCat("dims: the first message must give ", d, " sides, not ",
+          return Invalid("dims", absl::StrCat("the first message must give ", d, " sides, not ",
                                       req.dims_size()));
         }
         std::array<int64_t, kMaxDim> size{1, 1, 1, 1, 1, 1};
         for (int k = 0; k < d; ++k) {
           if (req.dims(k) < 1 || req.dims(k) > kMaxVolumeSide) {
-            return Invalid(absl::StrCat("dims: side ", k, " = ", req.dims(k), " is outside [1, ",
+            return Invalid("dims", absl::StrCat("side ", k, " = ", req.dims(k), " is outside [1, ",
                                         kMaxVolumeSide, "]"));
           }
           size[k] = req.dims(k);
         }
         absl::StatusOr<ScalarField> f = MakeScalarField(d, size);
-        if (!f.ok()) return Invalid(absl::StrCat("dims: ", std::string(f.status().message())));
+        if (!f.ok()) return Invalid("dims", std::string(f.status().message()));
         volume = *std::move(f);
         expected = volume.SampleCount();
         volume.values.clear();
@@ -301,28 +305,28 @@ grpc::Status MeshServiceImpl::UploadVolume(grpc::ServerContext* context,
           case v1::PADDING_CLAMP: padding = Padding::kClamp; break;
           case v1::PADDING_ZERO: padding = Padding::kZero; break;
           case v1::PADDING_MIN: padding = Padding::kMin; break;
-          default: return Invalid(absl::StrCat("padding: unknown value ", req.padding()));
+          default: return Invalid("padding", absl::StrCat("unknown value ", req.padding()));
         }
       } else {
         if (!req.name().empty() && req.name() != name) {
-          return Invalid(absl::StrCat("name: message ", message, " names '", req.name(),
+          return Invalid("name", absl::StrCat("message ", message, " names '", req.name(),
                                       "', the first named '", name, "'"));
         }
         if (req.dims_size() > 0) {
           bool same = req.dims_size() == volume.dim;
           for (int k = 0; same && k < volume.dim; ++k) same = req.dims(k) == volume.size[k];
-          if (!same) return Invalid(absl::StrCat("dims: message ", message, " changes the sides"));
+          if (!same) return Invalid("dims", absl::StrCat("message ", message, " changes the sides"));
         }
       }
       const int64_t have = static_cast<int64_t>(volume.values.size());
       if (have + req.samples_size() > expected) {
-        return Invalid(absl::StrCat("samples: more than the expected ", expected, " (",
+        return Invalid("samples", absl::StrCat("more than the expected ", expected, " (",
                                     ShapeToString(volume), ")"));
       }
       for (int i = 0; i < req.samples_size(); ++i) {
         const float v = req.samples(i);
         if (!std::isfinite(v)) {
-          return Invalid(absl::StrCat("samples: sample ", have + i, " is ", std::isnan(v) ? "NaN" : "infinite"));
+          return Invalid("samples", absl::StrCat("sample ", have + i, " is ", std::isnan(v) ? "NaN" : "infinite"));
         }
       }
       volume.values.insert(volume.values.end(), req.samples().begin(), req.samples().end());
@@ -332,17 +336,16 @@ grpc::Status MeshServiceImpl::UploadVolume(grpc::ServerContext* context,
         if (absl::Status st = interrupt(); !st.ok()) return ToGrpc(st);
       }
     }
-    if (!mesh) return Invalid("name: no message was received");
+    if (!mesh) return Invalid("name", "no message was received");
     if (static_cast<int64_t>(volume.values.size()) != expected) {
-      return Invalid(absl::StrCat("samples: expected ", expected, " (", ShapeToString(volume),
+      return Invalid("samples", absl::StrCat("expected ", expected, " (", ShapeToString(volume),
                                   "), got ", volume.values.size()));
     }
     int level = 0;
     absl::StatusOr<ScalarField> grid = ToVertexGrid(volume, padding, &level);
-    if (!grid.ok()) return Invalid(absl::StrCat("dims: ", std::string(grid.status().message())));
+    if (!grid.ok()) return Invalid("dims", std::string(grid.status().message()));
     if (level != mesh->max_level()) {
-      return Invalid(absl::StrCat(
-          "dims: a ", ShapeToString(volume), " volume goes onto the vertex grid of level ", level,
+      return Invalid("dims", absl::StrCat("a ", ShapeToString(volume), " volume goes onto the vertex grid of level ", level,
           " (sides up to 2^", level, "+1), but the mesh's max_level is ", mesh->max_level(),
           ": its largest side must be in [2^", mesh->max_level() - 1, "+2, 2^", mesh->max_level(),
           "+1]"));
@@ -432,7 +435,7 @@ grpc::Status MeshServiceImpl::Extract(grpc::ServerContext* context, const v1::Ex
       case v1::EXTRACT_SOURCE_UNSPECIFIED:
       case v1::EXTRACT_SOURCE_DIAMOND: break;
       case v1::EXTRACT_SOURCE_EXPLICIT: from_explicit = true; break;
-      default: return Invalid(absl::StrCat("source: unknown value ", request->source()));
+      default: return Invalid("source", absl::StrCat("unknown value ", request->source()));
     }
     VertexForm form = VertexForm::kCoords;
     switch (request->vertex_encoding()) {
@@ -440,17 +443,17 @@ grpc::Status MeshServiceImpl::Extract(grpc::ServerContext* context, const v1::Ex
       case v1::VERTEX_ENCODING_COORDS: break;
       case v1::VERTEX_ENCODING_PACKED: form = VertexForm::kPacked; break;
       default:
-        return Invalid(absl::StrCat("vertex_encoding: unknown value ", request->vertex_encoding()));
+        return Invalid("vertex_encoding", absl::StrCat("unknown value ", request->vertex_encoding()));
     }
     if (!std::isfinite(request->lod_error()) || request->lod_error() < 0) {
-      return Invalid(absl::StrCat("lod_error: ", request->lod_error(), " is not a finite number >= 0"));
+      return Invalid("lod_error", absl::StrCat(request->lod_error(), " is not a finite number >= 0"));
     }
     const bool lod = request->lod_error() > 0;
     if (lod && mesh.kind() != v1::MESH_KIND_DIAMONDS) {
-      return Invalid("lod_error: a level of detail applies to DIAMONDS meshes only");
+      return Invalid("lod_error", "a level of detail applies to DIAMONDS meshes only");
     }
     if (lod && from_explicit) {
-      return Invalid("lod_error: a level of detail is extracted from the diamond records, not EXPLICIT");
+      return Invalid("lod_error", "a level of detail is extracted from the diamond records, not EXPLICIT");
     }
     if (from_explicit && !mesh.stores_explicit()) {
       return grpc::Status(grpc::StatusCode::FAILED_PRECONDITION,
@@ -466,7 +469,7 @@ grpc::Status MeshServiceImpl::Extract(grpc::ServerContext* context, const v1::Ex
     if (request->has_box() && (request->box().lo_size() > 0 || request->box().hi_size() > 0)) {
       const v1::Box& b = request->box();
       if (b.lo_size() != d || b.hi_size() != d) {
-        return Invalid(absl::StrCat("box: lo and hi need ", d, " values each, not ", b.lo_size(),
+        return Invalid("box", absl::StrCat("lo and hi need ", d, " values each, not ", b.lo_size(),
                                     " and ", b.hi_size()));
       }
       GridBox g;
@@ -474,7 +477,7 @@ grpc::Status MeshServiceImpl::Extract(grpc::ServerContext* context, const v1::Ex
       for (int k = 0; k < d; ++k) {
         const double lo = b.lo(k), hi = b.hi(k);
         if (!std::isfinite(lo) || !std::isfinite(hi) || lo < 0 || hi > 1 || lo > hi) {
-          return Invalid(absl::StrCat("box: axis ", k, ": [", lo, ", ", hi,
+          return Invalid("box", absl::StrCat("axis ", k, ": [", lo, ", ", hi,
                                       "] is not an interval of [0, 1]"));
         }
         const double a = std::ceil(lo * scale), z = std::floor(hi * scale);

@@ -40,10 +40,10 @@
 
 #include <map>
 #include <memory>
-#include <mutex>
 #include <set>
 #include <string>
 
+#include "absl/synchronization/mutex.h"
 #include "diamesh/v1/mesh_service.grpc.pb.h"
 #include "server/auth.h"
 #include "server/mesh_state.h"
@@ -113,10 +113,10 @@ class MeshServiceImpl final : public diamesh::v1::MeshService::Service {
   Options options_;
   BearerAuth auth_;
   RequestLog log_;
-  mutable std::mutex mu_;
-  std::map<std::string, std::shared_ptr<MeshState>> meshes_;
-  std::set<std::string> creating_;
-  uint32_t next_id_ = 1;
+  mutable absl::Mutex mu_;
+  std::map<std::string, std::shared_ptr<MeshState>> meshes_ ABSL_GUARDED_BY(mu_);
+  std::set<std::string> creating_ ABSL_GUARDED_BY(mu_);
+  uint32_t next_id_ ABSL_GUARDED_BY(mu_) = 1;
 };
 
 // absl::Status -> grpc::Status (same codes).

@@ -91,10 +91,6 @@ bool DiamondMeets(int d, int grid, const UnitBox& box, const Diamond& dm) {
   return Meets(d, box, a, b);
 }
 
-absl::Status BadArg(const std::string& field, const std::string& what) {
-  return absl::InvalidArgumentError(absl::StrCat(field, ": ", what));
-}
-
 absl::StatusOr<std::array<double, kMaxDim>> ParsePoint(
     int d, const google::protobuf::RepeatedField<double>& v, const std::string& field) {
   if (v.size() != d) {
@@ -195,6 +191,10 @@ uint64_t DiamondsBoxLowerBound(int d, const UnitBox& box, int level) {
 }
 
 }  // namespace
+
+absl::Status BadArg(const std::string& field, const std::string& what) {
+  return absl::InvalidArgumentError(absl::StrCat(field, ": ", what));
+}
 
 absl::Status CheckCellLimit(std::string_view what, const CountEstimate& estimate,
                             std::string_view unit, uint64_t limit) {
@@ -420,7 +420,7 @@ absl::StatusOr<MeshState::CubesBuild> MeshState::BuildCubes(int d, int N, const 
 }
 
 void MeshState::Publish(std::shared_ptr<const rocksdb::Snapshot> snapshot) {
-  std::lock_guard<std::mutex> lock(pub_mu_);
+  absl::MutexLock lock(&pub_mu_);
   published_ = current_;
   pub_broken_ = broken_;
   pub_deleted_ = deleted_;
@@ -447,6 +447,9 @@ absl::StatusOr<std::unique_ptr<MeshState>> MeshState::Create(MeshStore* store, u
     return st;
   }
   std::unique_ptr<MeshState> s(new MeshState());
+  // s is not shared yet: the lock costs nothing and lets the analysis check
+  // the writer state below.
+  absl::MutexLock lock(&s->write_mu_);
   s->store_ = store;
   s->limits_ = limits;
   v1::Mesh m;
@@ -517,10 +520,7 @@ absl::StatusOr<std::unique_ptr<MeshState>> MeshState::Create(MeshStore* store, u
     s->field_ = std::make_shared<const ScalarField>(*std::move(field));
   }
   s->current_ = m;
-  {
-    std::lock_guard<std::mutex> lock(s->write_mu_);
-    s->Publish(store->Snapshot());
-  }
+  s->Publish(store->Snapshot());
   return s;
 }
 
@@ -528,6 +528,9 @@ absl::StatusOr<std::unique_ptr<MeshState>> MeshState::Load(MeshStore* store, uin
                                                            const v1::Mesh& descriptor,
                                                            const Limits& limits) {
   std::unique_ptr<MeshState> s(new MeshState());
+  // s is not shared yet: the lock costs nothing and lets the analysis check
+  // the writer state below.
+  absl::MutexLock lock(&s->write_mu_);
   s->store_ = store;
   s->limits_ = limits;
   const v1::Mesh& m = descriptor;
@@ -590,10 +593,7 @@ absl::StatusOr<std::unique_ptr<MeshState>> MeshState::Load(MeshStore* store, uin
   s->current_.set_storage(s->storage_);
   s->current_.set_grid(s->grid_);
   s->FillCounts(s->current_.mutable_counts());
-  {
-    std::lock_guard<std::mutex> lock(s->write_mu_);
-    s->Publish(std::move(snap));
-  }
+  s->Publish(std::move(snap));
   return s;
 }
 
@@ -601,6 +601,9 @@ std::unique_ptr<MeshState> MeshState::Broken(MeshStore* store, uint32_t id,
                                              const v1::Mesh& descriptor, absl::Status error,
                                              const Limits& limits) {
   std::unique_ptr<MeshState> s(new MeshState());
+  // s is not shared yet: the lock costs nothing and lets the analysis check
+  // the writer state below.
+  absl::MutexLock lock(&s->write_mu_);
   s->store_ = store;
   s->limits_ = limits;
   s->id_ = id;
@@ -609,10 +612,7 @@ std::unique_ptr<MeshState> MeshState::Broken(MeshStore* store, uint32_t id,
   s->kind_ = descriptor.kind();
   s->current_ = descriptor;
   s->broken_ = std::move(error);
-  {
-    std::lock_guard<std::mutex> lock(s->write_mu_);
-    s->Publish(nullptr);
-  }
+  s->Publish(nullptr);
   return s;
 }
 
@@ -622,14 +622,14 @@ absl::Status MeshState::Usable() const {
 }
 
 absl::StatusOr<v1::Mesh> MeshState::Descriptor() const {
-  std::lock_guard<std::mutex> lock(pub_mu_);
+  absl::MutexLock lock(&pub_mu_);
   if (pub_deleted_) return absl::NotFoundError(absl::StrCat("mesh '", name_, "' not found"));
   if (!pub_broken_.ok()) return pub_broken_;
   return published_;
 }
 
 std::optional<v1::Mesh> MeshState::ListEntry() const {
-  std::lock_guard<std::mutex> lock(pub_mu_);
+  absl::MutexLock lock(&pub_mu_);
   if (pub_deleted_) return std::nullopt;
   return published_;
 }
@@ -638,7 +638,7 @@ absl::StatusOr<MeshState::View> MeshState::Read(uint64_t version) const {
   View v;
   bool load_field = false;
   {
-    std::lock_guard<std::mutex> lock(pub_mu_);
+    absl::MutexLock lock(&pub_mu_);
     if (pub_deleted_) return absl::NotFoundError(absl::StrCat("mesh '", name_, "' not found"));
     if (!pub_broken_.ok()) return pub_broken_;
     if (versions_.empty()) return absl::InternalError("no snapshot");
@@ -670,7 +670,7 @@ absl::StatusOr<MeshState::View> MeshState::Read(uint64_t version) const {
 }
 
 absl::Status MeshState::Delete() {
-  std::lock_guard<std::mutex> lock(write_mu_);
+  absl::MutexLock lock(&write_mu_);
   if (deleted_) return absl::NotFoundError(absl::StrCat("mesh '", name_, "' not found"));
   rocksdb::WriteBatch batch;
   store_->DeleteMeshData(batch, id_);
@@ -683,13 +683,13 @@ absl::Status MeshState::Delete() {
   vertex_uses_ = {};
   field_.reset();
   Publish(nullptr);
-  std::lock_guard<std::mutex> plock(pub_mu_);
+  absl::MutexLock plock(&pub_mu_);
   versions_.clear();
   return absl::OkStatus();
 }
 
 absl::StatusOr<v1::Mesh> MeshState::SetField(ScalarField field) {
-  std::lock_guard<std::mutex> lock(write_mu_);
+  absl::MutexLock lock(&write_mu_);
   if (absl::Status st = Usable(); !st.ok()) return st;
   if (absl::Status st = CheckVertexGrid(field, N_); !st.ok() || field.dim != d_) {
     return absl::InvalidArgumentError(absl::StrCat(
@@ -722,13 +722,13 @@ absl::StatusOr<v1::Mesh> MeshState::ReplaceCubes(const CubeMesh& cubes) {
         absl::StrCat("mesh '", name_, "' is a DIAMONDS mesh; UploadCubes needs a CUBES mesh"));
   }
   {
-    std::lock_guard<std::mutex> lock(write_mu_);
+    absl::MutexLock lock(&write_mu_);
     if (absl::Status st = Usable(); !st.ok()) return st;
   }
   // The heavy part (balance, triangulate, encode) runs without the lock.
   absl::StatusOr<CubesBuild> b = BuildCubes(d_, N_, cubes, limits_);
   if (!b.ok()) return b.status();
-  std::lock_guard<std::mutex> lock(write_mu_);
+  absl::MutexLock lock(&write_mu_);
   if (absl::Status st = Usable(); !st.ok()) return st;
   rocksdb::WriteBatch batch;
   for (auto* cf : {store_->cubes(), store_->diamonds(), store_->simplices()}) {
@@ -1044,7 +1044,7 @@ absl::Status MeshState::Commit(Delta& delta, const InterruptCheck& interrupt,
   const int mb = MaskBytes(d);
   std::vector<RecordChange> changes;
   absl::flat_hash_map<uint64_t, size_t> index;
-  auto change_of = [&](uint64_t key) -> RecordChange& {
+  auto change_of = [&](uint64_t key) ABSL_EXCLUSIVE_LOCKS_REQUIRED(write_mu_) -> RecordChange& {
     auto [it, inserted] = index.try_emplace(key, changes.size());
     if (inserted) {
       RecordChange rc{key};
@@ -1269,13 +1269,13 @@ absl::Status MeshState::Commit(Delta& delta, const InterruptCheck& interrupt,
 }
 
 void MeshState::SetCommitHookForTesting(CommitHook hook) {
-  std::lock_guard<std::mutex> lock(write_mu_);
+  absl::MutexLock lock(&write_mu_);
   commit_hook_ = std::move(hook);
 }
 
 absl::Status MeshState::Refine(const v1::RefineRequest& request, const InterruptCheck& interrupt,
                                v1::RefineResponse* response) {
-  std::lock_guard<std::mutex> lock(write_mu_);
+  absl::MutexLock lock(&write_mu_);
   if (absl::Status st = Usable(); !st.ok()) return st;
   Delta delta;
   absl::Status st = ApplyOperation(request, interrupt, delta);

@@ -40,7 +40,6 @@
 #include <deque>
 #include <functional>
 #include <memory>
-#include <mutex>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -49,6 +48,7 @@
 #include "absl/container/flat_hash_map.h"
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "absl/synchronization/mutex.h"
 #include "core/cubes/cube_tree.h"
 #include "core/cubes/size_estimate.h"
 #include "core/field/scalar_field.h"
@@ -58,6 +58,10 @@
 #include "store/mesh_store.h"
 
 namespace diamesh::server {
+
+// INVALID_ARGUMENT "field: what": the one form of a bad request field's
+// message, for MeshState's checks and the handlers' own.
+absl::Status BadArg(const std::string& field, const std::string& what);
 
 struct Limits {
   // The most simplices (and cubes) a mesh may have. RESOURCE_EXHAUSTED
@@ -198,23 +202,25 @@ class MeshState {
   static absl::StatusOr<CubesBuild> BuildCubes(int d, int N, const CubeMesh& cubes,
                                                const Limits& limits);
   void InitConstants(uint32_t id, const diamesh::v1::Mesh& m);
-  absl::Status Usable() const;  // write_mu_ held
-  void Publish(std::shared_ptr<const rocksdb::Snapshot> snapshot);  // write_mu_ held
+  absl::Status Usable() const ABSL_EXCLUSIVE_LOCKS_REQUIRED(write_mu_);
+  void Publish(std::shared_ptr<const rocksdb::Snapshot> snapshot)
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(write_mu_);
 
   // RESOURCE_EXHAUSTED when applying delta would pass limits_.max_cells.
-  absl::Status CheckSimplexLimit(const Delta& delta) const;
+  absl::Status CheckSimplexLimit(const Delta& delta) const ABSL_EXCLUSIVE_LOCKS_REQUIRED(write_mu_);
   // Operations on the structures, recording what to undo in delta.
-  absl::Status SplitLeaf(const Cube& leaf, Delta& delta);
-  absl::Status MergeCube(const Cube& parent, Delta& delta);
-  absl::Status RefineDiamond(const Point& c, Delta& delta);
-  absl::Status CoarsenDiamond(const Point& c, Delta& delta);
+  absl::Status SplitLeaf(const Cube& leaf, Delta& delta) ABSL_EXCLUSIVE_LOCKS_REQUIRED(write_mu_);
+  absl::Status MergeCube(const Cube& parent, Delta& delta) ABSL_EXCLUSIVE_LOCKS_REQUIRED(write_mu_);
+  absl::Status RefineDiamond(const Point& c, Delta& delta) ABSL_EXCLUSIVE_LOCKS_REQUIRED(write_mu_);
+  absl::Status CoarsenDiamond(const Point& c, Delta& delta) ABSL_EXCLUSIVE_LOCKS_REQUIRED(write_mu_);
   absl::Status ApplyOperation(const diamesh::v1::RefineRequest& request,
-                              const InterruptCheck& interrupt, Delta& delta);
-  void Revert(Delta& delta);
+                              const InterruptCheck& interrupt, Delta& delta)
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(write_mu_);
+  void Revert(Delta& delta) ABSL_EXCLUSIVE_LOCKS_REQUIRED(write_mu_);
   absl::Status Commit(Delta& delta, const InterruptCheck& interrupt,
-                      diamesh::v1::RefineResponse* response);
+                      diamesh::v1::RefineResponse* response) ABSL_EXCLUSIVE_LOCKS_REQUIRED(write_mu_);
   uint64_t CountOfSimplices(uint64_t key, const Mask& mask) const;
-  void FillCounts(diamesh::v1::MeshCounts* counts) const;  // write_mu_ held
+  void FillCounts(diamesh::v1::MeshCounts* counts) const ABSL_EXCLUSIVE_LOCKS_REQUIRED(write_mu_);
   void PutRecordsAndExplicit(rocksdb::WriteBatch& batch, const RecordMap& records) const;
 
   MeshStore* store_ = nullptr;
@@ -225,26 +231,26 @@ class MeshState {
   diamesh::v1::MeshKind kind_ = diamesh::v1::MESH_KIND_UNSPECIFIED;
   diamesh::v1::StorageForm storage_ = diamesh::v1::STORAGE_FORM_DIAMOND;
 
-  // Writer state (write_mu_).
-  mutable std::mutex write_mu_;
-  absl::Status broken_;
-  bool deleted_ = false;
-  diamesh::v1::Mesh current_;  // descriptor of the latest committed version
-  std::optional<CubeTree> tree_;
-  std::optional<DiamondHierarchy> hierarchy_;
-  RecordMap records_;
-  CommitHook commit_hook_;
-  absl::flat_hash_map<uint64_t, uint32_t> vertex_uses_;  // CUBES
-  uint64_t simplices_ = 0;
-  uint64_t vertices_ = 0;
-  std::shared_ptr<const ScalarField> field_;
-  ValueRange field_range_;
+  // Writer state.
+  mutable absl::Mutex write_mu_;
+  absl::Status broken_ ABSL_GUARDED_BY(write_mu_);
+  bool deleted_ ABSL_GUARDED_BY(write_mu_) = false;
+  diamesh::v1::Mesh current_ ABSL_GUARDED_BY(write_mu_);  // descriptor of the latest committed version
+  std::optional<CubeTree> tree_ ABSL_GUARDED_BY(write_mu_);
+  std::optional<DiamondHierarchy> hierarchy_ ABSL_GUARDED_BY(write_mu_);
+  RecordMap records_ ABSL_GUARDED_BY(write_mu_);
+  CommitHook commit_hook_ ABSL_GUARDED_BY(write_mu_);
+  absl::flat_hash_map<uint64_t, uint32_t> vertex_uses_ ABSL_GUARDED_BY(write_mu_);  // CUBES
+  uint64_t simplices_ ABSL_GUARDED_BY(write_mu_) = 0;
+  uint64_t vertices_ ABSL_GUARDED_BY(write_mu_) = 0;
+  std::shared_ptr<const ScalarField> field_ ABSL_GUARDED_BY(write_mu_);
+  ValueRange field_range_ ABSL_GUARDED_BY(write_mu_);
 
-  // Published state (pub_mu_, held briefly; readers only take this one).
-  mutable std::mutex pub_mu_;
-  diamesh::v1::Mesh published_;
-  bool pub_deleted_ = false;
-  absl::Status pub_broken_;
+  // Published state (pub_mu_ is held briefly; readers take only this one).
+  mutable absl::Mutex pub_mu_;
+  diamesh::v1::Mesh published_ ABSL_GUARDED_BY(pub_mu_);
+  bool pub_deleted_ ABSL_GUARDED_BY(pub_mu_) = false;
+  absl::Status pub_broken_ ABSL_GUARDED_BY(pub_mu_);
   struct KeptVersion {
     uint64_t version = 0;
     std::shared_ptr<const rocksdb::Snapshot> snapshot;
@@ -254,7 +260,7 @@ class MeshState {
     std::shared_ptr<const ScalarField> field;
     bool has_field = false;
   };
-  std::deque<KeptVersion> versions_;
+  std::deque<KeptVersion> versions_ ABSL_GUARDED_BY(pub_mu_);
 };
 
 }  // namespace diamesh::server

@@ -83,7 +83,7 @@ target_link_libraries(mesh_store_test PRIVATE diamesh_store GTest::gtest_main)
 gtest_discover_tests(mesh_store_test TEST_PREFIX "mesh_store_test." DISCOVERY_TIMEOUT 60)
 foreach(t mesh_state_test mesh_service_test)
   add_executable(${t} server/${t}.cc)
-  target_link_libraries(${t} PRIVATE diamesh_server GTest::gtest_main)
+  target_link_libraries(${t} PRIVATE diamesh_server diamesh_client GTest::gtest_main)
   gtest_discover_tests(${t} TEST_PREFIX "${t}." DISCOVERY_TIMEOUT 60)
 endforeach()
 
@@ -110,3 +110,11 @@ add_test(NAME layering_test
                  -P ${PROJECT_SOURCE_DIR}/cmake/check_layers.cmake)
 set_tests_properties(layering_test PROPERTIES PASS_REGULAR_EXPRESSION
   "low/low.h: includes high/high.h of high, but low may include only itself and the modules below it \\(none\\).*high/high.h: includes orphan/orphan.h, which belongs to no module")
+
+# The lock annotations (ABSL_GUARDED_BY, ...) checked by clang's analysis;
+# skipped, saying so, without clang++-14.
+add_test(NAME thread_safety_test
+         COMMAND ${DIAMESH_SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/check-thread-safety.py
+                 ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR}/server/mesh_state.cc
+                 ${PROJECT_SOURCE_DIR}/server/mesh_service.cc)
+set_tests_properties(thread_safety_test PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)

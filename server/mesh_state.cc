@@ -1010,23 +1010,26 @@ absl::Status MeshState::ApplyOperation(const v1::RefineRequest& req, const Inter
       } else {
         std::vector<Point> work;
         for (const auto& [key, mask] : records_) work.push_back(CentreOfKey(d, key));
-        while (!work.empty()) {
-          const Point c = work.back();
-          work.pop_back();
-          if (hierarchy_->IsRefined(c)) continue;
-          const Diamond dm = *Diamond::FromCentre(d, grid_, c);
-          if (dm.cls() == d - 1 && dm.scale() == 0) continue;  // finest
-          if (!DiamondMeets(d, grid_, box, dm)) continue;
-          if (to_error ? DiamondError(*field_, N_, dm, eps) <= eps : dm.cube_level() >= level) continue;
-          const size_t before = delta.ops.size();
-          if (absl::Status st = RefineDiamond(c, delta); !st.ok()) return st;
-          for (size_t i = before; i < delta.ops.size(); ++i) {
-            for (const Point& child : Diamond::FromCentre(d, grid_, delta.ops[i].second)->Children()) {
-              if (!hierarchy_->IsRefined(child)) work.push_back(child);
-            }
-          }
-          if (absl::Status st = tick(); !st.ok()) return st;
-        }
+        // The callbacks run inside this call, write_mu_ held; the analysis
+        // cannot follow them through the template, hence NO_..._ANALYSIS.
+        return RefineLeavesWhile(
+            d, grid_, work,
+            [&](const Point& c) ABSL_NO_THREAD_SAFETY_ANALYSIS {
+              return hierarchy_->IsRefined(c);
+            },
+            [&](const Diamond& dm) ABSL_NO_THREAD_SAFETY_ANALYSIS {
+              if (dm.cls() == d - 1 && dm.scale() == 0) return false;  // finest
+              if (!DiamondMeets(d, grid_, box, dm)) return false;
+              return to_error ? DiamondError(*field_, N_, dm, eps) > eps : dm.cube_level() < level;
+            },
+            [&](const Point& c, const auto& on_refined) ABSL_NO_THREAD_SAFETY_ANALYSIS {
+              const size_t before = delta.ops.size();
+              if (absl::Status st = RefineDiamond(c, delta); !st.ok()) return st;
+              for (size_t i = before; i < delta.ops.size(); ++i) {
+                on_refined(*Diamond::FromCentre(d, grid_, delta.ops[i].second));
+              }
+              return tick();
+            });
       }
       return absl::OkStatus();
     }

@@ -4,7 +4,7 @@
 #include <cstring>
 
 #include "absl/strings/str_cat.h"
-#include "core/adapt/interpolation_error.h"
+#include "core/adapt/error_refinement.h"
 #include "core/field/field_interpolation.h"
 #include "core/hierarchy/diamond_hierarchy.h"
 #include "store/storage_keys.h"
@@ -451,19 +451,8 @@ absl::Status ExtractLevelOfDetail(const MeshStore& store, const rocksdb::Snapsho
     return absl::DataLossError(
         absl::StrCat("the stored records are no diamond mesh: ", std::string(full.status().message())));
   }
-  absl::StatusOr<DiamondHierarchy> lod = DiamondHierarchy::Create(d, grid);
+  absl::StatusOr<DiamondHierarchy> lod = LevelOfDetail(*full, field, grid, lod_error, interrupt);
   if (!lod.ok()) return lod.status();
-  size_t n = 0;
-  for (const Point& c : full->RefinedCentres()) {
-    if (interrupt && (++n & 255) == 0) {
-      if (absl::Status st = interrupt(); !st.ok()) return st;
-    }
-    if (lod->IsRefined(c)) continue;
-    const Diamond dm = *Diamond::FromCentre(d, grid, c);
-    if (DiamondError(field, grid, dm, lod_error) > lod_error) {
-      if (absl::StatusOr<std::vector<Point>> r = lod->Refine(c); !r.ok()) return r.status();
-    }
-  }
   DiamondRecords rec = lod->Encode();
   if (box) {
     DiamondRecords kept;

@@ -43,33 +43,70 @@ absl::StatusOr<DiamondHierarchy> RefineDiamondsByError(const ScalarField& field,
   std::vector<Point> order;  // refined centres, parents first
   std::vector<Point> work{empty->Root()};
   std::vector<std::pair<Point, bool>> stack;
-  while (!work.empty()) {
-    const Point c = work.back();
-    work.pop_back();
-    const Diamond dm = *Diamond::FromCentre(d, K, c);
-    // Scale 0: a level-N cell (class 0; the only scale-0 leaves, since
-    // nothing of scale 0 is refined). Its centre is no sample and its
-    // error is 0: the end of the field's resolution.
-    if (dm.scale() == 0) continue;
-    const Point hc = half(c);
-    if (refined.Test(hc) || within.Test(hc)) continue;
-    if (!(DiamondError(field, N, dm, epsilon) > epsilon)) {
-      within.Set(hc);
-      continue;
-    }
-    // Refine c with its closure (its ancestors have larger scales, so they
-    // are centred at samples too), and queue the children of every diamond
-    // this refines.
-    RefineWithClosure(
-        d, K, c, [&](const Point& p) { return refined.Test(half(p)); },
-        [&](const Diamond& p) {
-          refined.Set(half(p.centre()));
-          order.push_back(p.centre());
-          p.ForEachChild([&](const Point& child, int) { work.push_back(child); });
-        },
-        stack);
-  }
+  const absl::Status st = RefineLeavesWhile(
+      d, K, work,
+      [&](const Point& c) {
+        const Point hc = half(c);
+        return refined.Test(hc) || within.Test(hc);
+      },
+      [&](const Diamond& dm) {
+        // Scale 0: a level-N cell (class 0; the only scale-0 leaves, since
+        // nothing of scale 0 is refined). Its centre is no sample and its
+        // error is 0: the end of the field's resolution.
+        if (dm.scale() == 0) return false;
+        if (DiamondError(field, N, dm, epsilon) > epsilon) return true;
+        within.Set(half(dm.centre()));
+        return false;
+      },
+      // Refine c with its closure (its ancestors have larger scales, so
+      // they are centred at samples too).
+      [&](const Point& c, const auto& on_refined) {
+        RefineWithClosure(
+            d, K, c, [&](const Point& p) { return refined.Test(half(p)); },
+            [&](const Diamond& p) {
+              refined.Set(half(p.centre()));
+              order.push_back(p.centre());
+              on_refined(p);
+            },
+            stack);
+        return absl::OkStatus();
+      });
+  if (!st.ok()) return st;
   return DiamondHierarchy::FromRefined(d, K, order);
+}
+
+absl::StatusOr<DiamondHierarchy> LevelOfDetail(const DiamondHierarchy& full,
+                                               const ScalarField& field, int N, double epsilon,
+                                               const std::function<absl::Status()>& interrupt) {
+  const int d = full.dim();
+  absl::StatusOr<DiamondHierarchy> lod = DiamondHierarchy::Create(d, full.grid());
+  if (!lod.ok()) return lod.status();
+  // Every refined diamond of full is a candidate from the start; the
+  // children that the loop adds are full's refined ones or fail the test.
+  std::vector<Point> work = full.RefinedCentres();
+  size_t tested = 0;
+  absl::Status interrupted;
+  const absl::Status st = RefineLeavesWhile(
+      d, full.grid(), work, [&](const Point& c) { return lod->IsRefined(c); },
+      [&](const Diamond& dm) {
+        if (interrupt && (++tested & 255) == 0) {
+          interrupted = interrupt();
+          if (!interrupted.ok()) {
+            work.clear();  // ends the loop
+            return false;
+          }
+        }
+        return full.IsRefined(dm.centre()) && DiamondError(field, N, dm, epsilon) > epsilon;
+      },
+      [&](const Point& c, const auto& on_refined) -> absl::Status {
+        absl::StatusOr<std::vector<Point>> refined = lod->Refine(c);
+        if (!refined.ok()) return refined.status();
+        for (const Point& p : *refined) on_refined(*Diamond::FromCentre(d, full.grid(), p));
+        return absl::OkStatus();
+      });
+  if (!st.ok()) return st;
+  if (!interrupted.ok()) return interrupted;
+  return lod;
 }
 
 }  // namespace diamesh

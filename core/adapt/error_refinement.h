@@ -5,6 +5,8 @@
 #ifndef DIAMESH_CORE_ADAPT_ERROR_REFINEMENT_H_
 #define DIAMESH_CORE_ADAPT_ERROR_REFINEMENT_H_
 
+#include <functional>
+
 #include "absl/status/statusor.h"
 #include "core/field/scalar_field.h"
 #include "core/grid/cube_mesh.h"
@@ -38,6 +40,15 @@ absl::StatusOr<CubeMesh> RefineCubesByError(const ScalarField& field, int N, dou
 // MaxGridLevel(d) (CheckVertexGrid already bounds N by MaxLevel(d)).
 absl::StatusOr<DiamondHierarchy> RefineDiamondsByError(const ScalarField& field, int N,
                                                        double epsilon);
+
+// A coarser level of detail of a hierarchy: the upward closure of full's
+// refined diamonds whose DiamondError(field, N, ., epsilon) exceeds epsilon.
+// [in] field on the (2^N + 1)^d grid with N == full.grid(). interrupt, when
+// given, is called every 256 diamonds; its first error ends the work and is
+// returned.
+absl::StatusOr<DiamondHierarchy> LevelOfDetail(
+    const DiamondHierarchy& full, const ScalarField& field, int N, double epsilon,
+    const std::function<absl::Status()>& interrupt = nullptr);
 
 }  // namespace diamesh
 

@@ -49,6 +49,31 @@ void RefineWithClosure(int d, int grid, const Point& c, IsRefined&& is_refined, 
   }
 }
 
+// Refinement of leaves by a test: Sigma_d by error (RefineDiamondsByError),
+// the server's refine_to_error and refine_box, a level of detail. Takes
+// centres from work (a stack); one that is not refined and whose diamond
+// passes should_refine(dm) is refined with its closure by
+// refine(c, on_refined), which calls on_refined(dm) for every diamond it
+// refines; their children join work. Ends when work is empty, or at
+// refine's first error, which it returns.
+//   is_refined(const Point&) -> bool, should_refine(const Diamond&) -> bool,
+//   refine(const Point&, on_refined) -> absl::Status.
+template <typename IsRefined, typename ShouldRefine, typename Refine>
+absl::Status RefineLeavesWhile(int d, int grid, std::vector<Point>& work, IsRefined&& is_refined,
+                               ShouldRefine&& should_refine, Refine&& refine) {
+  auto on_refined = [&](const Diamond& p) {
+    p.ForEachChild([&](const Point& child, int) { work.push_back(child); });
+  };
+  while (!work.empty()) {
+    const Point c = work.back();
+    work.pop_back();
+    if (is_refined(c)) continue;
+    if (!should_refine(*Diamond::FromCentre(d, grid, c))) continue;
+    if (absl::Status st = refine(c, on_refined); !st.ok()) return st;
+  }
+  return absl::OkStatus();
+}
+
 class DiamondHierarchy {
  public:
   // [in] d in [kMinDim, kMaxDim], grid = N in [1, MaxGridLevel(d)].

@@ -26,6 +26,10 @@
 //      call to the last message, the client parsing every message and
 //      reading every coordinate (a checksum, compared between the two
 //      sources), and the CPU seconds of the server process and of this one;
+//   3b. ExtractToMesh, from the call until the client holds the indexed
+//      arrays, as diamond records (expanded by the client library) and as
+//      packed_vertices, alternating, R times after one untimed run each;
+//      and the wire bytes of the records;
 //   4. Refine: K (default 500) refine_diamond requests per mesh, one in
 //      flight on one stream, each a random diamond of the current front
 //      (DIAMONDS: the diamond of an extracted simplex; CUBES: a leaf cube's
@@ -380,7 +384,7 @@ int main(int argc, char** argv) {
   std::vector<std::pair<FormBytes, FormBytes>> committed;
   for (const std::string& name : names) committed.push_back(Sizes(c, name, false));
   std::vector<uint64_t> simplices;
-  bool size_goal = true, extract_goal = true, faster_goal = true;
+  bool size_goal = true, extract_goal = true, faster_goal = true, wire_goal = true;
   for (size_t mi = 0; mi < names.size(); ++mi) {
     const std::string& name = names[mi];
     const v1::Mesh m = Must(c.GetMesh(name), "GetMesh");
@@ -453,6 +457,50 @@ int main(int argc, char** argv) {
                   reps, speedup, bench::PassFail(speedup >= 1), Millions(rate).c_str(),
                   bench::PassFail(fast));
     }
+
+    // 3b. End to end into the client's arrays (ExtractToMesh, with the
+    // GetMesh hint): the records expanded by the client library against
+    // packed_vertices, alternating, medians of reps after one untimed run.
+    {
+      uint64_t record_bytes = 0;
+      v1::ExtractRequest raw;
+      raw.set_name(name);
+      raw.set_vertex_encoding(v1::VERTEX_ENCODING_DIAMONDS);
+      Must(c.Extract(raw,
+                     [&](const v1::ExtractResponse& r) {
+                       record_bytes += r.ByteSizeLong();
+                       return absl::OkStatus();
+                     }),
+           "Extract as diamonds");
+      std::vector<double> wall[2];
+      for (int r = -1; r < reps; ++r) {
+        for (int ei = 0; ei < 2; ++ei) {
+          v1::ExtractRequest req;
+          req.set_name(name);
+          req.set_vertex_encoding(ei == 0 ? v1::VERTEX_ENCODING_DIAMONDS
+                                          : v1::VERTEX_ENCODING_PACKED);
+          const auto t0 = Clock::now();
+          const client::ExtractedMesh got =
+              Must(c.ExtractToMesh(req, {}, {m.counts().simplices()}), "ExtractToMesh");
+          const double t = SecondsSince(t0);
+          if (got.mesh.num_simplices() != m.counts().simplices()) {
+            Die(absl::StrCat("ExtractToMesh ", name, " gave ", got.mesh.num_simplices(),
+                             " simplices"));
+          }
+          if (r >= 0) wall[ei].push_back(t);
+        }
+      }
+      const double rate = S / Median(wall[0]);
+      const double ratio = Median(wall[1]) / Median(wall[0]);
+      const double bytes = double(record_bytes) / S;
+      wire_goal = wire_goal && rate >= 100e6 && ratio >= 5 && bytes <= 1;
+      std::printf("  ExtractToMesh (request to the client's arrays), medians of %d: diamonds "
+                  "(%.3f wire bytes per simplex, goal <= 1: %s) %s M simplices/s (goal >= 100 "
+                  "M/s: %s), packed_vertices %s M/s: diamonds/packed = %.2fx (goal >= 5: %s)\n",
+                  reps, bytes, bench::PassFail(bytes <= 1), Millions(rate).c_str(),
+                  bench::PassFail(rate >= 100e6), Millions(S / Median(wall[1])).c_str(), ratio,
+                  bench::PassFail(ratio >= 5));
+    }
   }
 
   // 4. Refine: targets from the current fronts.
@@ -519,6 +567,9 @@ int main(int argc, char** argv) {
               bench::PassFail(size_goal),
               encodings.front() == v1::VERTEX_ENCODING_PACKED ? "packed_vertices" : "coords",
               bench::PassFail(extract_goal), bench::PassFail(faster_goal));
+  std::printf("  goals: ExtractToMesh as diamonds >= 100 M/s, >= 5x packed_vertices, <= 1 wire "
+              "byte per simplex: %s\n",
+              bench::PassFail(wire_goal));
   server->Kill(SIGTERM);
   server.reset();
   if (!keep) std::filesystem::remove_all(base);

@@ -9,9 +9,11 @@
 #include <thread>
 #include <utility>
 
+#include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "core/encoding/diamond_encoding.h"
 #include "core/grid/hypercube.h"
+#include "core/util/coding.h"
 
 namespace diamesh::client {
 namespace {
@@ -343,31 +345,28 @@ absl::StatusOr<ExtractedMesh> MeshClient::ExtractToMesh(const v1::ExtractRequest
   auto malformed = [](auto&&... parts) {
     return absl::InternalError(absl::StrCat("malformed Extract response: ", parts...));
   };
-  // Packed vertices unless the caller chose: no per-coordinate work. A
-  // server that predates them answers with coords, read as well.
+  // The diamond records unless the caller chose or needs values: about 0.5
+  // bytes per simplex on the wire, expanded here by core's decoder. Packed
+  // vertices otherwise: no per-coordinate work. A server that predates
+  // DIAMONDS refuses it (asked again with PACKED); one that predates
+  // PACKED answers with coords, read as well.
   v1::ExtractRequest req = request;
-  if (req.vertex_encoding() == v1::VERTEX_ENCODING_UNSPECIFIED) {
-    req.set_vertex_encoding(v1::VERTEX_ENCODING_PACKED);
+  const bool chosen = req.vertex_encoding() != v1::VERTEX_ENCODING_UNSPECIFIED;
+  if (!chosen) {
+    req.set_vertex_encoding(req.with_values() || req.source() == v1::EXTRACT_SOURCE_EXPLICIT
+                                ? v1::VERTEX_ENCODING_PACKED
+                                : v1::VERTEX_ENCODING_DIAMONDS);
   }
-  absl::StatusOr<uint64_t> version = Extract(req, [&](const v1::ExtractResponse& r)
-                                                       -> absl::Status {
-    const v1::Simplices& s = r.simplices();
-    if (have_version && r.version() != out.version) {
-      return malformed("version ", r.version(), " after ", out.version);
-    }
-    out.version = r.version();
-    have_version = true;
-    ++out.chunks;
-    if (s.coords_size() == 0 && s.packed_vertices_size() == 0 && s.values_size() == 0 &&
-        s.dim() == 0) {
-      return absl::OkStatus();
-    }
-    const int d = s.dim();
+  std::vector<uint64_t> decoded;  // records expanded
+  DiamondRecords block;
+  // Checks a message's dim and grid against the first message's, and
+  // prepares the arrays at the first.
+  auto start = [&](int d, int grid) -> absl::Status {
     if (!IsSupportedDim(d)) return malformed("dim ", d);
-    if (s.grid() < 1 || s.grid() > MaxGridLevel(d)) return malformed("grid ", s.grid());
+    if (grid < 1 || grid > MaxGridLevel(d)) return malformed("grid ", grid);
     if (m.dim == 0) {
       m.dim = d;
-      m.grid = s.grid();
+      m.grid = grid;
       // Once, from the hint: an exact reserve per message would copy the
       // arrays again for every message (quadratic in the mesh's size).
       // Vertex ids are 32-bit: no hint beyond that is believed.
@@ -375,9 +374,91 @@ absl::StatusOr<ExtractedMesh> MeshClient::ExtractToMesh(const v1::ExtractRequest
       const size_t simplices = std::min<uint64_t>(hint.simplices, cap);
       indexer.emplace(d, m.grid, simplices * (d + 1));
       if (req.with_values()) corner_values.reserve(simplices * (d + 1));
-    } else if (m.dim != d || m.grid != s.grid()) {
-      return malformed("dim ", d, " grid ", s.grid(), " after dim ", m.dim, " grid ", m.grid);
+    } else if (m.dim != d || m.grid != grid) {
+      return malformed("dim ", d, " grid ", grid, " after dim ", m.dim, " grid ", m.grid);
     }
+    return absl::OkStatus();
+  };
+  auto add_records = [&](const v1::DiamondRecordBlock& b) -> absl::Status {
+    if (b.count() == 0 && b.keys().empty() && b.masks().empty()) {
+      return b.dim() == 0 ? absl::OkStatus() : start(b.dim(), b.grid());
+    }
+    if (absl::Status st = start(b.dim(), b.grid()); !st.ok()) return st;
+    const int d = m.dim;
+    const int mb = MaskBytes(d);
+    if (b.masks().size() != size_t{b.count()} * mb) {
+      return malformed(b.masks().size(), " mask bytes for ", b.count(), " records");
+    }
+    block.dim = d;
+    block.grid = m.grid;
+    block.keys.clear();
+    const auto* p = reinterpret_cast<const uint8_t*>(b.keys().data());
+    const uint8_t* end = p + b.keys().size();
+    uint64_t key = 0;
+    for (uint32_t i = 0; i < b.count(); ++i) {
+      uint64_t step = 0;
+      if (GetVarint64(p, end, step) != VarintResult::kOk) return malformed("record keys end early");
+      if (i > 0 && (step == 0 || step > ~key)) return malformed("record keys not increasing");
+      key = i == 0 ? step : key + step;
+      block.keys.push_back(key);
+    }
+    if (p != end) return malformed("bytes after the record keys");
+    block.masks.assign(b.masks().begin(), b.masks().end());
+    // What decoding needs; the decoded vertices are range-checked below.
+    for (size_t r = 0; r < block.size(); ++r) {
+      if (absl::Status st = CheckRecordShape(d, m.grid, block.keys[r], block.mask(r)); !st.ok()) {
+        return malformed(st.message());
+      }
+    }
+    if (static_cast<uint64_t>(CountSimplices(block, 0, block.size())) != b.simplices()) {
+      return malformed("records of ", CountSimplices(block, 0, block.size()), " simplices say ",
+                       b.simplices());
+    }
+    const size_t cap = std::max<size_t>(65536, MaxSimplicesPerRecord(d));
+    decoded.resize(cap * (d + 1));
+    const uint32_t side = uint32_t{1} << m.grid;
+    const int bits = PointKeyBits(d);
+    const uint64_t field = (uint64_t{1} << bits) - 1;
+    size_t next = 0;
+    while (next < block.size()) {
+      const size_t n = DecodeChunk(block, next, block.size(), decoded.data(), cap);
+      for (size_t v = 0; v < n * (d + 1); ++v) {
+        const uint64_t key = decoded[v];
+        for (int k = 0; k < d; ++k) {
+          if (((key >> (k * bits)) & field) > side) {
+            return malformed("a record's part reaches outside the domain");
+          }
+        }
+        indexer->Add(key);
+      }
+    }
+    if (indexer->size() >= (size_t{1} << 32)) {
+      return absl::ResourceExhaustedError(absl::StrCat(
+          "the extraction has ", indexer->size(), " simplex corners; the client's limit is 2^32"));
+    }
+    out.max_chunk_simplices = std::max<uint64_t>(out.max_chunk_simplices, b.simplices());
+    done += b.simplices();
+    if (progress) progress(done, hint.simplices);
+    return absl::OkStatus();
+  };
+  auto on_chunk = [&](const v1::ExtractResponse& r) -> absl::Status {
+    const v1::Simplices& s = r.simplices();
+    if (have_version && r.version() != out.version) {
+      return malformed("version ", r.version(), " after ", out.version);
+    }
+    out.version = r.version();
+    have_version = true;
+    ++out.chunks;
+    if (r.has_diamonds()) {
+      if (r.has_simplices()) return malformed("both simplices and diamonds");
+      return add_records(r.diamonds());
+    }
+    if (s.coords_size() == 0 && s.packed_vertices_size() == 0 && s.values_size() == 0 &&
+        s.dim() == 0) {
+      return absl::OkStatus();
+    }
+    if (absl::Status st = start(s.dim(), s.grid()); !st.ok()) return st;
+    const int d = m.dim;
     const bool packed = s.packed_vertices_size() > 0;
     if (packed && s.coords_size() > 0) return malformed("both coords and packed_vertices");
     const int per = packed ? d + 1 : (d + 1) * d;
@@ -431,7 +512,14 @@ absl::StatusOr<ExtractedMesh> MeshClient::ExtractToMesh(const v1::ExtractRequest
     done += n;
     if (progress) progress(done, hint.simplices);
     return absl::OkStatus();
-  });
+  };
+  absl::StatusOr<uint64_t> version = Extract(req, on_chunk);
+  if (!chosen && req.vertex_encoding() == v1::VERTEX_ENCODING_DIAMONDS && out.chunks == 0 &&
+      absl::IsInvalidArgument(version.status()) &&
+      absl::StartsWith(version.status().message(), "vertex_encoding")) {
+    req.set_vertex_encoding(v1::VERTEX_ENCODING_PACKED);
+    version = Extract(req, on_chunk);
+  }
   if (!version.ok()) return version.status();
   if (!indexer) return out;
   absl::StatusOr<SimplexMesh> indexed = std::move(*indexer).Finish();

@@ -438,12 +438,23 @@ grpc::Status MeshServiceImpl::Extract(grpc::ServerContext* context, const v1::Ex
       default: return Invalid("source", absl::StrCat("unknown value ", request->source()));
     }
     VertexForm form = VertexForm::kCoords;
+    bool as_diamonds = false;
     switch (request->vertex_encoding()) {
       case v1::VERTEX_ENCODING_UNSPECIFIED:
       case v1::VERTEX_ENCODING_COORDS: break;
       case v1::VERTEX_ENCODING_PACKED: form = VertexForm::kPacked; break;
+      case v1::VERTEX_ENCODING_DIAMONDS: as_diamonds = true; break;
       default:
         return Invalid("vertex_encoding", absl::StrCat("unknown value ", request->vertex_encoding()));
+    }
+    if (as_diamonds && from_explicit) {
+      return Invalid("vertex_encoding",
+                     "DIAMONDS sends diamond records, which source EXPLICIT does not have");
+    }
+    if (as_diamonds && request->with_values()) {
+      return Invalid("vertex_encoding",
+                     "DIAMONDS sends diamond records, without per-vertex values; use PACKED or "
+                     "COORDS with with_values");
     }
     if (!std::isfinite(request->lod_error()) || request->lod_error() < 0) {
       return Invalid("lod_error", absl::StrCat(request->lod_error(), " is not a finite number >= 0"));
@@ -511,27 +522,48 @@ grpc::Status MeshServiceImpl::Extract(grpc::ServerContext* context, const v1::Ex
     v1::ExtractResponse resp;
     resp.set_version(version);
     grpc::WriteOptions wo;
-    SimplexChunker chunker(d, grid, chunk, sampler ? &*sampler : nullptr, form, [&](v1::Simplices& s) {
-      resp.mutable_simplices()->Swap(&s);
-      const bool ok = writer->Write(resp, wo);
-      resp.mutable_simplices()->Swap(&s);
-      return ok;
-    });
+    std::unique_ptr<ExtractSink> sink;
+    if (as_diamonds) {
+      // As many simplices per message as the other encodings: small
+      // messages (some 30 KB) let the client expand one while the next is
+      // read.
+      const size_t records_chunk = request->chunk_simplices() == 0 ? 65536 : request->chunk_simplices();
+      sink = std::make_unique<DiamondChunker>(d, grid, records_chunk, room,
+                                              [&](v1::DiamondRecordBlock& b) {
+                                                resp.mutable_diamonds()->Swap(&b);
+                                                const bool ok = writer->Write(resp, wo);
+                                                resp.mutable_diamonds()->Swap(&b);
+                                                return ok;
+                                              });
+    } else {
+      sink = std::make_unique<SimplexChunker>(d, grid, chunk, sampler ? &*sampler : nullptr, form,
+                                              [&](v1::Simplices& s) {
+                                                resp.mutable_simplices()->Swap(&s);
+                                                const bool ok = writer->Write(resp, wo);
+                                                resp.mutable_simplices()->Swap(&s);
+                                                return ok;
+                                              });
+    }
     const InterruptCheck interrupt = ContextCheck(context);
     absl::Status st;
     if (lod) {
       st = ExtractLevelOfDetail(*store_, view->snapshot.get(), mesh.id(), d, grid, *view->field,
-                                request->lod_error(), box, interrupt, chunker);
+                                request->lod_error(), box, interrupt, *sink);
     } else if (from_explicit) {
-      st = ExtractFromExplicit(*store_, view->snapshot.get(), mesh.id(), d, grid, box, interrupt, chunker);
+      st = ExtractFromExplicit(*store_, view->snapshot.get(), mesh.id(), d, grid, box, interrupt, *sink);
     } else {
-      st = ExtractFromRecords(*store_, view->snapshot.get(), mesh.id(), d, grid, box, interrupt, chunker);
+      st = ExtractFromRecords(*store_, view->snapshot.get(), mesh.id(), d, grid, box, interrupt, *sink);
     }
-    total = chunker.total();
+    total = sink->total();
     if (!st.ok()) return ToGrpc(st);
     if (total == 0) {
-      resp.mutable_simplices()->set_dim(d);
-      resp.mutable_simplices()->set_grid(grid);
+      if (as_diamonds) {
+        resp.mutable_diamonds()->set_dim(d);
+        resp.mutable_diamonds()->set_grid(grid);
+      } else {
+        resp.mutable_simplices()->set_dim(d);
+        resp.mutable_simplices()->set_grid(grid);
+      }
       if (!writer->Write(resp)) return grpc::Status(grpc::StatusCode::CANCELLED, "the client went away");
     }
     return grpc::Status::OK;

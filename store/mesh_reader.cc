@@ -7,6 +7,7 @@
 #include "core/adapt/error_refinement.h"
 #include "core/field/field_interpolation.h"
 #include "core/hierarchy/diamond_hierarchy.h"
+#include "core/util/coding.h"
 #include "store/storage_keys.h"
 
 namespace diamesh::server {
@@ -88,7 +89,18 @@ absl::Status SimplexChunker::Flush() {
   return absl::OkStatus();
 }
 
-absl::Status SimplexChunker::Add(const uint64_t* packed, size_t n) {
+absl::Status SimplexChunker::AddRecords(const DiamondRecords& block) {
+  const size_t cap = std::max<size_t>(65536, MaxSimplicesPerRecord(d_));
+  decoded_.resize(cap * (d_ + 1));
+  size_t next = 0;
+  while (next < block.size()) {
+    const size_t n = DecodeChunk(block, next, block.size(), decoded_.data(), cap);
+    if (absl::Status st = AddSimplices(decoded_.data(), n); !st.ok()) return st;
+  }
+  return absl::OkStatus();
+}
+
+absl::Status SimplexChunker::AddSimplices(const uint64_t* packed, size_t n) {
   while (n > 0) {
     const size_t m = std::min(n, chunk_ - in_msg_);
     AppendSimplices(d_, packed, m, sampler_, &msg_, form_);
@@ -105,6 +117,51 @@ absl::Status SimplexChunker::Add(const uint64_t* packed, size_t n) {
 
 absl::Status SimplexChunker::Finish() {
   if (in_msg_ > 0) return Flush();
+  return absl::OkStatus();
+}
+
+DiamondChunker::DiamondChunker(int d, int grid, size_t chunk, size_t max_bytes, Emit emit)
+    : d_(d), chunk_(std::max<size_t>(chunk, 1)), max_bytes_(max_bytes), emit_(std::move(emit)) {
+  msg_.set_dim(d);
+  msg_.set_grid(grid);
+}
+
+absl::Status DiamondChunker::AddRecords(const DiamondRecords& block) {
+  const int mb = MaskBytes(d_);
+  for (size_t r = 0; r < block.size(); ++r) {
+    const uint64_t simplices = static_cast<uint64_t>(CountSimplices(block, r, r + 1));
+    // At most 10 bytes of key, and the mask.
+    const size_t bytes = msg_.keys().size() + msg_.masks().size() + 10 + mb;
+    if (msg_.count() > 0 && (in_msg_ + simplices > chunk_ || bytes > max_bytes_)) {
+      if (absl::Status st = Flush(); !st.ok()) return st;
+    }
+    const uint64_t key = block.keys[r];
+    PutVarint64(*msg_.mutable_keys(), msg_.count() == 0 ? key : key - last_key_);
+    msg_.mutable_masks()->append(reinterpret_cast<const char*>(block.mask(r)), mb);
+    msg_.set_count(msg_.count() + 1);
+    last_key_ = key;
+    in_msg_ += simplices;
+    total_ += simplices;
+  }
+  return absl::OkStatus();
+}
+
+absl::Status DiamondChunker::AddSimplices(const uint64_t*, size_t) {
+  return absl::InternalError("the DIAMONDS encoding carries diamond records, not simplices");
+}
+
+absl::Status DiamondChunker::Flush() {
+  msg_.set_simplices(in_msg_);
+  if (!emit_(msg_)) return absl::CancelledError("the client went away");
+  msg_.clear_keys();
+  msg_.clear_masks();
+  msg_.set_count(0);
+  in_msg_ = 0;
+  return absl::OkStatus();
+}
+
+absl::Status DiamondChunker::Finish() {
+  if (msg_.count() > 0) return Flush();
   return absl::OkStatus();
 }
 
@@ -353,27 +410,11 @@ size_t DecodePart(int d, int grid, uint64_t key, int bit, std::vector<uint64_t>&
   return n;
 }
 
-namespace {
-
-absl::Status DecodeBlock(const DiamondRecords& block, std::vector<uint64_t>& buf, size_t cap,
-                         SimplexChunker& out) {
-  size_t next = 0;
-  while (next < block.size()) {
-    const size_t n = DecodeChunk(block, next, block.size(), buf.data(), cap);
-    if (absl::Status st = out.Add(buf.data(), n); !st.ok()) return st;
-  }
-  return absl::OkStatus();
-}
-
-}  // namespace
-
 absl::Status ExtractFromRecords(const MeshStore& store, const rocksdb::Snapshot* snap,
                                 uint32_t id, int d, int grid,
                                 const std::optional<GridBox>& box,
-                                const InterruptCheck& interrupt, SimplexChunker& out) {
+                                const InterruptCheck& interrupt, ExtractSink& out) {
   const int mask_bytes = MaskBytes(d);
-  const size_t cap = std::max<size_t>(65536, MaxSimplicesPerRecord(d));
-  std::vector<uint64_t> buf(cap * (d + 1));
   DiamondRecords block;
   block.dim = d;
   block.grid = grid;
@@ -388,7 +429,7 @@ absl::Status ExtractFromRecords(const MeshStore& store, const rocksdb::Snapshot*
       },
       [&] { return block.keys.size() >= kRecordBlock; },
       [&] {
-        absl::Status st = DecodeBlock(block, buf, cap, out);
+        absl::Status st = out.AddRecords(block);
         block.keys.clear();
         block.masks.clear();
         return st;
@@ -400,7 +441,7 @@ absl::Status ExtractFromRecords(const MeshStore& store, const rocksdb::Snapshot*
 absl::Status ExtractFromExplicit(const MeshStore& store, const rocksdb::Snapshot* snap,
                                  uint32_t id, int d, int grid,
                                  const std::optional<GridBox>& box,
-                                 const InterruptCheck& interrupt, SimplexChunker& out) {
+                                 const InterruptCheck& interrupt, ExtractSink& out) {
   const size_t cap = 16384;
   std::vector<uint64_t> buf(cap * (d + 1));
   size_t n = 0;
@@ -429,7 +470,7 @@ absl::Status ExtractFromExplicit(const MeshStore& store, const rocksdb::Snapshot
       },
       [&] { return n == cap; },
       [&] {
-        absl::Status st = out.Add(buf.data(), n);
+        absl::Status st = out.AddSimplices(buf.data(), n);
         n = 0;
         return st;
       });
@@ -440,7 +481,7 @@ absl::Status ExtractFromExplicit(const MeshStore& store, const rocksdb::Snapshot
 absl::Status ExtractLevelOfDetail(const MeshStore& store, const rocksdb::Snapshot* snap,
                                   uint32_t id, int d, int grid, const ScalarField& field,
                                   double lod_error, const std::optional<GridBox>& box,
-                                  const InterruptCheck& interrupt, SimplexChunker& out) {
+                                  const InterruptCheck& interrupt, ExtractSink& out) {
   DiamondRecords all;
   if (absl::Status st = LoadRecordsInBox(store, snap, id, d, grid, std::nullopt, &all);
       !st.ok()) {
@@ -466,9 +507,7 @@ absl::Status ExtractLevelOfDetail(const MeshStore& store, const rocksdb::Snapsho
     }
     rec = std::move(kept);
   }
-  const size_t cap = std::max<size_t>(65536, MaxSimplicesPerRecord(d));
-  std::vector<uint64_t> buf(cap * (d + 1));
-  if (absl::Status st = DecodeBlock(rec, buf, cap, out); !st.ok()) return st;
+  if (absl::Status st = out.AddRecords(rec); !st.ok()) return st;
   return out.Finish();
 }
 

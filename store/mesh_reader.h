@@ -70,19 +70,34 @@ enum class VertexForm { kCoords, kPacked };
 void AppendSimplices(int d, const uint64_t* packed, size_t n, const FieldSampler* sampler,
                      diamesh::v1::Simplices* out, VertexForm form = VertexForm::kCoords);
 
+// Where an extraction goes, in key order: blocks of diamond records (from
+// the diamond store) or expanded simplices (from the explicit store).
+class ExtractSink {
+ public:
+  virtual ~ExtractSink() = default;
+  virtual absl::Status AddRecords(const DiamondRecords& block) = 0;
+  // n simplices, d+1 packed points each.
+  virtual absl::Status AddSimplices(const uint64_t* packed, size_t n) = 0;
+  virtual absl::Status Finish() = 0;
+  // The simplices added so far.
+  virtual uint64_t total() const = 0;
+};
+
 // Cuts a stream of expanded simplices into messages of exactly `chunk`
 // simplices (the last one shorter) and hands each to emit, which returns
 // false when the receiver is gone (then Add/Finish return CANCELLED).
-class SimplexChunker {
+// Records are expanded with core's decoder.
+class SimplexChunker : public ExtractSink {
  public:
   using Emit = std::function<bool(diamesh::v1::Simplices&)>;
   SimplexChunker(int d, int grid, size_t chunk, const FieldSampler* sampler, Emit emit)
       : SimplexChunker(d, grid, chunk, sampler, VertexForm::kCoords, std::move(emit)) {}
   SimplexChunker(int d, int grid, size_t chunk, const FieldSampler* sampler, VertexForm form,
                  Emit emit);
-  absl::Status Add(const uint64_t* packed, size_t n);
-  absl::Status Finish();
-  uint64_t total() const { return total_; }
+  absl::Status AddRecords(const DiamondRecords& block) override;
+  absl::Status AddSimplices(const uint64_t* packed, size_t n) override;
+  absl::Status Finish() override;
+  uint64_t total() const override { return total_; }
 
  private:
   absl::Status Flush();
@@ -94,6 +109,31 @@ class SimplexChunker {
   Emit emit_;
   diamesh::v1::Simplices msg_;
   size_t in_msg_ = 0;
+  uint64_t total_ = 0;
+  std::vector<uint64_t> decoded_;  // AddRecords' buffer
+};
+
+// Sends records as they are (VERTEX_ENCODING_DIAMONDS): messages of whole
+// records standing for at most `chunk` simplices (one record at least) and
+// at most max_bytes bytes. Simplices cannot be added (INTERNAL).
+class DiamondChunker : public ExtractSink {
+ public:
+  using Emit = std::function<bool(diamesh::v1::DiamondRecordBlock&)>;
+  DiamondChunker(int d, int grid, size_t chunk, size_t max_bytes, Emit emit);
+  absl::Status AddRecords(const DiamondRecords& block) override;
+  absl::Status AddSimplices(const uint64_t* packed, size_t n) override;
+  absl::Status Finish() override;
+  uint64_t total() const override { return total_; }
+
+ private:
+  absl::Status Flush();
+  int d_;
+  size_t chunk_;
+  size_t max_bytes_;
+  Emit emit_;
+  diamesh::v1::DiamondRecordBlock msg_;
+  uint64_t last_key_ = 0;
+  uint64_t in_msg_ = 0;  // simplices in msg_
   uint64_t total_ = 0;
 };
 
@@ -120,19 +160,19 @@ absl::Status LoadField(const MeshStore& store, const rocksdb::Snapshot* snap, ui
 absl::Status ExtractFromRecords(const MeshStore& store, const rocksdb::Snapshot* snap,
                                 uint32_t id, int d, int grid,
                                 const std::optional<GridBox>& box,
-                                const InterruptCheck& interrupt, SimplexChunker& out);
+                                const InterruptCheck& interrupt, ExtractSink& out);
 // The same from the explicit store.
 absl::Status ExtractFromExplicit(const MeshStore& store, const rocksdb::Snapshot* snap,
                                  uint32_t id, int d, int grid,
                                  const std::optional<GridBox>& box,
-                                 const InterruptCheck& interrupt, SimplexChunker& out);
+                                 const InterruptCheck& interrupt, ExtractSink& out);
 // DIAMONDS: the mesh of the upward closure of the refined diamonds whose
 // DiamondError exceeds lod_error (the hierarchy rebuilt from the snapshot's
 // records), restricted to the centres in box.
 absl::Status ExtractLevelOfDetail(const MeshStore& store, const rocksdb::Snapshot* snap,
                                   uint32_t id, int d, int grid, const ScalarField& field,
                                   double lod_error, const std::optional<GridBox>& box,
-                                  const InterruptCheck& interrupt, SimplexChunker& out);
+                                  const InterruptCheck& interrupt, ExtractSink& out);
 
 // Decodes the simplices of one diamond part (centre key, mask bit) on grid.
 // [out] packed: d+1 points per simplex appended. Returns the simplex count.

@@ -149,29 +149,8 @@ absl::Status DecodeDiamondPage(int d, int grid, uint64_t page, std::string_view 
 }
 
 absl::Status CheckDiamondMask(int d, int grid, uint64_t centre_key, const uint8_t* mask) {
-  const int mask_bytes = MaskBytes(d);
-  bool any = false;
-  for (int b = 0; b < mask_bytes; ++b) any = any || mask[b] != 0;
-  const int bits = MaskBits(d);
-  if (bits % 8 != 0 && (mask[mask_bytes - 1] >> (bits % 8)) != 0) any = false;
-  if (!any) return Loss(absl::StrCat("diamond record ", centre_key, ": bad mask"));
-  // The key is a diamond centre of the grid: no bits past d * PointKeyBits,
-  // every coordinate <= 2^grid, and not a corner of the domain (every
-  // coordinate 0 or 2^grid), which is all Diamond::FromCentre asks.
-  const int total_bits = d * PointKeyBits(d);
-  bool centre_ok = total_bits >= 64 || (centre_key >> total_bits) == 0;
-  if (centre_ok) {
-    const Point c = CentreOfKey(d, centre_key);
-    const uint32_t top = uint32_t{1} << grid;
-    bool corner = true;
-    for (int k = 0; k < d; ++k) {
-      centre_ok = centre_ok && c[k] <= top;
-      corner = corner && (c[k] == 0 || c[k] == top);
-    }
-    centre_ok = centre_ok && !corner;
-  }
-  if (!centre_ok) {
-    return Loss(absl::StrCat("diamond record ", centre_key, ": not a diamond centre"));
+  if (absl::Status st = CheckRecordShape(d, grid, centre_key, mask); !st.ok()) {
+    return Loss(std::string(st.message()));
   }
   return absl::OkStatus();
 }

@@ -75,6 +75,12 @@ absl::StatusOr<DiamondRecords> EncodeSimplices(const SimplexMesh& mesh);
 // grid, and each mask is non-empty with bits only for pairs inside the
 // domain. Decoding assumes this.
 absl::Status ValidateRecords(const DiamondRecords& records);
+// The cheap check of one record that decoding needs (the store runs it on
+// every record it reads, the client library on every record it receives):
+// the key is a diamond centre of the grid, the mask is not empty and has no
+// bit past MaskBits(d). Whether each bit names a part inside the domain is
+// ValidateRecords' question. INVALID_ARGUMENT naming the key otherwise.
+absl::Status CheckRecordShape(int d, int grid, uint64_t centre_key, const uint8_t* mask);
 
 // The number of simplices records [begin, end) decode to.
 int64_t CountSimplices(const DiamondRecords& records, size_t begin, size_t end);

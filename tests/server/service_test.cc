@@ -68,7 +68,8 @@ class ServiceTest : public ::testing::Test {
   absl::StatusOr<client::ExtractedMesh> Extract(
       const std::string& name, v1::ExtractSource source = v1::EXTRACT_SOURCE_DIAMOND,
       uint64_t version = 0, const v1::Box* box = nullptr, uint32_t chunk = 0,
-      bool values = false, double lod = 0) {
+      bool values = false, double lod = 0,
+      v1::VertexEncoding encoding = v1::VERTEX_ENCODING_UNSPECIFIED) {
     v1::ExtractRequest r;
     r.set_name(name);
     r.set_source(source);
@@ -77,6 +78,7 @@ class ServiceTest : public ::testing::Test {
     r.set_chunk_simplices(chunk);
     r.set_with_values(values);
     r.set_lod_error(lod);
+    r.set_vertex_encoding(encoding);
     return c().ExtractToMesh(r);
   }
 
@@ -1267,11 +1269,19 @@ TEST_F(ServiceTest, ExtractChunksAndValues) {
   for (uint32_t chunk : {1u, 5u, 1000u}) {
     SCOPED_TRACE(chunk);
     for (v1::ExtractSource src : {v1::EXTRACT_SOURCE_DIAMOND, v1::EXTRACT_SOURCE_EXPLICIT}) {
-      ASSERT_OK_AND_ASSIGN(client::ExtractedMesh got, Extract("m", src, 0, nullptr, chunk));
+      ASSERT_OK_AND_ASSIGN(client::ExtractedMesh got, Extract("m", src, 0, nullptr, chunk, false,
+                                                              0, v1::VERTEX_ENCODING_PACKED));
       EXPECT_LE(got.max_chunk_simplices, chunk);
       EXPECT_GE(got.chunks, (whole.mesh.num_simplices() + chunk - 1) / chunk);
       EXPECT_TRUE(SetOf(got.mesh) == SetOf(whole.mesh));
     }
+    // Records: whole ones, standing for at most chunk simplices, or one
+    // record when a single one has more.
+    ASSERT_OK_AND_ASSIGN(client::ExtractedMesh got,
+                         Extract("m", v1::EXTRACT_SOURCE_DIAMOND, 0, nullptr, chunk, false, 0,
+                                 v1::VERTEX_ENCODING_DIAMONDS));
+    EXPECT_LE(got.max_chunk_simplices, std::max<uint64_t>(chunk, MaxSimplicesPerRecord(d)));
+    EXPECT_TRUE(SetOf(got.mesh) == SetOf(whole.mesh));
   }
   // Values: the synthetic field sampled on the vertex grid.
   ASSERT_OK_AND_ASSIGN(ScalarField f, SampleSynthetic(SyntheticKind::kSphere, d, N));
@@ -1404,6 +1414,93 @@ TEST_F(ServiceTest, ExtractLevelOfDetail) {
   ASSERT_OK_AND_ASSIGN(rr, c().RefineAll({e}));
   EXPECT_CODE(RequestStatusToAbsl(rr[0].status()), kInvalidArgument);
   ExpectUnchanged(before, "a negative epsilon");
+}
+
+// DIAMONDS sends the records; the client library expands them into exactly
+// what PACKED sends (vertex arrays, simplices, order), for both kinds,
+// d = 2..5, whole meshes, boxes, an old version and levels of detail, in
+// under a byte per simplex on the wire from 3D on.
+TEST_F(ServiceTest, ExtractAsDiamondsGivesWhatPackedGives) {
+  for (int d = 2; d <= 5; ++d) {
+    SCOPED_TRACE(d);
+    const int N = d <= 3 ? 5 : d == 4 ? 3 : 2;
+    const std::string cubes = absl::StrCat("cubes", d), diamonds = absl::StrCat("diamonds", d);
+    ASSERT_OK_AND_ASSIGN(v1::Mesh mc, Create(cubes, d, N, v1::MESH_KIND_CUBES,
+                                             v1::STORAGE_FORM_DIAMOND, "sphere"));
+    ASSERT_OK_AND_ASSIGN(CubeMesh sphere, GenerateCubeMesh(d, GeneratorKind::kSphere, N, 1));
+    ASSERT_OK(c().UploadCubes(cubes, sphere).status());
+    ASSERT_OK_AND_ASSIGN(v1::Mesh md, Create(diamonds, d, N, v1::MESH_KIND_DIAMONDS,
+                                             v1::STORAGE_FORM_DIAMOND, "sphere"));
+    v1::RefineRequest e;
+    e.set_name(diamonds);
+    e.set_request_id(1);
+    e.mutable_refine_to_error()->set_epsilon(0.02);
+    ASSERT_OK_AND_ASSIGN(std::vector<v1::RefineResponse> rr, c().RefineAll({e}));
+    ASSERT_OK(RequestStatusToAbsl(rr[0].status()));
+    v1::Box box;
+    for (int k = 0; k < d; ++k) {
+      box.add_lo(0.2);
+      box.add_hi(k == 0 ? 0.6 : 0.9);
+    }
+    struct Case {
+      std::string name;
+      uint64_t version;
+      const v1::Box* box;
+      double lod;
+    };
+    for (const Case& cs : {Case{cubes, 0, nullptr, 0}, Case{cubes, 0, &box, 0},
+                           Case{cubes, 1, nullptr, 0}, Case{diamonds, 0, nullptr, 0},
+                           Case{diamonds, 0, &box, 0}, Case{diamonds, 0, nullptr, 0.1}}) {
+      SCOPED_TRACE(absl::StrCat(cs.name, " version ", cs.version, cs.box ? " box" : "",
+                                " lod ", cs.lod));
+      ASSERT_OK_AND_ASSIGN(client::ExtractedMesh packed,
+                           Extract(cs.name, v1::EXTRACT_SOURCE_DIAMOND, cs.version, cs.box, 0,
+                                   false, cs.lod, v1::VERTEX_ENCODING_PACKED));
+      ASSERT_OK_AND_ASSIGN(client::ExtractedMesh records,
+                           Extract(cs.name, v1::EXTRACT_SOURCE_DIAMOND, cs.version, cs.box, 0,
+                                   false, cs.lod, v1::VERTEX_ENCODING_DIAMONDS));
+      EXPECT_EQ(records.version, packed.version);
+      EXPECT_EQ(records.mesh.grid, packed.mesh.grid);
+      EXPECT_EQ(records.mesh.coords, packed.mesh.coords);
+      EXPECT_EQ(records.mesh.simplices, packed.mesh.simplices);
+      EXPECT_GT(packed.mesh.num_simplices(), 0u);
+      // The default (no encoding given) is DIAMONDS.
+      ASSERT_OK_AND_ASSIGN(client::ExtractedMesh plain,
+                           Extract(cs.name, v1::EXTRACT_SOURCE_DIAMOND, cs.version, cs.box, 0,
+                                   false, cs.lod));
+      EXPECT_EQ(plain.mesh.simplices, packed.mesh.simplices);
+    }
+    // Bytes on the wire per simplex, whole mesh.
+    for (const std::string& name : {cubes, diamonds}) {
+      v1::ExtractRequest r;
+      r.set_name(name);
+      r.set_vertex_encoding(v1::VERTEX_ENCODING_DIAMONDS);
+      uint64_t bytes = 0, simplices = 0;
+      ASSERT_OK(c().Extract(r, [&](const v1::ExtractResponse& resp) {
+                   bytes += resp.ByteSizeLong();
+                   simplices += resp.diamonds().simplices();
+                   EXPECT_FALSE(resp.has_simplices());
+                   return absl::OkStatus();
+                 }).status());
+      ASSERT_GT(simplices, 0u);
+      // Triangles are few per diamond (about 1.5): bytes per simplex are
+      // higher in 2D.
+      EXPECT_LT(double(bytes) / double(simplices), d == 2 ? 2.0 : 1.0)
+          << name << ": " << bytes << " bytes, " << simplices << " simplices";
+    }
+  }
+  // What DIAMONDS cannot carry.
+  EXPECT_CODE(Extract("cubes3", v1::EXTRACT_SOURCE_DIAMOND, 0, nullptr, 0, true, 0,
+                      v1::VERTEX_ENCODING_DIAMONDS),
+              kInvalidArgument);
+  ASSERT_OK_AND_ASSIGN(v1::Mesh both, Create("both", 3, 3, v1::MESH_KIND_DIAMONDS,
+                                             v1::STORAGE_FORM_BOTH));
+  EXPECT_CODE(Extract("both", v1::EXTRACT_SOURCE_EXPLICIT, 0, nullptr, 0, false, 0,
+                      v1::VERTEX_ENCODING_DIAMONDS),
+              kInvalidArgument);
+  // Without an encoding, values and EXPLICIT come as PACKED.
+  ASSERT_OK(Extract("cubes3", v1::EXTRACT_SOURCE_DIAMOND, 0, nullptr, 0, true).status());
+  ASSERT_OK(Extract("both", v1::EXTRACT_SOURCE_EXPLICIT).status());
 }
 
 // --------------------------------------------------------------- stats

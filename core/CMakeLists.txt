@@ -31,12 +31,14 @@ diamesh_module(diamesh_cubes FILES
   DEPS diamesh_grid
   LIBS absl::btree absl::flat_hash_map absl::flat_hash_set)
 
-# Bisection: diamonds, the cube template and Algorithms 2-3.
+# Bisection: diamonds, the cube template, Algorithms 2-3 and what they refine.
 diamesh_module(diamesh_bisection FILES
   bisection/diamond.h bisection/diamond.cc bisection/cube_template.h
   bisection/cube_template.cc bisection/triangulate.h bisection/triangulate.cc
+  bisection/refined_diamonds.h bisection/refined_diamonds.cc
+  bisection/diamond_levels.h bisection/diamond_levels.cc
   DEPS diamesh_cubes
-  LIBS absl::flat_hash_map)
+  LIBS absl::flat_hash_map absl::flat_hash_set)
 
 # The diamond encoding, its file form and incremental cube parts.
 diamesh_module(diamesh_encoding FILES

@@ -61,7 +61,6 @@
 #include <string>
 #include <vector>
 
-#include "absl/container/flat_hash_set.h"
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
@@ -71,10 +70,10 @@
 #include "core/adapt/error_refinement.h"
 #include "core/adapt/interpolation_error.h"
 #include "core/baseline/plantinga_vegter.h"
-#include "core/bisection/diamond.h"
+#include "core/bisection/diamond_levels.h"
+#include "core/bisection/refined_diamonds.h"
 #include "core/bisection/triangulate.h"
 #include "core/cubes/balance.h"
-#include "core/cubes/vertex_cache.h"
 #include "core/encoding/diamond_encoding.h"
 #include "core/encoding/diamond_file.h"
 #include "core/field/field_interpolation.h"
@@ -118,80 +117,6 @@ struct Table1Flags {
   std::string surface_prefix;
 };
 
-
-// The level of each simplex of a diamond mesh, as Triangulate gives it: the
-// level of the cube of side 2^(scale+1) that holds it (Diamond::cube_level),
-// its diamond being centred at the midpoint of its spine.
-void FillDiamondLevels(SimplexMesh& mesh) {
-  const int d = mesh.dim;
-  mesh.level.resize(mesh.num_simplices());
-  for (size_t t = 0; t < mesh.num_simplices(); ++t) {
-    const uint32_t* s = mesh.simplex(t);
-    const int end = d - mesh.diamond_class[t];
-    Point mid{};
-    for (int k = 0; k < d; ++k) {
-      mid[k] = (mesh.coords[size_t{s[0]} * d + k] + mesh.coords[size_t{s[end]} * d + k]) / 2;
-    }
-    const std::optional<Diamond> dm = Diamond::FromCentre(d, mesh.grid, mid);
-    mesh.level[t] = dm ? static_cast<uint8_t>(dm->cube_level()) : 0;
-  }
-}
-
-// ------------------------------------------------- refined diamonds in C
-
-struct CubeRefinement {
-  int64_t refined = 0;       // distinct centres of refined faces (k >= 1)
-  int64_t new_vertices = 0;  // of those, the ones that are not corners of C
-  int64_t corners = 0;       // distinct corners of C
-};
-
-// The diamonds that Algorithm 2 refines inside the cubes of C: a k-face of a
-// cube (1 <= k <= d, the cube itself included) is refined iff it contains a
-// refined edge, an edge whose midpoint is a corner of C; with every_centre,
-// every cube's own 0-diamond as well. Each diamond is identified by its
-// centre, the face's centre, and counted once however many cubes refine it.
-CubeRefinement CountRefinedInCubes(const CubeMesh& mesh, bool every_centre) {
-  const int d = mesh.dim;
-  const int grid = MaxLevelOf(mesh) + 1;
-  const VertexCache cache = VertexCache::Build(mesh, grid);
-  const unsigned full = (1u << d) - 1;
-  absl::flat_hash_set<uint64_t> centres;
-  for (const Cube& c : mesh.cubes) {
-    const int shift = grid - c.level;
-    const uint32_t h = uint32_t{1} << shift;
-    const uint32_t half = h / 2;
-    // The centre of the face with free axes F whose fixed axes sit at the
-    // sides selected by j.
-    auto centre_of = [&](unsigned F, unsigned j) {
-      Point p{};
-      for (int k = 0; k < d; ++k) {
-        p[k] = (c.pos[k] << shift) + (((j >> k) & 1u) ? h : 0) + (((F >> k) & 1u) ? half : 0);
-      }
-      return PackPoint(d, p);
-    };
-    if (every_centre) centres.insert(centre_of(full, 0));
-    for (int a = 0; a < d; ++a) {
-      const unsigned ea = 1u << a;
-      for (unsigned j = 0; j <= full; ++j) {
-        if (j & ea) continue;
-        if (!cache.Contains(centre_of(ea, j))) continue;  // edge not refined
-        const unsigned others = full & ~ea;
-        for (unsigned S = others;; S = (S - 1) & others) {
-          const unsigned F = S | ea;
-          centres.insert(centre_of(F, j & ~F));
-          if (S == 0) break;
-        }
-      }
-    }
-  }
-  CubeRefinement r;
-  r.refined = static_cast<int64_t>(centres.size());
-  for (uint64_t key : centres) {
-    if (!cache.Contains(key)) ++r.new_vertices;
-  }
-  r.corners = static_cast<int64_t>(cache.size());
-  return r;
-}
 
 // ------------------------------------------------------------ reporting
 
@@ -460,8 +385,8 @@ int RunTable1(const Table1Flags& o) {
   WriteCubes(cubes, cubes_text);
 
   // Rows.
-  const CubeRefinement in_cubes = CountRefinedInCubes(cubes, false);
-  const CubeRefinement in_cubes_v = CountRefinedInCubes(cubes, true);
+  const RefinedDiamonds in_cubes = CountRefinedInCubes(cubes, false);
+  const RefinedDiamonds in_cubes_v = CountRefinedInCubes(cubes, true);
   std::vector<Row> rows;
   {
     Row r;

@@ -2,6 +2,7 @@
 #ifndef DIAMESH_CORE_GRID_SIMPLEX_MESH_H_
 #define DIAMESH_CORE_GRID_SIMPLEX_MESH_H_
 
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 

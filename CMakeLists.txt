@@ -28,6 +28,7 @@ find_package(absl CONFIG REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(fmt CONFIG REQUIRED)
 find_package(GTest CONFIG REQUIRED)
+find_package(nlohmann_json CONFIG REQUIRED)
 find_package(ZLIB REQUIRED)
 # Module mode for protobuf; gRPC and RocksDB through their CONFIG files.
 find_package(Protobuf REQUIRED)

@@ -29,7 +29,7 @@ diamesh_module(diamesh_cli_remote FILES
   remote/extract_command.cc remote/stats_command.cc remote/list_command.cc
   remote/delete_command.cc remote/health_command.cc
   DEPS diamesh_cli_common diamesh_client
-  LIBS fmt::fmt)
+  LIBS fmt::fmt nlohmann_json::nlohmann_json)
 
 diamesh_module(diamesh EXECUTABLE FILES main.cc
   DEPS diamesh_cli_offline diamesh_cli_remote

@@ -5,10 +5,12 @@
 set -euo pipefail
 packages=(g++ cmake ninja-build pkg-config libabsl-dev libcli11-dev libfmt-dev
           libgtest-dev libgmock-dev libbenchmark-dev zlib1g-dev
-          libzstd-dev liblz4-dev
+          libzstd-dev liblz4-dev nlohmann-json3-dev
           libgrpc++-dev protobuf-compiler protobuf-compiler-grpc libprotobuf-dev
           grpc-proto librocksdb-dev libsnappy-dev
           python3 python3-numpy python3-vtk9 python3-meshio libopenmpi-dev)
+# nlohmann-json3-dev writes the --json outputs that carry text (table1,
+# stats): a well-kept JSON library, not a hand-written escaper per command.
 # python3-vtk9 and python3-meshio read the written files back in the tests,
 # as ParaView and meshio users do. VTK brings Open MPI's runtime, and then
 # CMake's FindMPI needs the headers too (libopenmpi-dev).

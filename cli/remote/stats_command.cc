@@ -9,6 +9,7 @@
 
 #include "cli/remote/server_commands.h"
 #include "fmt/core.h"
+#include "nlohmann/json.hpp"
 
 namespace diamesh::cli {
 namespace {
@@ -19,21 +20,6 @@ struct StatsFlags {
   bool json = false;
   bool compact = false;
 };
-
-std::string JsonString(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += c;
-    } else if (static_cast<unsigned char>(c) < 0x20) {
-      out += fmt::format("\\u{:04x}", static_cast<int>(c));
-    } else {
-      out += c;
-    }
-  }
-  return out + "\"";
-}
 
 int RunStats(const StatsFlags& o) {
   absl::StatusOr<client::MeshClient> c = ConnectWithFlags(o.server);
@@ -55,24 +41,29 @@ int RunStats(const StatsFlags& o) {
     ratio = static_cast<double>(*explicit_bytes) / static_cast<double>(*diamond_bytes);
   }
   if (o.json) {
-    fmt::print("{{\"name\": {}, \"kind\": \"{}\", \"dim\": {}, \"max_level\": {}, \"grid\": {}, "
-               "\"storage\": \"{}\", \"version\": {},\n",
-               JsonString(m.name()), MeshKindName(m.kind()), m.dim(), m.max_level(), m.grid(),
-               StorageFormName(m.storage()), m.version());
-    fmt::print(" \"counts\": {{\"cubes\": {}, \"diamonds\": {}, \"refined_diamonds\": {}, "
-               "\"simplices\": {}, \"vertices\": {}}},\n",
-               n.cubes(), n.diamonds(), n.refined_diamonds(), n.simplices(), n.vertices());
-    fmt::print(" \"storage_bytes\": [");
-    for (int i = 0; i < s->storage_size(); ++i) {
-      const client::v1::StorageBytes& b = s->storage(i);
-      fmt::print("{}{{\"form\": \"{}\", \"sst_bytes\": {}, \"memtable_bytes\": {}, "
-                 "\"total_bytes\": {}, \"bytes_per_simplex\": {}}}",
-                 i ? ", " : "", StorageFormName(b.form()), b.sst_bytes(), b.memtable_bytes(),
-                 b.total_bytes(), b.bytes_per_simplex());
+    nlohmann::ordered_json j;
+    j["name"] = m.name();
+    j["kind"] = MeshKindName(m.kind());
+    j["dim"] = m.dim();
+    j["max_level"] = m.max_level();
+    j["grid"] = m.grid();
+    j["storage"] = StorageFormName(m.storage());
+    j["version"] = m.version();
+    j["counts"] = {{"cubes", n.cubes()},
+                   {"diamonds", n.diamonds()},
+                   {"refined_diamonds", n.refined_diamonds()},
+                   {"simplices", n.simplices()},
+                   {"vertices", n.vertices()}};
+    j["storage_bytes"] = nlohmann::ordered_json::array();
+    for (const client::v1::StorageBytes& b : s->storage()) {
+      j["storage_bytes"].push_back({{"form", StorageFormName(b.form())},
+                                    {"sst_bytes", b.sst_bytes()},
+                                    {"memtable_bytes", b.memtable_bytes()},
+                                    {"total_bytes", b.total_bytes()},
+                                    {"bytes_per_simplex", b.bytes_per_simplex()}});
     }
-    fmt::print("]");
-    if (ratio) fmt::print(",\n \"explicit_over_diamond\": {}", *ratio);
-    fmt::print("}}\n");
+    if (ratio) j["explicit_over_diamond"] = *ratio;
+    fmt::print("{}\n", j.dump(2));
     return kExitOk;
   }
   fmt::print("{}\n", DescribeMesh(m));

@@ -39,6 +39,7 @@ find_package(RocksDB CONFIG REQUIRED)
 # that links, and includes, only the modules below it.
 include(cmake/diamesh_module.cmake)
 add_subdirectory(core)
+add_subdirectory(experiment)  # the paper's Table 1, on core alone
 add_subdirectory(proto)
 add_subdirectory(store)
 add_subdirectory(server)

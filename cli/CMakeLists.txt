@@ -18,7 +18,7 @@ diamesh_module(diamesh_cli_offline FILES
   offline/generate_command.cc offline/balance_command.cc offline/triangulate_command.cc
   offline/check_command.cc offline/encode_command.cc offline/decode_command.cc
   offline/hierarchy_command.cc offline/table1_command.cc
-  DEPS diamesh_cli_common
+  DEPS diamesh_cli_common diamesh_experiment
   LIBS fmt::fmt ${ZSTD_LIBRARY} ${LZ4_LIBRARY})
 target_include_directories(diamesh_cli_offline PRIVATE ${ZSTD_INCLUDE_DIR} ${LZ4_INCLUDE_DIR})
 

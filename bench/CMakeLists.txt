@@ -71,7 +71,7 @@ set_tests_properties(bench_smoke_service_bench PROPERTIES TIMEOUT 120 LABELS ben
 
 # --- pipeline_bench: the stages of Section 6 on synthetic volumes ------------
 add_executable(pipeline_bench pipeline_bench.cc)
-target_link_libraries(pipeline_bench PRIVATE diamesh_core)
+target_link_libraries(pipeline_bench PRIVATE diamesh_experiment diamesh_core)
 add_test(NAME bench_smoke_pipeline_bench COMMAND pipeline_bench --quick)
 set_tests_properties(bench_smoke_pipeline_bench PROPERTIES TIMEOUT 120 LABELS bench)
 

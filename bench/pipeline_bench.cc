@@ -4,7 +4,8 @@
 //   pipeline_bench [--quick] [--field marschner-lobb|hydrogen|sphere|torus]
 //                  [--eps E | --cubes-per-sample R]
 //
-// Stages, each timed on its own:
+// Stages, each timed on its own; C, balance and the meshes are the stages
+// of `diamesh table1` (experiment/table1_pipeline.h, without cell data):
 //   read     a raw float32 volume from a file (written beforehand, untimed)
 //   C        top-down refinement while a cube's error exceeds epsilon
 //            (RefineCubesByError; this is where the errors are evaluated)
@@ -41,6 +42,7 @@
 #include <cstdio>
 #include <fstream>
 #include <limits>
+#include <memory>
 #include <optional>
 #include <string>
 #include <utility>
@@ -48,16 +50,12 @@
 
 #include "bench/bench_util.h"
 #include "core/adapt/epsilon_search.h"
-#include "core/adapt/error_refinement.h"
 #include "core/adapt/interpolation_error.h"
-#include "core/baseline/plantinga_vegter.h"
-#include "core/bisection/triangulate.h"
-#include "core/cubes/balance.h"
-#include "core/encoding/diamond_encoding.h"
 #include "core/field/field_interpolation.h"
 #include "core/field/synthetic_fields.h"
 #include "core/field/volume_reader.h"
 #include "core/surface/isosurface.h"
+#include "experiment/table1_pipeline.h"
 
 using namespace diamesh;
 using diamesh::bench::Clock;
@@ -101,16 +99,17 @@ double UserSeconds() {
 struct SizeState {
   Row row;
   std::string path;  // the raw volume on disk
-  ScalarField synthetic, field;
+  ScalarField synthetic;
+  // The volume read back (on the heap, where the pipeline finds it however
+  // SizeState moves).
+  std::unique_ptr<ScalarField> field = std::make_unique<ScalarField>();
   ValueRange range;
-  CubeMesh refined, cubes;
   double max_error = 0;
-  // One Triangulator for all runs, as a pipeline over many volumes keeps
-  // it: its scratch is 2 MiB-aligned huge-page memory, which the heap
-  // would otherwise hand back and fault in afresh on every call.
-  Triangulator triangulator;
-  Balancer balancer;  // likewise: its working sets and st.cubes are reused
-  SimplexMesh sigma_h, sigma_p, sigma_d;
+  // One pipeline for all runs, as a pipeline over many volumes keeps it:
+  // its triangulator's scratch is 2 MiB-aligned huge-page memory, which the
+  // heap would otherwise hand back and fault in afresh on every call, and
+  // its balancer's working sets and C are reused likewise.
+  std::unique_ptr<Table1Pipeline> pipeline;
   TriangleMesh surface;
   bool first[kStages];
 };
@@ -147,6 +146,9 @@ SizeState Prepare(SyntheticKind kind, int N, double eps_factor, double cubes_per
   } else {
     st.row.eps = eps_factor * st.range.span() * std::pow(4.0, 5 - N);
   }
+  // Without cell data: the benchmark times the triangulations themselves.
+  st.pipeline = std::make_unique<Table1Pipeline>(*st.field, N, st.row.eps,
+                                                 Table1PipelineOptions{.cell_data = false});
   std::fill_n(st.first, kStages, true);
   return st;
 }
@@ -172,69 +174,65 @@ StageRun RunStage(SizeState& st, int k) {
     t.user = UserSeconds() - u0;
     t.first = std::exchange(st.first[k], false);
   };
+  Table1Pipeline& p = *st.pipeline;
+  auto run = [&](Table1Stage stage) {
+    bench::CheckOk(p.Run(stage), Table1StageName(stage));
+  };
   switch (k) {
     case 0: {
       RawVolumeSpec spec;
       const int64_t side = (int64_t{1} << N) + 1;
       spec.dims = {side, side, side};
       spec.type = SampleType::kFloat32;
-      timed([&] { st.field = {}; }, [&] {
+      timed([&] { *st.field = {}; }, [&] {
         std::ifstream in(st.path, std::ios::binary);
-        st.field = ValueOrDie(ReadRawVolume(in, st.path, spec), "ReadRawVolume");
+        *st.field = ValueOrDie(ReadRawVolume(in, st.path, spec), "ReadRawVolume");
       });
-      if (st.field.values != st.synthetic.values) {
+      if (st.field->values != st.synthetic.values) {
         std::fprintf(stderr, "N=%d: the volume read back differs from the one written\n", N);
         std::exit(2);
       }
       break;
     }
     case 1:
-      timed([&] { st.refined = {}; }, [&] {
-        st.refined = ValueOrDie(RefineCubesByError(st.field, N, row.eps), "RefineCubesByError");
-      });
-      row.cubes = static_cast<int64_t>(st.refined.cubes.size());
+      timed([&] { p.Release(Table1Stage::kRefineCubes); },
+            [&] { run(Table1Stage::kRefineCubes); });
+      row.cubes = static_cast<int64_t>(p.outputs().refined_cubes.cubes.size());
       break;
     case 2:
-      timed([] {}, [&] { st.balancer.Run(st.refined, Connectivity::kEdge, st.cubes); });
-      row.balanced = static_cast<int64_t>(st.cubes.cubes.size());
+      timed([] {}, [&] { run(Table1Stage::kBalance); });  // reuses C's memory
+      row.balanced = static_cast<int64_t>(p.outputs().cubes.cubes.size());
       break;
     case 3:
       timed([] {}, [&] {
         double m = 0;
-        for (const Cube& c : st.cubes.cubes) m = std::max(m, CubeError(st.field, N, c));
+        for (const Cube& c : p.outputs().cubes.cubes) m = std::max(m, CubeError(*st.field, N, c));
         st.max_error = m;
       });
       row.max_error_fraction = ErrorFraction(st.max_error, st.range);
       break;
-    case 4: {
-      TriangulateOptions topt;
-      topt.validate = false;  // balanced above
-      topt.cell_data = false;
-      timed([&] { st.sigma_h = {}; }, [&] {
-        bench::CheckOk(st.triangulator.Run(st.cubes, topt, st.sigma_h), "Triangulate");
-      });
-      row.tets_h = static_cast<int64_t>(st.sigma_h.num_simplices());
+    case 4:
+      timed([&] { p.Release(Table1Stage::kSigmaH); }, [&] { run(Table1Stage::kSigmaH); });
+      row.tets_h = static_cast<int64_t>(p.outputs().sigma_h.num_simplices());
       break;
-    }
     case 5:
-      timed([&] { st.sigma_p = {}; }, [&] {
-        st.sigma_p = ValueOrDie(TriangulatePlantingaVegter(st.cubes), "TriangulatePlantingaVegter");
-      });
-      row.tets_p = static_cast<int64_t>(st.sigma_p.num_simplices());
+      timed([&] { p.Release(Table1Stage::kSigmaP); }, [&] { run(Table1Stage::kSigmaP); });
+      row.tets_p = static_cast<int64_t>(p.outputs().sigma_p.num_simplices());
       break;
     case 6:
-      timed([&] { st.sigma_d = {}; }, [&] {
-        const DiamondHierarchy h =
-            ValueOrDie(RefineDiamondsByError(st.field, N, row.eps), "RefineDiamondsByError");
-        st.sigma_d = DecodeToMesh(h.Encode());
+      timed([&] { p.Release(Table1Stage::kSigmaDExtract); }, [&] {
+        run(Table1Stage::kSigmaDRefine);
+        run(Table1Stage::kSigmaDExtract);
+        p.Release(Table1Stage::kSigmaDRefine);  // the hierarchy is freed in the timing, as ever
       });
-      row.tets_d = static_cast<int64_t>(st.sigma_d.num_simplices());
+      row.tets_d = static_cast<int64_t>(p.outputs().sigma_d.num_simplices());
       break;
     case 7: {
       const double iso = 0.5 * (double{st.range.min} + double{st.range.max});
+      const SimplexMesh& sigma_h = p.outputs().sigma_h;
       timed([&] { st.surface = {}; }, [&] {
-        const std::vector<float> values = FieldAtVertices(st.field, N, st.sigma_h);
-        st.surface = ValueOrDie(ExtractIsosurface(st.sigma_h, values, iso), "ExtractIsosurface");
+        const std::vector<float> values = FieldAtVertices(*st.field, N, sigma_h);
+        st.surface = ValueOrDie(ExtractIsosurface(sigma_h, values, iso), "ExtractIsosurface");
       });
       row.iso_triangles = static_cast<int64_t>(st.surface.num_cells());
       break;

@@ -28,6 +28,7 @@ find_package(absl CONFIG REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(fmt CONFIG REQUIRED)
 find_package(GTest CONFIG REQUIRED)
+find_package(nlohmann_json CONFIG REQUIRED)
 find_package(ZLIB REQUIRED)
 # Module mode for protobuf; gRPC and RocksDB through their CONFIG files.
 find_package(Protobuf REQUIRED)
@@ -38,6 +39,7 @@ find_package(RocksDB CONFIG REQUIRED)
 # that links, and includes, only the modules below it.
 include(cmake/diamesh_module.cmake)
 add_subdirectory(core)
+add_subdirectory(experiment)  # the paper's Table 1, on core alone
 add_subdirectory(proto)
 add_subdirectory(store)
 add_subdirectory(server)

@@ -28,7 +28,7 @@ for a in "$@"; do
     --quick) quick=(--quick) ;;
     --instructions) instructions=1 ;;
     --no-build) build=0 ;;
-    balance|triangulate|encoding|pipeline|service) benches+=("$a") ;;
+    balance|triangulate|encoding|pipeline|service|extract) benches+=("$a") ;;
     -h|--help) sed -n '2,21p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "bench.sh: unknown argument '$a' (see --help)" >&2; exit 2 ;;
   esac
@@ -52,7 +52,7 @@ headline() {
     triangulate) grep -E '^[34]D sphere|cell_data=false:|warm \(Triangulator|ratio CGAL|SKIPPED|rounds over all sizes|wall time per cube' ;;
     encoding) grep -E 'sphere octree level|in memory  |serialized|decode whole|key ranges|targets' ;;
     pipeline) grep -E '^pipeline_bench|whole pipeline|Sigma_p build time' ;;
-    service) grep -E '^(sphere|torus): [0-9]+ simplices|explicit/diamond =|Extract as|diamonds/explicit throughput|^  Refine|goals:' ;;
+    service) grep -E '^(sphere|torus): [0-9]+ simplices|explicit/diamond =|Extract as|diamonds/explicit throughput|ExtractToMesh|restarted diameshd|^  Refine|goals:' ;;
     extract) grep -E '^extract_bench|max/min per simplex' ;;
   esac
 }

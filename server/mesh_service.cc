@@ -61,31 +61,18 @@ absl::StatusOr<std::unique_ptr<MeshServiceImpl>> MeshServiceImpl::Create(MeshSto
   RangeIterator it(store->db(), store->meshes(), nullptr, "", std::string(1, '\x7f'));
   uint32_t max_id = 0;
   for (; it.Valid(); it.Next()) {
+    auto slot = std::make_shared<MeshSlot>();
     const std::string name = it.key().ToString();
-    const auto start = Clock::now();
-    uint32_t id = 0;
-    v1::Mesh desc;
-    absl::Status st = DecodeMeshValue(name, std::string_view(it.value().data(), it.value().size()),
-                                      &id, &desc);
-    if (!st.ok()) {
+    slot->stored_error = DecodeMeshValue(
+        name, std::string_view(it.value().data(), it.value().size()), &slot->id, &slot->stored);
+    if (!slot->stored_error.ok()) {
       // Without a descriptor there is no id: the record stays, unusable.
-      s->log_.Event("load_failed", absl::StrCat("mesh=", name, " message=\"", std::string(st.message()), "\""));
-      desc.set_name(name);
-      s->meshes_[name] = MeshState::Broken(store, 0, desc, st, options.limits);
-      continue;
+      slot->id = 0;
+      slot->stored.Clear();
+      slot->stored.set_name(name);
     }
-    max_id = std::max(max_id, id);
-    absl::StatusOr<std::unique_ptr<MeshState>> m = MeshState::Load(store, id, desc, options.limits);
-    if (!m.ok()) {
-      s->log_.Event("load_failed", absl::StrCat("mesh=", name, " message=\"",
-                                                std::string(m.status().message()), "\""));
-      s->meshes_[name] = MeshState::Broken(store, id, desc, m.status(), options.limits);
-      continue;
-    }
-    s->log_.Event("loaded", absl::StrCat("mesh=", name, " version=", desc.version(),
-                                         " simplices=", (*m)->ListEntry()->counts().simplices(),
-                                         " ms=", MillisSince(start)));
-    s->meshes_[name] = std::shared_ptr<MeshState>(std::move(*m));
+    max_id = std::max(max_id, slot->id);
+    s->meshes_[name] = std::move(slot);
   }
   if (absl::Status st = it.status(); !st.ok()) return st;
   s->next_id_ = max_id + 1;
@@ -97,12 +84,43 @@ size_t MeshServiceImpl::num_meshes() const {
   return meshes_.size();
 }
 
-absl::StatusOr<std::shared_ptr<MeshState>> MeshServiceImpl::Find(const std::string& name) const {
+absl::StatusOr<std::shared_ptr<MeshServiceImpl::MeshSlot>> MeshServiceImpl::FindSlot(
+    const std::string& name) const {
   if (absl::Status st = ValidateMeshName(name); !st.ok()) return st;
   absl::MutexLock lock(&mu_);
   auto it = meshes_.find(name);
   if (it == meshes_.end()) return absl::NotFoundError(absl::StrCat("mesh '", name, "' not found"));
   return it->second;
+}
+
+std::shared_ptr<MeshState> MeshServiceImpl::Open(MeshSlot& slot) const {
+  absl::MutexLock lock(&slot.mu);
+  if (slot.state) return slot.state;
+  const std::string& name = slot.stored.name();
+  const auto start = Clock::now();
+  absl::Status error = slot.stored_error;
+  if (error.ok()) {
+    absl::StatusOr<std::unique_ptr<MeshState>> m =
+        MeshState::Load(store_, slot.id, slot.stored, options_.limits);
+    if (m.ok()) {
+      slot.state = std::shared_ptr<MeshState>(std::move(*m));
+      log_.Event("opened", absl::StrCat("mesh=", name, " version=", slot.stored.version(),
+                                        " simplices=", slot.state->ListEntry()->counts().simplices(),
+                                        " ms=", MillisSince(start)));
+      return slot.state;
+    }
+    error = m.status();
+  }
+  log_.Event("open_failed",
+             absl::StrCat("mesh=", name, " message=\"", std::string(error.message()), "\""));
+  slot.state = MeshState::Broken(store_, slot.id, slot.stored, error, options_.limits);
+  return slot.state;
+}
+
+absl::StatusOr<std::shared_ptr<MeshState>> MeshServiceImpl::Find(const std::string& name) const {
+  absl::StatusOr<std::shared_ptr<MeshSlot>> slot = FindSlot(name);
+  if (!slot.ok()) return slot.status();
+  return Open(**slot);
 }
 
 template <typename Body, typename Fields>
@@ -137,7 +155,14 @@ grpc::Status MeshServiceImpl::CreateMesh(grpc::ServerContext* context,
     creating_.erase(request->name());
     if (!m.ok()) return ToGrpc(m.status());
     *response = *(*m)->ListEntry();
-    meshes_[request->name()] = std::shared_ptr<MeshState>(std::move(*m));
+    auto slot = std::make_shared<MeshSlot>();
+    slot->id = id;
+    slot->stored = *response;
+    {
+      absl::MutexLock slot_lock(&slot->mu);
+      slot->state = std::shared_ptr<MeshState>(std::move(*m));
+    }
+    meshes_[request->name()] = std::move(slot);
     return grpc::Status::OK;
   }, [&] { return LogFields{request->name(), ""}; });
 }
@@ -145,9 +170,19 @@ grpc::Status MeshServiceImpl::CreateMesh(grpc::ServerContext* context,
 grpc::Status MeshServiceImpl::GetMesh(grpc::ServerContext* context, const v1::GetMeshRequest* request,
                                       v1::Mesh* response) {
   return Serve("GetMesh", context, [&]() -> grpc::Status {
-    absl::StatusOr<std::shared_ptr<MeshState>> m = Find(request->name());
-    if (!m.ok()) return ToGrpc(m.status());
-    absl::StatusOr<v1::Mesh> d = (*m)->Descriptor();
+    absl::StatusOr<std::shared_ptr<MeshSlot>> slot = FindSlot(request->name());
+    if (!slot.ok()) return ToGrpc(slot.status());
+    std::shared_ptr<MeshState> state;
+    {
+      absl::MutexLock lock(&(*slot)->mu);
+      state = (*slot)->state;
+      if (!state && (*slot)->stored_error.ok()) {
+        *response = (*slot)->stored;  // not opened yet: as stored
+        return grpc::Status::OK;
+      }
+    }
+    if (!state) state = Open(**slot);
+    absl::StatusOr<v1::Mesh> d = state->Descriptor();
     if (!d.ok()) return ToGrpc(d.status());
     *response = *std::move(d);
     return grpc::Status::OK;
@@ -157,13 +192,22 @@ grpc::Status MeshServiceImpl::GetMesh(grpc::ServerContext* context, const v1::Ge
 grpc::Status MeshServiceImpl::ListMeshes(grpc::ServerContext* context, const v1::ListMeshesRequest*,
                                          v1::ListMeshesResponse* response) {
   return Serve("ListMeshes", context, [&]() -> grpc::Status {
-    std::vector<std::shared_ptr<MeshState>> all;
+    std::vector<std::shared_ptr<MeshSlot>> all;
     {
       absl::MutexLock lock(&mu_);
-      for (const auto& [name, m] : meshes_) all.push_back(m);
+      for (const auto& [name, slot] : meshes_) all.push_back(slot);
     }
-    for (const auto& m : all) {
-      if (std::optional<v1::Mesh> d = m->ListEntry()) *response->add_meshes() = *std::move(d);
+    for (const auto& slot : all) {
+      std::shared_ptr<MeshState> state;
+      {
+        absl::MutexLock lock(&slot->mu);
+        state = slot->state;
+        if (!state) {
+          *response->add_meshes() = slot->stored;  // not opened yet: as stored
+          continue;
+        }
+      }
+      if (std::optional<v1::Mesh> d = state->ListEntry()) *response->add_meshes() = *std::move(d);
     }
     return grpc::Status::OK;
   }, [&] { return LogFields{"", absl::StrCat("meshes=", response->meshes_size())}; });
@@ -178,7 +222,10 @@ grpc::Status MeshServiceImpl::DeleteMesh(grpc::ServerContext* context,
     if (absl::Status st = (*m)->Delete(); !st.ok()) return ToGrpc(st);
     absl::MutexLock lock(&mu_);
     auto it = meshes_.find(request->name());
-    if (it != meshes_.end() && it->second == *m) meshes_.erase(it);
+    if (it != meshes_.end()) {
+      absl::MutexLock slot_lock(&it->second->mu);
+      if (it->second->state == *m) meshes_.erase(it);
+    }
     return grpc::Status::OK;
   }, [&] { return LogFields{request->name(), ""}; });
 }

@@ -60,8 +60,11 @@ class MeshServiceImpl final : public diamesh::v1::MeshService::Service {
     bool log = true;
   };
 
-  // Loads every stored mesh. A mesh that fails to load is kept as broken
-  // (its calls fail with the load error, DATA_LOSS; it can be deleted).
+  // Reads every stored mesh's descriptor, and nothing else: a mesh is opened
+  // (MeshState::Load) by the first request that needs more than its
+  // descriptor, so the server answers health, ListMeshes and GetMesh at once
+  // whatever is stored. A mesh that fails to open is kept as broken (its
+  // calls fail with the error, DATA_LOSS; it can be deleted).
   static absl::StatusOr<std::unique_ptr<MeshServiceImpl>> Create(MeshStore* store,
                                                                  const Options& options);
 
@@ -97,6 +100,21 @@ class MeshServiceImpl final : public diamesh::v1::MeshService::Service {
  private:
   MeshServiceImpl(MeshStore* store, const Options& options)
       : store_(store), options_(options), auth_(options.auth_token), log_(options.log) {}
+  // A stored mesh: its descriptor as read at startup, and its state once
+  // opened (state is null until then).
+  struct MeshSlot {
+    uint32_t id = 0;
+    diamesh::v1::Mesh stored;
+    absl::Status stored_error;  // the descriptor did not decode
+    absl::Mutex mu;
+    std::shared_ptr<MeshState> state ABSL_GUARDED_BY(mu);
+  };
+  // The slot of a mesh name; NOT_FOUND (or INVALID_ARGUMENT for a bad name).
+  absl::StatusOr<std::shared_ptr<MeshSlot>> FindSlot(const std::string& name) const;
+  // The slot's state, opening the mesh first if need be (one opening at a
+  // time per mesh; other meshes are not held up).
+  std::shared_ptr<MeshState> Open(MeshSlot& slot) const;
+  // FindSlot, then Open.
   absl::StatusOr<std::shared_ptr<MeshState>> Find(const std::string& name) const;
 
   // The mesh and extra fields of an RPC's log line.
@@ -114,7 +132,7 @@ class MeshServiceImpl final : public diamesh::v1::MeshService::Service {
   BearerAuth auth_;
   RequestLog log_;
   mutable absl::Mutex mu_;
-  std::map<std::string, std::shared_ptr<MeshState>> meshes_ ABSL_GUARDED_BY(mu_);
+  std::map<std::string, std::shared_ptr<MeshSlot>> meshes_ ABSL_GUARDED_BY(mu_);
   std::set<std::string> creating_ ABSL_GUARDED_BY(mu_);
   uint32_t next_id_ ABSL_GUARDED_BY(mu_) = 1;
 };

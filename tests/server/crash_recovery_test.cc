@@ -8,12 +8,14 @@
 
 #include <atomic>
 #include <filesystem>
+#include <fstream>
 #include <mutex>
 #include <random>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "core/cubes/cube_mesh_generators.h"
 #include "core/cubes/cube_tree.h"
 #include "tests/server/service_fixture.h"
 
@@ -238,4 +240,93 @@ TEST(CrashRecoveryTest, KillNineLosesNoAcknowledgedRequestAndLeavesNoPartialOne)
 }
 
 }  // namespace
+// Meshes open on first use after a restart: until then ListMeshes and
+// GetMesh answer from the stored descriptors, the same as before the
+// restart; the first Extract opens each mesh, which then gives the same
+// simplices and descriptor as before.
+TEST(CrashRecoveryTest, MeshesOpenOnFirstUseAfterARestartAsTheyWere) {
+  const std::string dir = MakeTempDir("diamesh_lazy");
+  ASSERT_FALSE(dir.empty());
+  const std::string data = dir + "/data", log = dir + "/server.log";
+  ServerProcess server{DIAMESHD};
+  ASSERT_OK(server.Start(data, log, {}));
+  std::vector<std::string> names;
+  std::vector<v1::Mesh> descriptors;
+  std::vector<SimplexSet> sets;
+  v1::ListMeshesResponse listed;
+  {
+    ASSERT_OK_AND_ASSIGN(MeshClient c, server.Client());
+    ASSERT_OK(c.CreateMesh(client::CreateMeshRequestOf("cubes", 3, 5, v1::MESH_KIND_CUBES,
+                                                       v1::STORAGE_FORM_BOTH, "sphere"))
+                  .status());
+    ASSERT_OK_AND_ASSIGN(CubeMesh sphere, GenerateCubeMesh(3, GeneratorKind::kSphere, 4, 1));
+    ASSERT_OK(c.UploadCubes("cubes", sphere).status());
+    ASSERT_OK(c.CreateMesh(client::CreateMeshRequestOf("diamonds", 4, 3, v1::MESH_KIND_DIAMONDS,
+                                                       v1::STORAGE_FORM_DIAMOND, "sphere"))
+                  .status());
+    v1::RefineRequest e;
+    e.set_name("diamonds");
+    e.set_request_id(1);
+    e.mutable_refine_to_error()->set_epsilon(0.05);
+    ASSERT_OK_AND_ASSIGN(std::vector<v1::RefineResponse> rr, c.RefineAll({e}));
+    ASSERT_OK(client::RequestStatusToAbsl(rr[0].status()));
+    ASSERT_OK(c.CreateMesh(client::CreateMeshRequestOf("plain", 2, 4, v1::MESH_KIND_DIAMONDS,
+                                                       v1::STORAGE_FORM_EXPLICIT))
+                  .status());
+    for (const std::string name : {"cubes", "diamonds", "plain"}) {
+      names.push_back(name);
+      ASSERT_OK_AND_ASSIGN(v1::Mesh m, c.GetMesh(name));
+      descriptors.push_back(m);
+      v1::ExtractRequest er;
+      er.set_name(name);
+      if (name == "plain") er.set_source(v1::EXTRACT_SOURCE_EXPLICIT);
+      ASSERT_OK_AND_ASSIGN(client::ExtractedMesh got, c.ExtractToMesh(er));
+      sets.push_back(SetOf(got.mesh));
+    }
+    ASSERT_OK_AND_ASSIGN(std::vector<v1::Mesh> all, c.ListMeshes());
+    for (const v1::Mesh& m : all) *listed.add_meshes() = m;
+  }
+  const int stopped = server.Kill(SIGTERM);
+  ASSERT_TRUE(WIFEXITED(stopped) && WEXITSTATUS(stopped) == 0) << server.exit_description();
+  ASSERT_OK(server.Start(data, log, {}));
+  ASSERT_OK_AND_ASSIGN(MeshClient c, server.Client());
+  auto opened = [&] {
+    std::ifstream in(log);
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    // Only this run's lines: after the last start.
+    const size_t start = text.rfind("event=listening");
+    const std::string tail = start == std::string::npos ? text : text.substr(start);
+    size_t n = 0;
+    for (size_t at = tail.find("event=opened"); at != std::string::npos;
+         at = tail.find("event=opened", at + 1)) {
+      ++n;
+    }
+    return n;
+  };
+  ASSERT_OK_AND_ASSIGN(std::vector<v1::Mesh> all, c.ListMeshes());
+  ASSERT_EQ(all.size(), static_cast<size_t>(listed.meshes_size()));
+  for (size_t i = 0; i < all.size(); ++i) {
+    EXPECT_EQ(all[i].SerializeAsString(), listed.meshes(static_cast<int>(i)).SerializeAsString())
+        << all[i].name();
+  }
+  for (size_t i = 0; i < names.size(); ++i) {
+    ASSERT_OK_AND_ASSIGN(v1::Mesh m, c.GetMesh(names[i]));
+    EXPECT_EQ(m.SerializeAsString(), descriptors[i].SerializeAsString()) << names[i];
+  }
+  EXPECT_EQ(opened(), 0u) << "ListMeshes and GetMesh opened a mesh";
+  for (size_t i = 0; i < names.size(); ++i) {
+    v1::ExtractRequest er;
+    er.set_name(names[i]);
+    if (names[i] == "plain") er.set_source(v1::EXTRACT_SOURCE_EXPLICIT);
+    ASSERT_OK_AND_ASSIGN(client::ExtractedMesh got, c.ExtractToMesh(er));
+    EXPECT_TRUE(SetOf(got.mesh) == sets[i]) << names[i];
+    ASSERT_OK_AND_ASSIGN(v1::Mesh m, c.GetMesh(names[i]));
+    EXPECT_EQ(m.SerializeAsString(), descriptors[i].SerializeAsString()) << names[i] << " opened";
+  }
+  EXPECT_EQ(opened(), names.size());
+  const int status = server.Kill(SIGTERM);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << server.exit_description();
+  if (!::testing::Test::HasFailure()) fs::remove_all(dir);
+}
+
 }  // namespace diamesh::testing

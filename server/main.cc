@@ -181,6 +181,12 @@ int main(int argc, char** argv) {
   waiter.join();
   server.reset();
   service->reset();
+  // The memtables to SST files, so that the next start has no write-ahead
+  // log to replay (seconds per few hundred MB written since the last
+  // flush); after a crash the log is replayed instead.
+  if (absl::Status st = (*store)->Flush(); !st.ok()) {
+    log.Event("flush_failed", absl::StrCat("message=\"", std::string(st.message()), "\""));
+  }
   if (absl::Status st = (*store)->Close(); !st.ok()) {
     return Fail(1, absl::StrCat("closing the database: ", std::string(st.message())));
   }

@@ -1041,7 +1041,7 @@ absl::Status MeshState::ApplyOperation(const v1::RefineRequest& req, const Inter
                 "refine_box, refine_to_error");
 }
 
-absl::Status MeshState::Commit(Delta& delta, const InterruptCheck& interrupt,
+absl::Status MeshState::Commit(Delta& delta, const InterruptCheck& interrupt, bool with_simplices,
                                v1::RefineResponse* response) {
   const int d = d_;
   const int mb = MaskBytes(d);
@@ -1145,7 +1145,7 @@ absl::Status MeshState::Commit(Delta& delta, const InterruptCheck& interrupt,
   // Before the response is built: each simplex takes at least d (d + 1)
   // bytes in it (one-byte varints).
   if (const uint64_t least = SaturatingMul(n_removed + n_added, uint64_t(d) * (d + 1));
-      SaturatingAdd(least, 1024) > limits_.max_message_bytes) {
+      with_simplices && SaturatingAdd(least, 1024) > limits_.max_message_bytes) {
     return absl::ResourceExhaustedError(absl::StrCat(
         "the answer (", n_removed, " removed and ", n_added, " added simplices) would take at least ",
         least, " bytes, over the server's max_message_bytes ", limits_.max_message_bytes,
@@ -1181,8 +1181,10 @@ absl::Status MeshState::Commit(Delta& delta, const InterruptCheck& interrupt,
 
   std::optional<FieldSampler> sampler;
   if (field_) sampler.emplace(field_.get(), N_, grid_);
-  AppendSimplices(d, removed_pts.data(), n_removed, sampler ? &*sampler : nullptr, removed);
-  AppendSimplices(d, added_pts.data(), n_added, sampler ? &*sampler : nullptr, added);
+  if (with_simplices) {
+    AppendSimplices(d, removed_pts.data(), n_removed, sampler ? &*sampler : nullptr, removed);
+    AppendSimplices(d, added_pts.data(), n_added, sampler ? &*sampler : nullptr, added);
+  }
   response->set_version(next.version());
   *response->mutable_counts() = *counts;
   if (response->ByteSizeLong() + 1024 > limits_.max_message_bytes) {
@@ -1282,7 +1284,7 @@ absl::Status MeshState::Refine(const v1::RefineRequest& request, const Interrupt
   if (absl::Status st = Usable(); !st.ok()) return st;
   Delta delta;
   absl::Status st = ApplyOperation(request, interrupt, delta);
-  if (st.ok()) st = Commit(delta, interrupt, response);
+  if (st.ok()) st = Commit(delta, interrupt, !request.counts_only(), response);
   if (!st.ok()) {
     Revert(delta);
     response->Clear();

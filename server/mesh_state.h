@@ -217,7 +217,9 @@ class MeshState {
                               const InterruptCheck& interrupt, Delta& delta)
       ABSL_EXCLUSIVE_LOCKS_REQUIRED(write_mu_);
   void Revert(Delta& delta) ABSL_EXCLUSIVE_LOCKS_REQUIRED(write_mu_);
-  absl::Status Commit(Delta& delta, const InterruptCheck& interrupt,
+  // with_simplices: the response gets the removed and added simplices
+  // (RefineRequest.counts_only unset), which must fit max_message_bytes.
+  absl::Status Commit(Delta& delta, const InterruptCheck& interrupt, bool with_simplices,
                       diamesh::v1::RefineResponse* response) ABSL_EXCLUSIVE_LOCKS_REQUIRED(write_mu_);
   uint64_t CountOfSimplices(uint64_t key, const Mask& mask) const;
   void FillCounts(diamesh::v1::MeshCounts* counts) const ABSL_EXCLUSIVE_LOCKS_REQUIRED(write_mu_);

@@ -186,6 +186,7 @@ struct RefineFlags {
   std::vector<double> error;
   bool relative = false;
   bool quiet = false;
+  bool counts_only = false;
   // The options, to rebuild the command-line order.
   CLI::Option *o_point, *o_box, *o_diamond, *o_coarsen, *o_level, *o_error;
 };
@@ -279,6 +280,7 @@ int RunRefine(const RefineFlags& o, const CLI::App& sub) {
     requests = ParseRefineRequests(text, o.requests == "-" ? "<stdin>" : o.requests, o.name);
   }
   if (!requests.ok()) return ReportLocalError(requests.status());
+  for (v1::RefineRequest& r : *requests) r.set_counts_only(o.counts_only);
   if (requests->empty()) {
     return ReportLocalError(absl::InvalidArgumentError(
         absl::StrCat("'", o.requests, "' holds no requests")));
@@ -298,7 +300,10 @@ int RunRefine(const RefineFlags& o, const CLI::App& sub) {
     ++answered;
     const absl::Status st = client::RequestStatusToAbsl(resp.status());
     if (st.ok()) {
-      if (!o.quiet) {
+      if (!o.quiet && o.counts_only) {
+        fmt::print("{} OK version {} simplices {}\n", resp.request_id(), resp.version(),
+                   resp.counts().simplices());
+      } else if (!o.quiet) {
         fmt::print("{} OK version {} removed {} added {} simplices {}\n", resp.request_id(),
                    resp.version(), CountSimplices(resp.removed()),
                    CountSimplices(resp.added()), resp.counts().simplices());
@@ -361,6 +366,9 @@ Command AddRefineCommand(CLI::App& app) {
                    ->expected(1)->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   sub->add_flag("--relative", o->relative, "--error values relative to the field's range");
   sub->add_flag("--quiet", o->quiet, "print only the failed requests");
+  sub->add_flag("--counts-only", o->counts_only,
+                "answers without the removed and added simplices (for changes too big for "
+                "one message)");
   AddServerFlags(sub, o->server);
   return {sub, [o, sub] { return RunRefine(*o, *sub); }};
 }

@@ -37,11 +37,12 @@ class ServiceTest : public ::testing::Test {
     Stop();
     std::filesystem::remove_all(dir_);
   }
-  void Start(uint64_t max_cells = 2'000'000) {
+  void Start(uint64_t max_cells = 2'000'000, size_t max_message_bytes = size_t{64} << 20) {
     store_ = *MeshStore::Open(dir_);
     MeshServiceImpl::Options opt;
     opt.auth_token = "s3cret";
     opt.limits.max_cells = max_cells;
+    opt.limits.max_message_bytes = max_message_bytes;
     opt.limits.sync = false;
     opt.log = false;
     service_ = *MeshServiceImpl::Create(store_.get(), opt);
@@ -414,6 +415,42 @@ TEST_F(ServiceTest, ResourceLimits) {
   EXPECT_EQ(resp.version(), 1u);
   EXPECT_EQ(resp.counts().simplices(), 6u);
   EXPECT_TRUE(stream->Finish().ok());
+}
+
+// A change whose simplices do not fit one message is refused, changing
+// nothing; asked with counts_only, the same change commits and its answer
+// has the version and counts and no simplices.
+TEST_F(ServiceTest, CountsOnlyAnswersChangesTooBigForAMessage) {
+  Stop();
+  Start(/*max_cells=*/2'000'000, /*max_message_bytes=*/64 << 10);
+  ASSERT_TRUE(Create("s", 3, 5, v1::MESH_KIND_DIAMONDS).ok());
+  v1::RefineRequest r;
+  r.set_name("s");
+  for (double v : {0.0, 0.0, 0.0}) r.mutable_refine_box()->mutable_box()->add_lo(v);
+  for (double v : {1.0, 1.0, 1.0}) r.mutable_refine_box()->mutable_box()->add_hi(v);
+  r.mutable_refine_box()->set_level(4);
+  auto refine = [&](const v1::RefineRequest& req) {
+    auto ctx = Ctx();
+    auto stream = stub_->Refine(ctx.get());
+    stream->Write(req);
+    stream->WritesDone();
+    v1::RefineResponse resp;
+    EXPECT_TRUE(stream->Read(&resp));
+    EXPECT_TRUE(stream->Finish().ok());
+    return resp;
+  };
+  const v1::RefineResponse refused = refine(r);
+  EXPECT_EQ(refused.status().code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  EXPECT_EQ(refused.version(), 1u);
+  EXPECT_EQ(refused.counts().simplices(), 6u);
+  r.set_counts_only(true);
+  const v1::RefineResponse done = refine(r);
+  EXPECT_EQ(done.status().code(), grpc::StatusCode::OK) << done.status().message();
+  EXPECT_EQ(done.version(), 2u);
+  EXPECT_EQ(done.counts().simplices(), 6u * 4096);  // the uniform level-4 Kuhn mesh
+  EXPECT_EQ(done.removed().coords_size(), 0);
+  EXPECT_EQ(done.added().coords_size(), 0);
+  EXPECT_LT(done.ByteSizeLong(), size_t{1024});
 }
 
 // Every dimension and both kinds at the finest level the vertex packing

@@ -357,6 +357,18 @@ absl::StatusOr<ExtractedMesh> MeshClient::ExtractToMesh(const v1::ExtractRequest
                                 ? v1::VERTEX_ENCODING_PACKED
                                 : v1::VERTEX_ENCODING_DIAMONDS);
   }
+  // After a message's n simplices are indexed: the 32-bit limit, the
+  // chunk statistics and progress.
+  auto counted = [&](uint64_t n) -> absl::Status {
+    if (indexer->size() >= (size_t{1} << 32)) {
+      return absl::ResourceExhaustedError(absl::StrCat(
+          "the extraction has ", indexer->size(), " simplex corners; the client's limit is 2^32"));
+    }
+    out.max_chunk_simplices = std::max<uint64_t>(out.max_chunk_simplices, n);
+    done += n;
+    if (progress) progress(done, hint.simplices);
+    return absl::OkStatus();
+  };
   std::vector<uint64_t> decoded;  // records expanded
   DiamondRecords block;
   // Checks a message's dim and grid against the first message's, and
@@ -432,14 +444,7 @@ absl::StatusOr<ExtractedMesh> MeshClient::ExtractToMesh(const v1::ExtractRequest
         indexer->Add(key);
       }
     }
-    if (indexer->size() >= (size_t{1} << 32)) {
-      return absl::ResourceExhaustedError(absl::StrCat(
-          "the extraction has ", indexer->size(), " simplex corners; the client's limit is 2^32"));
-    }
-    out.max_chunk_simplices = std::max<uint64_t>(out.max_chunk_simplices, b.simplices());
-    done += b.simplices();
-    if (progress) progress(done, hint.simplices);
-    return absl::OkStatus();
+    return counted(b.simplices());
   };
   auto on_chunk = [&](const v1::ExtractResponse& r) -> absl::Status {
     const v1::Simplices& s = r.simplices();
@@ -497,21 +502,9 @@ absl::StatusOr<ExtractedMesh> MeshClient::ExtractToMesh(const v1::ExtractRequest
       indexer->Add(key);
       if (s.values_size()) corner_values.push_back(s.values(static_cast<int>(v)));
     }
-    if (indexer->size() >= (size_t{1} << 32)) {
-      return absl::ResourceExhaustedError(absl::StrCat(
-          "the extraction has ", indexer->size(), " simplex corners; the client's limit is 2^32"));
-    }
-    if (n > 0) {
-      const bool with_values = s.values_size() != 0;
-      if (!values_mode) values_mode = with_values;
-      if (*values_mode != with_values) {
-        return malformed("chunks with and without values");
-      }
-    }
-    out.max_chunk_simplices = std::max<uint64_t>(out.max_chunk_simplices, n);
-    done += n;
-    if (progress) progress(done, hint.simplices);
-    return absl::OkStatus();
+    // (A mismatch with earlier chunks was refused above.)
+    if (n > 0 && !values_mode) values_mode = s.values_size() != 0;
+    return counted(n);
   };
   absl::StatusOr<uint64_t> version = Extract(req, on_chunk);
   if (!chosen && req.vertex_encoding() == v1::VERTEX_ENCODING_DIAMONDS && out.chunks == 0 &&

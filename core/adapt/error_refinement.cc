@@ -81,8 +81,9 @@ absl::StatusOr<DiamondHierarchy> LevelOfDetail(const DiamondHierarchy& full,
   const int d = full.dim();
   absl::StatusOr<DiamondHierarchy> lod = DiamondHierarchy::Create(d, full.grid());
   if (!lod.ok()) return lod.status();
-  // Every refined diamond of full is a candidate from the start; the
-  // children that the loop adds are full's refined ones or fail the test.
+  // Every refined diamond of full is a candidate from the start, each
+  // tested once: the children of what is refined are not queued again (the
+  // closure of the selected set does not depend on the order).
   std::vector<Point> work = full.RefinedCentres();
   size_t tested = 0;
   absl::Status interrupted;
@@ -96,14 +97,9 @@ absl::StatusOr<DiamondHierarchy> LevelOfDetail(const DiamondHierarchy& full,
             return false;
           }
         }
-        return full.IsRefined(dm.centre()) && DiamondError(field, N, dm, epsilon) > epsilon;
+        return DiamondError(field, N, dm, epsilon) > epsilon;
       },
-      [&](const Point& c, const auto& on_refined) -> absl::Status {
-        absl::StatusOr<std::vector<Point>> refined = lod->Refine(c);
-        if (!refined.ok()) return refined.status();
-        for (const Point& p : *refined) on_refined(*Diamond::FromCentre(d, full.grid(), p));
-        return absl::OkStatus();
-      });
+      [&](const Point& c, const auto&) { return lod->Refine(c).status(); });
   if (!st.ok()) return st;
   if (!interrupted.ok()) return interrupted;
   return lod;

@@ -11,6 +11,7 @@
 
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
+#include "client/record_block.h"
 #include "core/encoding/diamond_encoding.h"
 #include "core/grid/hypercube.h"
 #include "core/util/coding.h"
@@ -67,13 +68,74 @@ RefineSession::~RefineSession() {
 
 bool RefineSession::Send(const v1::RefineRequest& request) { return stream_->Write(request); }
 
-bool RefineSession::Read(v1::RefineResponse* response) { return stream_->Read(response); }
+bool RefineSession::ReadMessage(v1::RefineResponse* message) { return stream_->Read(message); }
+
+namespace {
+
+// Appends a block's records, expanded, to s as coords.
+absl::Status AppendBlock(const v1::DiamondRecordBlock& b, v1::Simplices* s) {
+  if (b.count() == 0) return absl::OkStatus();
+  DiamondRecords records;
+  if (absl::Status st = DecodeRecordBlock(b, &records); !st.ok()) return st;
+  if (s->dim() != 0 && (s->dim() != records.dim || s->grid() != records.grid)) {
+    return absl::InvalidArgumentError("blocks of different dim or grid");
+  }
+  s->set_dim(records.dim);
+  s->set_grid(records.grid);
+  const int d = records.dim;
+  const int bits = PointKeyBits(d);
+  const uint64_t field = (uint64_t{1} << bits) - 1;
+  std::vector<uint64_t> buf;
+  return ExpandRecords(records, buf, [&](const uint64_t* pts, size_t n) {
+    for (size_t v = 0; v < n * (d + 1); ++v) {
+      for (int k = 0; k < d; ++k) s->add_coords(static_cast<uint32_t>((pts[v] >> (k * bits)) & field));
+    }
+    return absl::OkStatus();
+  });
+}
+
+}  // namespace
+
+bool RefineSession::Read(v1::RefineResponse* response) {
+  response->Clear();
+  v1::RefineResponse message;
+  for (bool first = true;; first = false) {
+    if (!stream_->Read(&message)) return false;
+    absl::Status st;
+    if (!first && message.request_id() != response->request_id()) {
+      st = absl::InvalidArgumentError(absl::StrCat("request_id ", message.request_id(),
+                                                   " inside the answer to ",
+                                                   response->request_id()));
+    }
+    v1::DiamondRecordBlock removed, added;
+    removed.Swap(message.mutable_removed_diamonds());
+    added.Swap(message.mutable_added_diamonds());
+    message.clear_removed_diamonds();
+    message.clear_added_diamonds();
+    if (st.ok()) {
+      if (first) {
+        response->Swap(&message);
+      } else {
+        response->MergeFrom(message);
+      }
+      st = AppendBlock(removed, response->mutable_removed());
+    }
+    if (st.ok()) st = AppendBlock(added, response->mutable_added());
+    if (!st.ok()) {
+      error_ = absl::InternalError(absl::StrCat("malformed Refine answer: ", st.message()));
+      context_->TryCancel();
+      return false;
+    }
+    if (response->last()) return true;
+  }
+}
 
 bool RefineSession::WritesDone() { return stream_->WritesDone(); }
 
 absl::Status RefineSession::Finish() {
   finished_ = true;
-  return GrpcToAbsl(stream_->Finish());
+  absl::Status st = GrpcToAbsl(stream_->Finish());
+  return error_.ok() ? st : error_;
 }
 
 void RefineSession::Cancel() { context_->TryCancel(); }
@@ -395,55 +457,14 @@ absl::StatusOr<ExtractedMesh> MeshClient::ExtractToMesh(const v1::ExtractRequest
     if (b.count() == 0 && b.keys().empty() && b.masks().empty()) {
       return b.dim() == 0 ? absl::OkStatus() : start(b.dim(), b.grid());
     }
-    if (absl::Status st = start(b.dim(), b.grid()); !st.ok()) return st;
+    if (absl::Status st = DecodeRecordBlock(b, &block); !st.ok()) return malformed(st.message());
+    if (absl::Status st = start(block.dim, block.grid); !st.ok()) return st;
     const int d = m.dim;
-    const int mb = MaskBytes(d);
-    if (b.masks().size() != size_t{b.count()} * mb) {
-      return malformed(b.masks().size(), " mask bytes for ", b.count(), " records");
-    }
-    block.dim = d;
-    block.grid = m.grid;
-    block.keys.clear();
-    const auto* p = reinterpret_cast<const uint8_t*>(b.keys().data());
-    const uint8_t* end = p + b.keys().size();
-    uint64_t key = 0;
-    for (uint32_t i = 0; i < b.count(); ++i) {
-      uint64_t step = 0;
-      if (GetVarint64(p, end, step) != VarintResult::kOk) return malformed("record keys end early");
-      if (i > 0 && (step == 0 || step > ~key)) return malformed("record keys not increasing");
-      key = i == 0 ? step : key + step;
-      block.keys.push_back(key);
-    }
-    if (p != end) return malformed("bytes after the record keys");
-    block.masks.assign(b.masks().begin(), b.masks().end());
-    // What decoding needs; the decoded vertices are range-checked below.
-    for (size_t r = 0; r < block.size(); ++r) {
-      if (absl::Status st = CheckRecordShape(d, m.grid, block.keys[r], block.mask(r)); !st.ok()) {
-        return malformed(st.message());
-      }
-    }
-    if (static_cast<uint64_t>(CountSimplices(block, 0, block.size())) != b.simplices()) {
-      return malformed("records of ", CountSimplices(block, 0, block.size()), " simplices say ",
-                       b.simplices());
-    }
-    const size_t cap = std::max<size_t>(65536, MaxSimplicesPerRecord(d));
-    decoded.resize(cap * (d + 1));
-    const uint32_t side = uint32_t{1} << m.grid;
-    const int bits = PointKeyBits(d);
-    const uint64_t field = (uint64_t{1} << bits) - 1;
-    size_t next = 0;
-    while (next < block.size()) {
-      const size_t n = DecodeChunk(block, next, block.size(), decoded.data(), cap);
-      for (size_t v = 0; v < n * (d + 1); ++v) {
-        const uint64_t key = decoded[v];
-        for (int k = 0; k < d; ++k) {
-          if (((key >> (k * bits)) & field) > side) {
-            return malformed("a record's part reaches outside the domain");
-          }
-        }
-        indexer->Add(key);
-      }
-    }
+    absl::Status st = ExpandRecords(block, decoded, [&](const uint64_t* pts, size_t n) {
+      for (size_t v = 0; v < n * (d + 1); ++v) indexer->Add(pts[v]);
+      return absl::OkStatus();
+    });
+    if (!st.ok()) return malformed(st.message());
     return counted(b.simplices());
   };
   auto on_chunk = [&](const v1::ExtractResponse& r) -> absl::Status {

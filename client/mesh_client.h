@@ -57,7 +57,8 @@ absl::Status GrpcToAbsl(const grpc::Status& status);
 // unknown code becomes UNKNOWN).
 absl::Status RequestStatusToAbsl(const v1::RequestStatus& status);
 
-// An open Refine stream. Requests are answered in order, one response each.
+// An open Refine stream. Requests are answered in order, each by one or
+// more messages (the last has `last` set); Read gives each answer whole.
 class RefineSession {
  public:
   ~RefineSession();  // cancels the stream if it is still open
@@ -66,8 +67,16 @@ class RefineSession {
 
   // False when the stream is broken (Finish says why).
   bool Send(const v1::RefineRequest& request);
-  // The next response; false at the end of the stream or when it broke.
+  // The next request's answer, its messages merged into one: the first
+  // message's request_id, status, version and counts, the last's `last`,
+  // and the removed and added simplices of all of them in order. Records
+  // sent with DELTA_ENCODING_DIAMONDS are expanded by core's decoder into
+  // removed and added coords (and the blocks cleared). False at the end of
+  // the stream, when it broke, or on a malformed answer (then Finish gives
+  // INTERNAL naming the fault, and the stream is cancelled).
   bool Read(v1::RefineResponse* response);
+  // The next message as the server sent it (an answer may take several).
+  bool ReadMessage(v1::RefineResponse* message);
   // No more requests; the server then ends the stream after its answers.
   bool WritesDone();
   // After Read returned false: the stream's final status.
@@ -81,6 +90,7 @@ class RefineSession {
   std::unique_ptr<grpc::ClientContext> context_;
   std::unique_ptr<grpc::ClientReaderWriter<v1::RefineRequest, v1::RefineResponse>> stream_;
   bool finished_ = false;
+  absl::Status error_;  // a malformed answer, for Finish
 };
 
 // What ExtractToMesh may expect to receive (GetMesh's counts for a whole

@@ -419,17 +419,25 @@ grpc::Status MeshServiceImpl::Refine(
     while (stream->Read(&req)) {
       const auto start = Clock::now();
       ++requests;
-      v1::RefineResponse resp;
       std::shared_ptr<MeshState> mesh;
-      absl::Status st;
-      if (absl::StatusOr<std::shared_ptr<MeshState>> m = Find(req.name()); m.ok()) {
-        mesh = *m;
-        st = mesh->Refine(req, interrupt, &resp);
+      const absl::StatusOr<AnswerOptions> options =
+          ParseAnswerOptions(req, options_.limits.max_message_bytes);
+      absl::StatusOr<RefineAnswer> answer = absl::InternalError("not answered");
+      if (absl::StatusOr<std::shared_ptr<MeshState>> m = Find(req.name()); !m.ok()) {
+        answer = m.status();
       } else {
-        st = m.status();
+        mesh = *m;
+        answer = options.ok() ? mesh->Refine(req, interrupt) : options.status();
       }
       last_name = req.name();
-      if (!st.ok()) {
+      const absl::Status st = answer.status();
+      bool written = true;
+      uint64_t version = 0;
+      if (st.ok()) {
+        version = answer->version;
+        written = WriteRefineAnswer(*answer, *options, req.request_id(),
+                                    [&](const v1::RefineResponse& r) { return stream->Write(r); });
+      } else {
         // The call itself is over: its code ends the stream (the client
         // could race an OK stream status past its own deadline), and the
         // failed request changed nothing.
@@ -437,11 +445,11 @@ grpc::Status MeshServiceImpl::Refine(
           ++failed;
           return ToGrpc(over);
         }
-      }
-      resp.set_request_id(req.request_id());
-      resp.mutable_status()->set_code(static_cast<int>(st.code()));
-      if (!st.ok()) {
         ++failed;
+        v1::RefineResponse resp;
+        resp.set_request_id(req.request_id());
+        resp.set_last(true);
+        resp.mutable_status()->set_code(static_cast<int>(st.code()));
         resp.mutable_status()->set_message(std::string(st.message()));
         if (mesh) {
           if (absl::StatusOr<v1::Mesh> d = mesh->Descriptor(); d.ok()) {
@@ -449,15 +457,16 @@ grpc::Status MeshServiceImpl::Refine(
             *resp.mutable_counts() = d->counts();
           }
         }
+        version = resp.version();
+        written = stream->Write(resp);
       }
       const double ms = MillisSince(start);
       log_.Rpc("Refine.request", req.name(), ToGrpc(st), ms,
                absl::StrCat("request_id=", req.request_id(), " op=", OperationName(req),
-                            " version=", resp.version(), " removed=",
-                            resp.removed().coords_size() / std::max(1, resp.removed().dim() * (resp.removed().dim() + 1)),
-                            " added=",
-                            resp.added().coords_size() / std::max(1, resp.added().dim() * (resp.added().dim() + 1))));
-      if (!stream->Write(resp)) break;
+                            " version=", version,
+                            " removed=", st.ok() ? answer->removed_simplices() : 0,
+                            " added=", st.ok() ? answer->added_simplices() : 0));
+      if (!written) break;
     }
     if (context->IsCancelled()) return grpc::Status(grpc::StatusCode::CANCELLED, "the stream was cancelled");
     return grpc::Status::OK;
@@ -477,41 +486,14 @@ grpc::Status MeshServiceImpl::Extract(grpc::ServerContext* context, const v1::Ex
     const MeshState& mesh = **m;
     const int d = mesh.dim();
     const int grid = mesh.grid();
-    bool from_explicit = false;
-    switch (request->source()) {
-      case v1::EXTRACT_SOURCE_UNSPECIFIED:
-      case v1::EXTRACT_SOURCE_DIAMOND: break;
-      case v1::EXTRACT_SOURCE_EXPLICIT: from_explicit = true; break;
-      default: return Invalid("source", absl::StrCat("unknown value ", request->source()));
-    }
-    VertexForm form = VertexForm::kCoords;
-    bool as_diamonds = false;
-    switch (request->vertex_encoding()) {
-      case v1::VERTEX_ENCODING_UNSPECIFIED:
-      case v1::VERTEX_ENCODING_COORDS: break;
-      case v1::VERTEX_ENCODING_PACKED: form = VertexForm::kPacked; break;
-      case v1::VERTEX_ENCODING_DIAMONDS: as_diamonds = true; break;
-      default:
-        return Invalid("vertex_encoding", absl::StrCat("unknown value ", request->vertex_encoding()));
-    }
-    if (as_diamonds && from_explicit) {
-      return Invalid("vertex_encoding",
-                     "DIAMONDS sends diamond records, which source EXPLICIT does not have");
-    }
-    if (as_diamonds && request->with_values()) {
-      return Invalid("vertex_encoding",
-                     "DIAMONDS sends diamond records, without per-vertex values; use PACKED or "
-                     "COORDS with with_values");
-    }
-    if (!std::isfinite(request->lod_error()) || request->lod_error() < 0) {
-      return Invalid("lod_error", absl::StrCat(request->lod_error(), " is not a finite number >= 0"));
-    }
-    const bool lod = request->lod_error() > 0;
+    absl::StatusOr<ExtractPlan> plan = ParseExtractRequest(*request, d, grid);
+    if (!plan.ok()) return ToGrpc(plan.status());
+    const bool from_explicit = plan->from_explicit, as_diamonds = plan->as_diamonds;
+    const VertexForm form = plan->form;
+    const std::optional<GridBox>& box = plan->box;
+    const bool lod = plan->lod_error > 0;
     if (lod && mesh.kind() != v1::MESH_KIND_DIAMONDS) {
       return Invalid("lod_error", "a level of detail applies to DIAMONDS meshes only");
-    }
-    if (lod && from_explicit) {
-      return Invalid("lod_error", "a level of detail is extracted from the diamond records, not EXPLICIT");
     }
     if (from_explicit && !mesh.stores_explicit()) {
       return grpc::Status(grpc::StatusCode::FAILED_PRECONDITION,
@@ -522,32 +504,6 @@ grpc::Status MeshServiceImpl::Extract(grpc::ServerContext* context, const v1::Ex
       return grpc::Status(grpc::StatusCode::FAILED_PRECONDITION,
                           absl::StrCat("mesh '", mesh.name(),
                                        "' stores explicit simplices only; use source EXPLICIT"));
-    }
-    std::optional<GridBox> box;
-    if (request->has_box() && (request->box().lo_size() > 0 || request->box().hi_size() > 0)) {
-      const v1::Box& b = request->box();
-      if (b.lo_size() != d || b.hi_size() != d) {
-        return Invalid("box", absl::StrCat("lo and hi need ", d, " values each, not ", b.lo_size(),
-                                    " and ", b.hi_size()));
-      }
-      GridBox g;
-      const double scale = std::ldexp(1.0, grid);
-      for (int k = 0; k < d; ++k) {
-        const double lo = b.lo(k), hi = b.hi(k);
-        if (!std::isfinite(lo) || !std::isfinite(hi) || lo < 0 || hi > 1 || lo > hi) {
-          return Invalid("box", absl::StrCat("axis ", k, ": [", lo, ", ", hi,
-                                      "] is not an interval of [0, 1]"));
-        }
-        const double a = std::ceil(lo * scale), z = std::floor(hi * scale);
-        if (a > z) {
-          g.lo[k] = 1;
-          g.hi[k] = 0;  // empty
-        } else {
-          g.lo[k] = static_cast<uint32_t>(a);
-          g.hi[k] = static_cast<uint32_t>(z);
-        }
-      }
-      box = g;
     }
     absl::StatusOr<MeshState::View> view = mesh.Read(request->version());
     if (!view.ok()) return ToGrpc(view.status());

@@ -9,7 +9,9 @@
 //   CreateMesh   registry lock only to reserve the name and an id; the mesh
 //                is built and committed outside it.
 //   Refine       per request: MeshState::Refine under the mesh's write
-//                mutex; a failed request gets its status in its response
+//                mutex, then its answer (refine_answer.h) written after the
+//                mutex is released, in messages of max_response_bytes;
+//                a failed request gets its status in its one message
 //                (version and counts of the unchanged mesh) and the stream
 //                goes on; the stream itself ends OK unless the token is
 //                wrong. Deadline and cancellation are checked inside long

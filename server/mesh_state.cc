@@ -17,6 +17,7 @@
 #include "core/field/synthetic_fields.h"
 #include "core/validate/delta_check.h"
 #include "core/validate/validate.h"
+#include "store/mesh_writer.h"
 #include "store/storage_keys.h"
 
 namespace diamesh::server {
@@ -24,11 +25,6 @@ namespace diamesh::server {
 namespace v1 = diamesh::v1;
 
 namespace {
-
-std::string PointString(int d, const Point& p) {
-  return absl::StrCat("(", absl::StrJoin(p.begin(), p.begin() + d, ", "), ")");
-}
-
 
 // The class of the diamond whose centre has this key.
 int ClassOfKey(int d, uint64_t key) {
@@ -47,11 +43,6 @@ int64_t SimplicesOfDiamond(int d, int grid, const Point& c) {
       [&](int, const Point&, const SimplexPoints&) { ++n; });
   return n;
 }
-
-// A box of [0,1]^d as doubles.
-struct UnitBox {
-  std::array<double, kMaxDim> lo{}, hi{};
-};
 
 // Whether the closed cell [a, b] (unit coordinates) meets the box: on every
 // axis their interiors overlap, or, on an axis where the box is flat, the
@@ -91,58 +82,9 @@ bool DiamondMeets(int d, int grid, const UnitBox& box, const Diamond& dm) {
   return Meets(d, box, a, b);
 }
 
-absl::StatusOr<std::array<double, kMaxDim>> ParsePoint(
-    int d, const google::protobuf::RepeatedField<double>& v, const std::string& field) {
-  if (v.size() != d) {
-    return BadArg(field, absl::StrCat("has ", v.size(), " coordinates, the mesh has dimension ", d));
-  }
-  std::array<double, kMaxDim> x{};
-  for (int k = 0; k < d; ++k) {
-    if (!std::isfinite(v[k]) || v[k] < 0 || v[k] > 1) {
-      return BadArg(field, absl::StrCat("coordinate ", k, " = ", v[k], " is outside [0, 1]"));
-    }
-    x[k] = v[k];
-  }
-  return x;
-}
 
-absl::StatusOr<UnitBox> ParseBox(int d, const v1::Box& b, const std::string& field) {
-  absl::StatusOr<std::array<double, kMaxDim>> lo = ParsePoint(d, b.lo(), field + ".lo");
-  if (!lo.ok()) return lo.status();
-  absl::StatusOr<std::array<double, kMaxDim>> hi = ParsePoint(d, b.hi(), field + ".hi");
-  if (!hi.ok()) return hi.status();
-  UnitBox box{*lo, *hi};
-  for (int k = 0; k < d; ++k) {
-    if (box.lo[k] > box.hi[k]) {
-      return BadArg(field, absl::StrCat("lo[", k, "] = ", box.lo[k], " > hi[", k, "] = ", box.hi[k]));
-    }
-  }
-  return box;
-}
 
-absl::Status CheckLevel(int level, int max, const std::string& field, const std::string& why) {
-  if (level < 0 || level > max) {
-    return BadArg(field, absl::StrCat("level ", level, " is outside [0, ", max, "] (", why, ")"));
-  }
-  return absl::OkStatus();
-}
 
-absl::StatusOr<Point> ParseCentre(int d, int grid, const google::protobuf::RepeatedField<uint32_t>& v,
-                                  const std::string& field) {
-  if (v.size() != d) {
-    return BadArg(field, absl::StrCat("has ", v.size(), " coordinates, the mesh has dimension ", d));
-  }
-  Point c{};
-  const uint64_t top = uint64_t{1} << grid;
-  for (int k = 0; k < d; ++k) {
-    if (v[k] > top) {
-      return BadArg(field, absl::StrCat("coordinate ", k, " = ", v[k], " is outside [0, ", top,
-                                        "] (the vertex grid ", grid, ")"));
-    }
-    c[k] = v[k];
-  }
-  return c;
-}
 
 uint64_t FactorialOf(int d) { return static_cast<uint64_t>(Factorial(d)); }
 
@@ -192,9 +134,6 @@ uint64_t DiamondsBoxLowerBound(int d, const UnitBox& box, int level) {
 
 }  // namespace
 
-absl::Status BadArg(const std::string& field, const std::string& what) {
-  return absl::InvalidArgumentError(absl::StrCat(field, ": ", what));
-}
 
 absl::Status CheckCellLimit(std::string_view what, const CountEstimate& estimate,
                             std::string_view unit, uint64_t limit) {
@@ -318,37 +257,8 @@ void MeshState::FillCounts(v1::MeshCounts* counts) const {
 }
 
 void MeshState::PutRecordsAndExplicit(rocksdb::WriteBatch& batch, const RecordMap& records) const {
-  if (stores_diamonds()) {
-    const int mb = MaskBytes(d_);
-    std::vector<uint64_t> keys;
-    std::vector<uint8_t> masks;
-    auto put_page = [&] {
-      if (keys.empty()) return;
-      batch.Put(store_->diamonds(), DiamondKey(id_, DiamondPageOf(d_, keys[0])),
-                DiamondPageValue(d_, keys.data(), masks.data(), keys.size()));
-      keys.clear();
-      masks.clear();
-    };
-    for (const auto& [key, mask] : records) {
-      if (!keys.empty() && DiamondPageOf(d_, key) != DiamondPageOf(d_, keys[0])) put_page();
-      keys.push_back(key);
-      masks.insert(masks.end(), mask.begin(), mask.begin() + mb);
-    }
-    put_page();
-  }
-  if (!stores_explicit()) return;
-  std::vector<uint64_t> pts;
-  for (const auto& [key, mask] : records) {
-    for (int bit = 0; bit < MaskBits(d_); ++bit) {
-      if (!TestMaskBit(mask.data(), bit)) continue;
-      pts.clear();
-      const size_t n = DecodePart(d_, grid_, key, bit, pts);
-      for (size_t t = 0; t < n; ++t) {
-        batch.Put(store_->simplices(), SimplexKey(id_, key, bit, static_cast<int>(t)),
-                  SimplexValue(d_, &pts[t * (d_ + 1)]));
-      }
-    }
-  }
+  if (stores_diamonds()) PutRecordPages(*store_, batch, id_, d_, records);
+  if (stores_explicit()) PutExplicitSimplices(*store_, batch, id_, d_, grid_, records);
 }
 
 absl::StatusOr<MeshState::CubesBuild> MeshState::BuildCubes(int d, int N, const CubeMesh& cubes,
@@ -951,8 +861,7 @@ absl::Status MeshState::ApplyOperation(const v1::RefineRequest& req, const Inter
     case v1::RefineRequest::kRefineBox:
     case v1::RefineRequest::kRefineToError: {
       const bool to_error = req.operation_case() == v1::RefineRequest::kRefineToError;
-      UnitBox box;
-      for (int k = 0; k < d; ++k) box.hi[k] = 1;
+      UnitBox box = WholeDomain(d);
       int level = 0;
       double eps = 0;
       if (to_error) {
@@ -965,7 +874,7 @@ absl::Status MeshState::ApplyOperation(const v1::RefineRequest& req, const Inter
               "mesh '", name_, "' has no field samples; refine_to_error needs a field"));
         }
         eps = op.relative() ? op.epsilon() * field_range_.span() : op.epsilon();
-        if (op.has_box() && (op.box().lo_size() > 0 || op.box().hi_size() > 0)) {
+        if (op.has_box() && HasBox(op.box())) {
           absl::StatusOr<UnitBox> b = ParseBox(d, op.box(), "refine_to_error.box");
           if (!b.ok()) return b.status();
           box = *b;
@@ -1041,10 +950,8 @@ absl::Status MeshState::ApplyOperation(const v1::RefineRequest& req, const Inter
                 "refine_box, refine_to_error");
 }
 
-absl::Status MeshState::Commit(Delta& delta, const InterruptCheck& interrupt, bool with_simplices,
-                               v1::RefineResponse* response) {
+absl::StatusOr<std::vector<RecordChange>> MeshState::CollectChanges(const Delta& delta) const {
   const int d = d_;
-  const int mb = MaskBytes(d);
   std::vector<RecordChange> changes;
   absl::flat_hash_map<uint64_t, size_t> index;
   auto change_of = [&](uint64_t key) ABSL_EXCLUSIVE_LOCKS_REQUIRED(write_mu_) -> RecordChange& {
@@ -1087,88 +994,70 @@ absl::Status MeshState::Commit(Delta& delta, const InterruptCheck& interrupt, bo
   std::erase_if(changes, [](const RecordChange& rc) { return rc.old_mask == rc.new_mask; });
   std::sort(changes.begin(), changes.end(),
             [](const RecordChange& a, const RecordChange& b) { return a.key < b.key; });
+  return changes;
+}
 
-  v1::Simplices* removed = response->mutable_removed();
-  v1::Simplices* added = response->mutable_added();
-  for (v1::Simplices* s : {removed, added}) {
-    s->set_dim(d);
-    s->set_grid(grid_);
-  }
-  if (changes.empty() && delta.cubes.empty()) {
-    // Nothing changed: nothing to commit (undo whatever cancelled out).
-    Revert(delta);
-    response->set_version(current_.version());
-    *response->mutable_counts() = current_.counts();
-    return absl::OkStatus();
-  }
-
-  // The parts removed and added, expanded.
-  struct Part {
-    uint64_t key;
-    int bit;
-    size_t first, count;  // simplices in the expanded array
-  };
-  std::vector<Part> removed_parts, added_parts;
-  std::vector<uint64_t> removed_pts, added_pts;
-  int64_t diamonds = static_cast<int64_t>(records_.size());
-  for (const RecordChange& rc : changes) {
-    for (int bit = 0; bit < MaskBits(d); ++bit) {
-      const bool o = TestMaskBit(rc.old_mask.data(), bit), n = TestMaskBit(rc.new_mask.data(), bit);
-      if (o == n) continue;
-      auto& parts = o ? removed_parts : added_parts;
-      auto& pts = o ? removed_pts : added_pts;
-      const size_t first = pts.size() / (d + 1);
-      const size_t count = DecodePart(d, grid_, rc.key, bit, pts);
-      parts.push_back({rc.key, bit, first, count});
-    }
-    const bool now = !IsEmptyMask(rc.new_mask);
-    diamonds += (now && !rc.had) - (!now && rc.had);
-  }
-  const uint64_t n_removed = removed_pts.size() / (d + 1);
-  const uint64_t n_added = added_pts.size() / (d + 1);
+absl::Status MeshState::CheckChange(const ExpandedChange& change) const {
+  const int d = d_;
+  const uint64_t n_removed = change.removed.size() / (d + 1);
+  const uint64_t n_added = change.added.size() / (d + 1);
   // Never store a mesh that fails its own invariants (a wrong delta would
   // persist and break every later change): O(delta), before anything else.
-  if (absl::Status st = CheckSimplexDelta(d, grid_, removed_pts.data(), n_removed, added_pts.data(),
-                                          n_added);
+  if (absl::Status st = CheckSimplexDelta(d, grid_, change.removed.data(), n_removed,
+                                          change.added.data(), n_added);
       !st.ok()) {
     return absl::InternalError(absl::StrCat("mesh '", name_, "': refusing to commit version ",
                                             current_.version() + 1, ": ", std::string(st.message())));
   }
-  const uint64_t simplices = simplices_ - n_removed + n_added;
   if (n_added > n_removed) {
-    if (absl::Status st = CheckCellLimit("the change", {simplices, CountEstimate::kExact},
-                                         "simplices", limits_.max_cells);
-        !st.ok()) {
-      return st;
-    }
+    return CheckCellLimit("the change", {simplices_ - n_removed + n_added, CountEstimate::kExact},
+                          "simplices", limits_.max_cells);
   }
-  // Before the response is built: each simplex takes at least d (d + 1)
-  // bytes in it (one-byte varints).
-  if (const uint64_t least = SaturatingMul(n_removed + n_added, uint64_t(d) * (d + 1));
-      with_simplices && SaturatingAdd(least, 1024) > limits_.max_message_bytes) {
-    return absl::ResourceExhaustedError(absl::StrCat(
-        "the answer (", n_removed, " removed and ", n_added, " added simplices) would take at least ",
-        least, " bytes, over the server's max_message_bytes ", limits_.max_message_bytes,
-        "; refine in smaller steps"));
+  return absl::OkStatus();
+}
+
+absl::StatusOr<uint64_t> MeshState::VerticesAfter(const ExpandedChange& change,
+                                                  VertexDelta* uses) const {
+  if (kind_ != v1::MESH_KIND_CUBES) return (uint64_t{1} << d_) + hierarchy_->num_refined();
+  for (uint64_t p : change.removed) --(*uses)[p];
+  for (uint64_t p : change.added) ++(*uses)[p];
+  int64_t v = static_cast<int64_t>(vertices_);
+  for (const auto& [p, dv] : *uses) {
+    auto it = vertex_uses_.find(p);
+    const int64_t old = it == vertex_uses_.end() ? 0 : it->second;
+    const int64_t now = old + dv;
+    if (now < 0) return absl::InternalError("inconsistent vertex uses");
+    v += (old == 0 && now > 0) - (old > 0 && now == 0);
   }
-  // Vertices.
-  absl::flat_hash_map<uint64_t, int64_t> vertex_delta;
-  uint64_t vertices = 0;
-  if (kind_ == v1::MESH_KIND_CUBES) {
-    for (uint64_t p : removed_pts) --vertex_delta[p];
-    for (uint64_t p : added_pts) ++vertex_delta[p];
-    int64_t v = static_cast<int64_t>(vertices_);
-    for (const auto& [p, dv] : vertex_delta) {
-      auto it = vertex_uses_.find(p);
-      const int64_t old = it == vertex_uses_.end() ? 0 : it->second;
-      const int64_t now = old + dv;
-      if (now < 0) return absl::InternalError("inconsistent vertex uses");
-      v += (old == 0 && now > 0) - (old > 0 && now == 0);
-    }
-    vertices = static_cast<uint64_t>(v);
-  } else {
-    vertices = (uint64_t{1} << d) + hierarchy_->num_refined();
+  return static_cast<uint64_t>(v);
+}
+
+absl::StatusOr<RefineAnswer> MeshState::Commit(Delta& delta, const InterruptCheck& interrupt) {
+  RefineAnswer answer;
+  answer.dim = d_;
+  answer.grid = grid_;
+  answer.field_level = N_;
+  absl::StatusOr<std::vector<RecordChange>> changes = CollectChanges(delta);
+  if (!changes.ok()) return changes.status();
+  if (changes->empty() && delta.cubes.empty()) {
+    // Nothing changed: nothing to commit (undo whatever cancelled out).
+    Revert(delta);
+    answer.version = current_.version();
+    answer.counts = current_.counts();
+    return answer;
   }
+  ExpandedChange expanded = ExpandChanges(d_, grid_, *changes);
+  if (absl::Status st = CheckChange(expanded); !st.ok()) return st;
+  VertexDelta uses;
+  absl::StatusOr<uint64_t> vertices = VerticesAfter(expanded, &uses);
+  if (!vertices.ok()) return vertices.status();
+  int64_t diamonds = static_cast<int64_t>(records_.size());
+  for (const RecordChange& rc : *changes) {
+    const bool now = !IsEmptyMask(rc.new_mask);
+    diamonds += (now && !rc.had) - (!now && rc.had);
+  }
+  const uint64_t simplices =
+      simplices_ - expanded.removed.size() / (d_ + 1) + expanded.added.size() / (d_ + 1);
 
   v1::Mesh next = current_;
   next.set_version(current_.version() + 1);
@@ -1177,54 +1066,10 @@ absl::Status MeshState::Commit(Delta& delta, const InterruptCheck& interrupt, bo
   counts->set_diamonds(static_cast<uint64_t>(diamonds));
   counts->set_refined_diamonds(hierarchy_ ? hierarchy_->num_refined() : 0);
   counts->set_simplices(simplices);
-  counts->set_vertices(vertices);
-
-  std::optional<FieldSampler> sampler;
-  if (field_) sampler.emplace(field_.get(), N_, grid_);
-  if (with_simplices) {
-    AppendSimplices(d, removed_pts.data(), n_removed, sampler ? &*sampler : nullptr, removed);
-    AppendSimplices(d, added_pts.data(), n_added, sampler ? &*sampler : nullptr, added);
-  }
-  response->set_version(next.version());
-  *response->mutable_counts() = *counts;
-  if (response->ByteSizeLong() + 1024 > limits_.max_message_bytes) {
-    return absl::ResourceExhaustedError(absl::StrCat(
-        "the answer (", n_removed, " removed and ", n_added, " added simplices, ",
-        response->ByteSizeLong(), " bytes) would exceed the server's max_message_bytes ",
-        limits_.max_message_bytes, "; refine in smaller steps"));
-  }
+  counts->set_vertices(*vertices);
 
   rocksdb::WriteBatch batch;
-  if (stores_diamonds()) {
-    // Each page that holds a change, rewritten whole: its records merged
-    // with the changes (sorted by key), or deleted when none is left.
-    std::vector<uint64_t> keys;
-    std::vector<uint8_t> masks;
-    auto keep = [&](uint64_t key, const Mask& m) {
-      if (IsEmptyMask(m)) return;
-      keys.push_back(key);
-      masks.insert(masks.end(), m.begin(), m.begin() + mb);
-    };
-    for (size_t i = 0; i < changes.size();) {
-      const uint64_t page = DiamondPageOf(d, changes[i].key);
-      const uint64_t last = page | ((uint64_t{1} << DiamondPageShift(d)) - 1);
-      keys.clear();
-      masks.clear();
-      auto r = records_.lower_bound(page);
-      for (; i < changes.size() && changes[i].key <= last; ++i) {
-        for (; r != records_.end() && r->first < changes[i].key; ++r) keep(r->first, r->second);
-        if (r != records_.end() && r->first == changes[i].key) ++r;
-        keep(changes[i].key, changes[i].new_mask);
-      }
-      for (; r != records_.end() && r->first <= last; ++r) keep(r->first, r->second);
-      const std::string k = DiamondKey(id_, page);
-      if (keys.empty()) {
-        batch.Delete(store_->diamonds(), k);
-      } else {
-        batch.Put(store_->diamonds(), k, DiamondPageValue(d, keys.data(), masks.data(), keys.size()));
-      }
-    }
-  }
+  if (stores_diamonds()) PutRecordPageChanges(*store_, batch, id_, d_, records_, *changes);
   for (const auto& [code, entry] : delta.cubes) {
     const std::string key = CubeKey(id_, code.first, code.second);
     if (entry.second < 0) {
@@ -1233,19 +1078,7 @@ absl::Status MeshState::Commit(Delta& delta, const InterruptCheck& interrupt, bo
       batch.Put(store_->cubes(), key, CubeValue());
     }
   }
-  if (stores_explicit()) {
-    for (const Part& p : removed_parts) {
-      for (size_t t = 0; t < p.count; ++t) {
-        batch.Delete(store_->simplices(), SimplexKey(id_, p.key, p.bit, static_cast<int>(t)));
-      }
-    }
-    for (const Part& p : added_parts) {
-      for (size_t t = 0; t < p.count; ++t) {
-        batch.Put(store_->simplices(), SimplexKey(id_, p.key, p.bit, static_cast<int>(t)),
-                  SimplexValue(d, &added_pts[(p.first + t) * (d + 1)]));
-      }
-    }
-  }
+  if (stores_explicit()) PutExplicitChanges(*store_, batch, id_, d_, expanded);
   batch.Put(store_->meshes(), name_, EncodeMeshValue(id_, next));
   if (interrupt) {
     if (absl::Status st = interrupt(); !st.ok()) return st;
@@ -1253,24 +1086,29 @@ absl::Status MeshState::Commit(Delta& delta, const InterruptCheck& interrupt, bo
   if (absl::Status st = store_->Write(&batch, limits_.sync); !st.ok()) return st;
 
   // Committed: now the in-memory view follows.
-  for (const RecordChange& rc : changes) {
+  for (const RecordChange& rc : *changes) {
     if (IsEmptyMask(rc.new_mask)) {
       records_.erase(rc.key);
     } else {
       records_[rc.key] = rc.new_mask;
     }
   }
-  for (const auto& [p, dv] : vertex_delta) {
-    auto& uses = vertex_uses_[p];
-    uses = static_cast<uint32_t>(static_cast<int64_t>(uses) + dv);
-    if (uses == 0) vertex_uses_.erase(p);
+  for (const auto& [p, dv] : uses) {
+    auto& n = vertex_uses_[p];
+    n = static_cast<uint32_t>(static_cast<int64_t>(n) + dv);
+    if (n == 0) vertex_uses_.erase(p);
   }
   simplices_ = simplices;
-  vertices_ = vertices;
+  vertices_ = *vertices;
   current_ = std::move(next);
   Publish(store_->Snapshot());
   delta = Delta();
-  return absl::OkStatus();
+  answer.version = current_.version();
+  answer.counts = current_.counts();
+  answer.changes = *std::move(changes);
+  answer.expanded = std::move(expanded);
+  answer.field = field_;
+  return answer;
 }
 
 void MeshState::SetCommitHookForTesting(CommitHook hook) {
@@ -1278,17 +1116,18 @@ void MeshState::SetCommitHookForTesting(CommitHook hook) {
   commit_hook_ = std::move(hook);
 }
 
-absl::Status MeshState::Refine(const v1::RefineRequest& request, const InterruptCheck& interrupt,
-                               v1::RefineResponse* response) {
+absl::StatusOr<RefineAnswer> MeshState::Refine(const v1::RefineRequest& request,
+                                               const InterruptCheck& interrupt) {
   absl::MutexLock lock(&write_mu_);
   if (absl::Status st = Usable(); !st.ok()) return st;
   Delta delta;
   absl::Status st = ApplyOperation(request, interrupt, delta);
-  if (st.ok()) st = Commit(delta, interrupt, !request.counts_only(), response);
-  if (!st.ok()) {
-    Revert(delta);
-    response->Clear();
+  if (st.ok()) {
+    absl::StatusOr<RefineAnswer> answer = Commit(delta, interrupt);
+    if (answer.ok()) return answer;
+    st = answer.status();
   }
+  Revert(delta);
   return st;
 }
 

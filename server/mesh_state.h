@@ -54,14 +54,13 @@
 #include "core/field/scalar_field.h"
 #include "core/hierarchy/diamond_hierarchy.h"
 #include "diamesh/v1/mesh_service.pb.h"
+#include "server/refine_answer.h"
+#include "server/request_parsing.h"
 #include "store/mesh_reader.h"
 #include "store/mesh_store.h"
+#include "store/mesh_writer.h"
 
 namespace diamesh::server {
-
-// INVALID_ARGUMENT "field: what": the one form of a bad request field's
-// message, for MeshState's checks and the handlers' own.
-absl::Status BadArg(const std::string& field, const std::string& what);
 
 struct Limits {
   // The most simplices (and cubes) a mesh may have. RESOURCE_EXHAUSTED
@@ -69,8 +68,8 @@ struct Limits {
   // one exists (see CheckCellLimit and the operations below).
   uint64_t max_cells = 50'000'000;
   bool sync = true;
-  // A Refine response larger than this fails with RESOURCE_EXHAUSTED
-  // before anything is committed.
+  // The gRPC message limit: an Extract chunk and a Refine answer's
+  // messages stay below it.
   size_t max_message_bytes = size_t{64} << 20;
 };
 
@@ -155,16 +154,17 @@ class MeshState {
   //   - while applying any operation: the running count, a lower bound of
   //     the result since refinement only adds simplices (CUBES also stops a
   //     balancing cascade once the cubes times d! pass the limit);
-  //   - before commit: the exact count of the result, and a lower bound of
-  //     the response's bytes against max_message_bytes before it is built.
+  //   - before commit: the exact count of the result.
   // refine_point and refine_diamond change O(L 3^d) cells, and
   // refine_to_error depends on the field: no estimate better than the
   // running count exists before the work.
   // A change whose simplices fail CheckSimplexDelta (core/validate/delta_check.h:
   // volume balance, face pairing) is refused with INTERNAL naming what
   // failed, and nothing is committed.
-  absl::Status Refine(const diamesh::v1::RefineRequest& request, const InterruptCheck& interrupt,
-                      diamesh::v1::RefineResponse* response);
+  // The answer holds what the change did (committed, or nothing for a
+  // request that changed nothing); WriteRefineAnswer sends it.
+  absl::StatusOr<RefineAnswer> Refine(const diamesh::v1::RefineRequest& request,
+                                      const InterruptCheck& interrupt);
   // CUBES only: replaces the mesh by these cubes (validated, edge-balanced,
   // triangulated), as one new version. Limits, each checked before the step
   // it guards (RESOURCE_EXHAUSTED giving the estimate and the limit; nothing
@@ -179,13 +179,6 @@ class MeshState {
   // Deletes every key of the mesh and its descriptor in one batch.
   absl::Status Delete();
 
-  // One record's change in a Refine commit.
-  struct RecordChange {
-    uint64_t key = 0;
-    Mask old_mask{};
-    Mask new_mask{};
-    bool had = false;  // the record existed before
-  };
   // Tests only: called in each Refine commit on its record changes before
   // they are checked (CheckSimplexDelta) and written, so that a test can
   // inject a corrupt change and see it refused. Null in the server.
@@ -217,10 +210,19 @@ class MeshState {
                               const InterruptCheck& interrupt, Delta& delta)
       ABSL_EXCLUSIVE_LOCKS_REQUIRED(write_mu_);
   void Revert(Delta& delta) ABSL_EXCLUSIVE_LOCKS_REQUIRED(write_mu_);
-  // with_simplices: the response gets the removed and added simplices
-  // (RefineRequest.counts_only unset), which must fit max_message_bytes.
-  absl::Status Commit(Delta& delta, const InterruptCheck& interrupt, bool with_simplices,
-                      diamesh::v1::RefineResponse* response) ABSL_EXCLUSIVE_LOCKS_REQUIRED(write_mu_);
+  // Commit, in its steps: the records that change (sorted, each once);
+  // the change's invariants and the cell limit; the vertex count after it
+  // (CUBES: with the change of each vertex's uses); then one batch written,
+  // and only then the in-memory state and the published version.
+  using VertexDelta = absl::flat_hash_map<uint64_t, int64_t>;
+  absl::StatusOr<std::vector<RecordChange>> CollectChanges(const Delta& delta) const
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(write_mu_);
+  absl::Status CheckChange(const ExpandedChange& change) const
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(write_mu_);
+  absl::StatusOr<uint64_t> VerticesAfter(const ExpandedChange& change, VertexDelta* uses) const
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(write_mu_);
+  absl::StatusOr<RefineAnswer> Commit(Delta& delta, const InterruptCheck& interrupt)
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(write_mu_);
   uint64_t CountOfSimplices(uint64_t key, const Mask& mask) const;
   void FillCounts(diamesh::v1::MeshCounts* counts) const ABSL_EXCLUSIVE_LOCKS_REQUIRED(write_mu_);
   void PutRecordsAndExplicit(rocksdb::WriteBatch& batch, const RecordMap& records) const;

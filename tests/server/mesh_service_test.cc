@@ -13,6 +13,7 @@
 #include <set>
 
 #include "client/mesh_client.h"
+#include "client/record_block.h"
 #include "core/encoding/diamond_encoding.h"
 #include "core/validate/validate.h"
 #include "google/protobuf/descriptor.pb.h"
@@ -103,9 +104,19 @@ class ServiceTest : public ::testing::Test {
     auto stream = stub_->Refine(ctx.get());
     for (const auto& r : reqs) stream->Write(r);
     stream->WritesDone();
+    // One response per request: an answer's messages merged until `last`.
     std::vector<v1::RefineResponse> out;
     v1::RefineResponse resp;
-    while (stream->Read(&resp)) out.push_back(resp);
+    bool open = false;
+    while (stream->Read(&resp)) {
+      if (open) {
+        out.back().MergeFrom(resp);
+      } else {
+        out.push_back(resp);
+      }
+      open = !resp.last();
+    }
+    EXPECT_FALSE(open) << "an answer without its last message";
     EXPECT_TRUE(stream->Finish().ok());
     return out;
   }
@@ -420,37 +431,168 @@ TEST_F(ServiceTest, ResourceLimits) {
 // A change whose simplices do not fit one message is refused, changing
 // nothing; asked with counts_only, the same change commits and its answer
 // has the version and counts and no simplices.
-TEST_F(ServiceTest, CountsOnlyAnswersChangesTooBigForAMessage) {
+// One request's answer, read with the generated stub alone: every message
+// until the one marked last, then the end of the stream.
+std::vector<v1::RefineResponse> ReadAnswer(v1::MeshService::Stub& stub,
+                                           std::unique_ptr<grpc::ClientContext> ctx,
+                                           const v1::RefineRequest& req) {
+  auto stream = stub.Refine(ctx.get());
+  EXPECT_TRUE(stream->Write(req));
+  EXPECT_TRUE(stream->WritesDone());
+  std::vector<v1::RefineResponse> out;
+  v1::RefineResponse resp;
+  while (stream->Read(&resp)) {
+    EXPECT_TRUE(out.empty() || !out.back().last()) << "a message after the last";
+    out.push_back(resp);
+  }
+  EXPECT_TRUE(stream->Finish().ok());
+  EXPECT_FALSE(out.empty());
+  if (!out.empty()) EXPECT_TRUE(out.back().last());
+  return out;
+}
+
+// The removed (or added) simplices of an answer's messages as packed
+// points, in order: coords, or records expanded by core's decoder.
+std::vector<uint64_t> PartsOf(const std::vector<v1::RefineResponse>& answer, bool removed) {
+  std::vector<uint64_t> pts;
+  for (const v1::RefineResponse& m : answer) {
+    const v1::Simplices& s = removed ? m.removed() : m.added();
+    const int d = s.dim();
+    for (int i = 0; d > 0 && i + d <= s.coords_size(); i += d) {
+      Point p{};
+      for (int k = 0; k < d; ++k) p[k] = s.coords(i + k);
+      pts.push_back(PackPoint(d, p));
+    }
+    const v1::DiamondRecordBlock& b = removed ? m.removed_diamonds() : m.added_diamonds();
+    if (b.count() == 0) continue;
+    DiamondRecords records;
+    EXPECT_TRUE(client::DecodeRecordBlock(b, &records).ok());
+    std::vector<uint64_t> buf;
+    EXPECT_TRUE(client::ExpandRecords(records, buf, [&](const uint64_t* x, size_t n) {
+                  pts.insert(pts.end(), x, x + n * (records.dim + 1));
+                  return absl::OkStatus();
+                }).ok());
+  }
+  return pts;
+}
+
+// A change bigger than one message: its answer comes in messages none
+// over the asked size (or the server's limit), the first with the version
+// and counts, the last marked; as simplices and as diamond records alike,
+// the records expanding to the same simplices in the same order.
+TEST_F(ServiceTest, BigAnswersComeInMessagesUnderTheLimit) {
   Stop();
   Start(/*max_cells=*/2'000'000, /*max_message_bytes=*/64 << 10);
+  auto box_request = [](const std::string& name) {
+    v1::RefineRequest r;
+    r.set_name(name);
+    for (double v : {0.0, 0.0, 0.0}) r.mutable_refine_box()->mutable_box()->add_lo(v);
+    for (double v : {1.0, 1.0, 1.0}) r.mutable_refine_box()->mutable_box()->add_hi(v);
+    r.mutable_refine_box()->set_level(4);
+    return r;
+  };
+  struct Case {
+    std::string name;
+    v1::DeltaEncoding encoding;
+    uint32_t max_bytes;  // asked; 0: the default, lowered to the server's 64 KiB
+  };
+  std::vector<std::vector<uint64_t>> removed, added;
+  std::vector<size_t> wire;  // the answer's bytes
+  for (const Case& c : {Case{"a", v1::DELTA_ENCODING_SIMPLICES, 0},
+                        Case{"b", v1::DELTA_ENCODING_SIMPLICES, 4096},
+                        Case{"c", v1::DELTA_ENCODING_DIAMONDS, 4096},
+                        Case{"d", v1::DELTA_ENCODING_DIAMONDS, 0}}) {
+    SCOPED_TRACE(c.name);
+    ASSERT_TRUE(Create(c.name, 3, 5, v1::MESH_KIND_DIAMONDS).ok());
+    v1::RefineRequest r = box_request(c.name);
+    r.set_request_id(7);
+    r.set_delta_encoding(c.encoding);
+    r.set_max_response_bytes(c.max_bytes);
+    const std::vector<v1::RefineResponse> answer = ReadAnswer(*stub_, Ctx(), r);
+    size_t bytes = 0;
+    for (const v1::RefineResponse& m : answer) bytes += m.ByteSizeLong();
+    wire.push_back(bytes);
+    if (c.encoding == v1::DELTA_ENCODING_SIMPLICES || c.max_bytes == 4096) {
+      ASSERT_GT(answer.size(), 1u);
+    }
+    const size_t limit = c.max_bytes ? c.max_bytes : 64 << 10;
+    for (const v1::RefineResponse& m : answer) {
+      EXPECT_LE(m.ByteSizeLong(), limit);
+      EXPECT_EQ(m.request_id(), 7u);
+      EXPECT_EQ(m.version(), 2u);
+    }
+    EXPECT_EQ(answer[0].status().code(), 0) << answer[0].status().message();
+    EXPECT_EQ(answer[0].counts().simplices(), 6u * 4096);  // the uniform level-4 Kuhn mesh
+    removed.push_back(PartsOf(answer, true));
+    added.push_back(PartsOf(answer, false));
+    EXPECT_EQ(removed.back().size(), 6u * 4);
+    EXPECT_EQ(added.back().size(), 6u * 4096 * 4);
+    EXPECT_EQ(removed.back(), removed[0]);
+    EXPECT_EQ(added.back(), added[0]);
+  }
+  // The records are the compact form: here about 1 byte per tetrahedron
+  // against some 50 as coordinates.
+  EXPECT_LT(wire[3] * 10, wire[0]) << wire[3] << " bytes as records, " << wire[0] << " as simplices";
+  // The client library's RefineSession::Read merges an answer into one
+  // response, expanding records.
+  v1::RefineRequest r = box_request("e");
+  r.set_delta_encoding(v1::DELTA_ENCODING_DIAMONDS);
+  ASSERT_TRUE(Create("e", 3, 5, v1::MESH_KIND_DIAMONDS).ok());
+  client::ClientOptions options;
+  options.auth_token = "s3cret";
+  absl::StatusOr<client::MeshClient> c =
+      client::MeshClient::Connect(absl::StrCat("127.0.0.1:", port_), options);
+  ASSERT_TRUE(c.ok()) << c.status();
+  absl::StatusOr<std::vector<v1::RefineResponse>> merged = c->RefineAll({r});
+  ASSERT_TRUE(merged.ok()) << merged.status();
+  ASSERT_EQ(merged->size(), 1u);
+  EXPECT_TRUE((*merged)[0].last());
+  EXPECT_EQ((*merged)[0].version(), 2u);
+  EXPECT_EQ(PartsOf(*merged, false), added[0]);
+  EXPECT_EQ(PartsOf(*merged, true), removed[0]);
+}
+
+// counts_only: one message with the version and counts, without the parts.
+TEST_F(ServiceTest, CountsOnlyAnswersInOneMessage) {
   ASSERT_TRUE(Create("s", 3, 5, v1::MESH_KIND_DIAMONDS).ok());
   v1::RefineRequest r;
   r.set_name("s");
   for (double v : {0.0, 0.0, 0.0}) r.mutable_refine_box()->mutable_box()->add_lo(v);
   for (double v : {1.0, 1.0, 1.0}) r.mutable_refine_box()->mutable_box()->add_hi(v);
   r.mutable_refine_box()->set_level(4);
-  auto refine = [&](const v1::RefineRequest& req) {
-    auto ctx = Ctx();
-    auto stream = stub_->Refine(ctx.get());
-    stream->Write(req);
-    stream->WritesDone();
-    v1::RefineResponse resp;
-    EXPECT_TRUE(stream->Read(&resp));
-    EXPECT_TRUE(stream->Finish().ok());
-    return resp;
-  };
-  const v1::RefineResponse refused = refine(r);
-  EXPECT_EQ(refused.status().code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
-  EXPECT_EQ(refused.version(), 1u);
-  EXPECT_EQ(refused.counts().simplices(), 6u);
   r.set_counts_only(true);
-  const v1::RefineResponse done = refine(r);
+  const std::vector<v1::RefineResponse> answer = ReadAnswer(*stub_, Ctx(), r);
+  ASSERT_EQ(answer.size(), 1u);
+  const v1::RefineResponse& done = answer[0];
   EXPECT_EQ(done.status().code(), grpc::StatusCode::OK) << done.status().message();
   EXPECT_EQ(done.version(), 2u);
-  EXPECT_EQ(done.counts().simplices(), 6u * 4096);  // the uniform level-4 Kuhn mesh
+  EXPECT_EQ(done.counts().simplices(), 6u * 4096);
   EXPECT_EQ(done.removed().coords_size(), 0);
   EXPECT_EQ(done.added().coords_size(), 0);
   EXPECT_LT(done.ByteSizeLong(), size_t{1024});
+}
+
+// A bad max_response_bytes or delta_encoding is refused, naming the field,
+// and changes nothing.
+TEST_F(ServiceTest, BadAnswerOptionsAreRefused) {
+  ASSERT_TRUE(Create("s", 3, 5, v1::MESH_KIND_DIAMONDS).ok());
+  v1::RefineRequest r;
+  r.set_name("s");
+  for (double v : {0.5, 0.5, 0.5}) r.mutable_refine_point()->add_point(v);
+  r.mutable_refine_point()->set_level(2);
+  v1::RefineRequest small = r;
+  small.set_max_response_bytes(100);
+  v1::RefineRequest unknown = r;
+  unknown.set_delta_encoding(static_cast<v1::DeltaEncoding>(9));
+  for (const auto& [req, field] : {std::pair{small, "max_response_bytes"},
+                                   std::pair{unknown, "delta_encoding"}}) {
+    const std::vector<v1::RefineResponse> answer = ReadAnswer(*stub_, Ctx(), req);
+    ASSERT_EQ(answer.size(), 1u);
+    EXPECT_EQ(answer[0].status().code(), grpc::StatusCode::INVALID_ARGUMENT);
+    EXPECT_NE(answer[0].status().message().find(field), std::string::npos)
+        << answer[0].status().message();
+    EXPECT_EQ(answer[0].version(), 1u);
+  }
 }
 
 // Every dimension and both kinds at the finest level the vertex packing
@@ -541,7 +683,7 @@ TEST_F(ServiceTest, CorruptChangeIsRefused) {
   ASSERT_TRUE(Create("k", 2, 6, v1::MESH_KIND_CUBES).ok());
   std::shared_ptr<MeshState> state = *service_->FindForTesting("k");
   // Drop the first added part: the mesh would lose its simplices.
-  state->SetCommitHookForTesting([](std::vector<MeshState::RecordChange>& changes) {
+  state->SetCommitHookForTesting([](std::vector<RecordChange>& changes) {
     for (auto& rc : changes) {
       for (size_t b = 0; b < rc.new_mask.size(); ++b) {
         const uint8_t gained = rc.new_mask[b] & ~rc.old_mask[b];

@@ -31,6 +31,30 @@ namespace {
 
 namespace v1 = diamesh::v1;
 
+// MeshState::Refine with its answer as one response (as the client
+// library's RefineSession::Read merges it): the messages of
+// WriteRefineAnswer at their default size, merged in order.
+absl::Status RefineInto(MeshState& m, const v1::RefineRequest& req, const InterruptCheck& interrupt,
+                        v1::RefineResponse* resp) {
+  resp->Clear();
+  absl::StatusOr<RefineAnswer> answer = m.Refine(req, interrupt);
+  if (!answer.ok()) return answer.status();
+  absl::StatusOr<AnswerOptions> options = ParseAnswerOptions(req, size_t{64} << 20);
+  if (!options.ok()) return options.status();
+  int messages = 0;
+  const bool written = WriteRefineAnswer(*answer, *options, req.request_id(),
+                                         [&](const v1::RefineResponse& r) {
+                                           EXPECT_FALSE(resp->last()) << "a message after the last";
+                                           resp->MergeFrom(r);
+                                           ++messages;
+                                           return true;
+                                         });
+  EXPECT_TRUE(written);
+  EXPECT_TRUE(resp->last());
+  EXPECT_GE(messages, 1);
+  return absl::OkStatus();
+}
+
 class TempStore {
  public:
   TempStore() {
@@ -228,7 +252,7 @@ TEST(MeshState, CubesRefineSequenceMatchesTheOfflineTriangulation) {
         req = BoxRequest(lo, hi, 1 + rng() % (N - 1));
       }
       v1::RefineResponse resp;
-      const absl::Status st = m.Refine(req, nullptr, &resp);
+      const absl::Status st = RefineInto(m, req, nullptr, &resp);
       const Stored after = ReadStored(*ts.get(), m);
       if (!st.ok()) {
         EXPECT_TRUE(st.code() == absl::StatusCode::kFailedPrecondition ||
@@ -294,7 +318,7 @@ TEST(MeshState, DiamondsRefineSequenceMatchesTheHierarchy) {
         req = BoxRequest(lo, hi, rng() % (N - 1));
       }
       v1::RefineResponse resp;
-      const absl::Status st = m.Refine(req, nullptr, &resp);
+      const absl::Status st = RefineInto(m, req, nullptr, &resp);
       const Stored after = ReadStored(*ts.get(), m);
       if (!st.ok()) {
         EXPECT_TRUE(before == after) << st;
@@ -379,28 +403,28 @@ TEST(MeshState, RefineBoxLimitIsTheExactResultCount) {
           EXPECT_TRUE(m.ok()) << m.status();
           if (!m.ok()) return nullptr;
           v1::RefineResponse r;
-          EXPECT_TRUE((*m)->Refine(PointRequest(x, 2), nullptr, &r).ok());
+          EXPECT_TRUE(RefineInto(*(*m), PointRequest(x, 2), nullptr, &r).ok());
           return *std::move(m);
         };
         std::unique_ptr<MeshState> free = make(uint64_t{1} << 40);
         ASSERT_NE(free, nullptr);
         const uint64_t before = free->Descriptor()->counts().simplices();
         v1::RefineResponse r;
-        ASSERT_TRUE(free->Refine(box, nullptr, &r).ok());
+        ASSERT_TRUE(RefineInto(*free, box, nullptr, &r).ok());
         const uint64_t exact = r.counts().simplices();
         ASSERT_GE(exact, before);
         if (exact == before) continue;  // nothing to refine: no limit is passed
         std::unique_ptr<MeshState> at = make(exact);
         ASSERT_NE(at, nullptr);
         v1::RefineResponse ra;
-        const absl::Status st = at->Refine(box, nullptr, &ra);
+        const absl::Status st = RefineInto(*at, box, nullptr, &ra);
         ASSERT_TRUE(st.ok()) << st;
         EXPECT_EQ(ra.counts().simplices(), exact);
         std::unique_ptr<MeshState> under = make(exact - 1);
         ASSERT_NE(under, nullptr);
         const Stored unchanged = ReadStored(*ts.get(), *under);
         v1::RefineResponse ru;
-        const absl::Status refused = under->Refine(box, nullptr, &ru);
+        const absl::Status refused = RefineInto(*under, box, nullptr, &ru);
         EXPECT_EQ(refused.code(), absl::StatusCode::kResourceExhausted) << refused;
         EXPECT_NE(refused.message().find(absl::StrCat("over the server's limit of ", exact - 1)),
                   std::string_view::npos)
@@ -427,7 +451,7 @@ TEST(MeshState, FailedRequestsChangeNothing) {
     ASSERT_TRUE(made.ok()) << made.status();
     MeshState& m = **made;
     v1::RefineResponse resp;
-    ASSERT_TRUE(m.Refine(PointRequest({0.3, 0.3, 0.3}, 2), nullptr, &resp).ok());
+    ASSERT_TRUE(RefineInto(m, PointRequest({0.3, 0.3, 0.3}, 2), nullptr, &resp).ok());
     const Stored before = ReadStored(*ts.get(), m);
     std::vector<std::pair<v1::RefineRequest, absl::StatusCode>> bad;
     bad.push_back({v1::RefineRequest(), absl::StatusCode::kInvalidArgument});  // no operation
@@ -454,7 +478,7 @@ TEST(MeshState, FailedRequestsChangeNothing) {
     }
     for (const auto& [req, code] : bad) {
       v1::RefineResponse r;
-      const absl::Status st = m.Refine(req, nullptr, &r);
+      const absl::Status st = RefineInto(m, req, nullptr, &r);
       EXPECT_EQ(st.code(), code) << req.ShortDebugString() << " -> " << st;
       EXPECT_TRUE(ReadStored(*ts.get(), m) == before) << req.ShortDebugString();
     }
@@ -468,12 +492,12 @@ TEST(MeshState, FailedRequestsChangeNothing) {
         ts.get(), 10 + kind, MakeCreate(absl::StrCat("g", kind), d, N, kind), big);
     ASSERT_TRUE(m2.ok());
     const Stored before2 = ReadStored(*ts.get(), **m2);
-    EXPECT_EQ((*m2)->Refine(BoxRequest({0, 0, 0}, {1, 1, 1}, N - 1), late, &resp).code(),
+    EXPECT_EQ(RefineInto(*(*m2), BoxRequest({0, 0, 0}, {1, 1, 1}, N - 1), late, &resp).code(),
               absl::StatusCode::kDeadlineExceeded);
     EXPECT_TRUE(ReadStored(*ts.get(), **m2) == before2);
     // And the state in memory was reverted: the next request is consistent.
-    ASSERT_TRUE(m.Refine(PointRequest({0.7, 0.2, 0.6}, 2), nullptr, &resp).ok());
-    ASSERT_TRUE((*m2)->Refine(PointRequest({0.7, 0.2, 0.6}, 3), nullptr, &resp).ok());
+    ASSERT_TRUE(RefineInto(m, PointRequest({0.7, 0.2, 0.6}, 2), nullptr, &resp).ok());
+    ASSERT_TRUE(RefineInto(*(*m2), PointRequest({0.7, 0.2, 0.6}, 3), nullptr, &resp).ok());
     if (kind == v1::MESH_KIND_CUBES) {
       ExpectCubesConsistent(*ts.get(), m);
       ExpectCubesConsistent(*ts.get(), **m2);
@@ -498,7 +522,7 @@ TEST(MeshState, RefineToErrorMeetsEpsilon) {
     req.mutable_refine_to_error()->set_epsilon(0.02);
     req.mutable_refine_to_error()->set_relative(true);
     v1::RefineResponse resp;
-    ASSERT_TRUE(m.Refine(req, nullptr, &resp).ok());
+    ASSERT_TRUE(RefineInto(m, req, nullptr, &resp).ok());
     EXPECT_FALSE(resp.added().values().empty());
     EXPECT_EQ(resp.added().values_size() * d, resp.added().coords_size());
     const ScalarField field = *SampleSynthetic(SyntheticKind::kSphere, d, N);
@@ -559,7 +583,7 @@ TEST(MeshState, DiamondPagesFollowRefinementsAndBoxes) {
     const auto dm = Diamond::FromCentre(d, N, c);
     if (!coarsen && dm->scale() == 0 && dm->cls() == d - 1) continue;
     v1::RefineResponse resp;
-    const absl::Status st = m.Refine(CentreRequest(d, c, !coarsen), nullptr, &resp);
+    const absl::Status st = RefineInto(m, CentreRequest(d, c, !coarsen), nullptr, &resp);
     if (coarsen) {
       EXPECT_EQ(st.ok(), replay.Coarsen(c).ok()) << st;
     } else {
@@ -616,7 +640,7 @@ TEST(MeshState, ExtractBoxesVersionsAndLevelsOfDetail) {
   for (int i = 0; i < 400 && m.Descriptor()->version() <= kKeptVersions + 4; ++i) {
     std::vector<double> x(d);
     for (double& v : x) v = std::uniform_real_distribution<double>(0, 1)(rng);
-    ASSERT_TRUE(m.Refine(PointRequest(x, 3), nullptr, &resp).ok());
+    ASSERT_TRUE(RefineInto(m, PointRequest(x, 3), nullptr, &resp).ok());
   }
   const uint64_t current = m.Descriptor()->version();
   EXPECT_GT(current, kKeptVersions);
@@ -729,8 +753,8 @@ TEST(MeshState, ReopenGivesTheSameState) {
           MeshState::Create(ts.get(), id, MakeCreate(name, 3, 4, kind, storage, "sphere"), {});
       ASSERT_TRUE(made.ok()) << made.status();
       v1::RefineResponse resp;
-      ASSERT_TRUE((*made)->Refine(PointRequest({0.2, 0.7, 0.4}, 3), nullptr, &resp).ok());
-      ASSERT_TRUE((*made)->Refine(BoxRequest({0.5, 0.5, 0.5}, {0.8, 0.9, 1}, 2), nullptr, &resp).ok());
+      ASSERT_TRUE(RefineInto(*(*made), PointRequest({0.2, 0.7, 0.4}, 3), nullptr, &resp).ok());
+      ASSERT_TRUE(RefineInto(*(*made), BoxRequest({0.5, 0.5, 0.5}, {0.8, 0.9, 1}, 2), nullptr, &resp).ok());
       saved[name] = ReadStored(*ts.get(), **made);
       ids[name] = id++;
       meshes.push_back(*std::move(made));
@@ -757,7 +781,7 @@ TEST(MeshState, ReopenGivesTheSameState) {
     EXPECT_TRUE(ReadStored(*ts.get(), **m) == saved[name]) << name;
     // And it goes on from where it was.
     v1::RefineResponse resp;
-    ASSERT_TRUE((*m)->Refine(PointRequest({0.9, 0.1, 0.1}, 3), nullptr, &resp).ok());
+    ASSERT_TRUE(RefineInto(*(*m), PointRequest({0.9, 0.1, 0.1}, 3), nullptr, &resp).ok());
     EXPECT_EQ(resp.version(), saved[name].mesh.version() + 1);
     if ((*m)->kind() == v1::MESH_KIND_CUBES) ExpectCubesConsistent(*ts.get(), **m);
     EXPECT_FALSE(resp.added().values().empty());
@@ -809,7 +833,7 @@ TEST(MeshState, ConcurrentWritersAndReaders) {
         std::vector<double> x(d);
         for (double& v : x) v = std::uniform_real_distribution<double>(0, 1)(rng);
         v1::RefineResponse resp;
-        if (m.Refine(PointRequest(x, 1 + rng() % 3), nullptr, &resp).ok()) ++ok;
+        if (RefineInto(m, PointRequest(x, 1 + rng() % 3), nullptr, &resp).ok()) ++ok;
       }
     });
   }

@@ -152,9 +152,10 @@ inline std::vector<ScalingFamily> ScalingFamilies(bool quick) {
   return f;
 }
 
-// A field of /proc/self/status in bytes ("VmRSS", "VmHWM"), or -1.
-inline long long ProcStatusBytes(const char* field) {
-  std::ifstream in("/proc/self/status");
+// A field of /proc/self/status (or of the status file at path) in bytes
+// ("VmRSS", "VmHWM"), or -1.
+inline long long ProcStatusBytes(const char* field, const char* path = "/proc/self/status") {
+  std::ifstream in(path);
   std::string line;
   const size_t n = std::strlen(field);
   while (std::getline(in, line)) {
@@ -165,10 +166,11 @@ inline long long ProcStatusBytes(const char* field) {
   return -1;
 }
 
-// Resets VmHWM (the peak RSS) to the current RSS. Returns false when the
-// kernel does not allow it.
-inline bool ResetPeakRss() {
-  std::ofstream out("/proc/self/clear_refs");
+// Resets VmHWM (the peak RSS) to the current RSS, of this process or of
+// the one whose clear_refs is at path. Returns false when the kernel does
+// not allow it.
+inline bool ResetPeakRss(const char* path = "/proc/self/clear_refs") {
+  std::ofstream out(path);
   out << "5";
   out.flush();
   return static_cast<bool>(out);

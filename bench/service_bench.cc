@@ -60,37 +60,23 @@
 #include "absl/container/flat_hash_set.h"
 #include "absl/strings/str_cat.h"
 #include "bench/bench_util.h"
+#include "bench/service_util.h"
 #include "client/mesh_client.h"
 #include "core/bisection/diamond.h"
 #include "core/cubes/cube_mesh_generators.h"
 #include "core/encoding/diamond_encoding.h"
-#include "tests/server/server_process.h"
 
 using namespace diamesh;
 using diamesh::bench::Clock;
 using diamesh::bench::SecondsSince;
+using diamesh::bench::Die;
+using diamesh::bench::Must;
+using diamesh::bench::Quantile;
+using diamesh::bench::Median;
+using diamesh::bench::Server;
 namespace v1 = diamesh::v1;
 
 namespace {
-
-[[noreturn]] void Die(const std::string& what) {
-  std::fprintf(stderr, "service_bench: %s\n", what.c_str());
-  std::exit(2);
-}
-
-template <typename T>
-T Must(absl::StatusOr<T> v, const std::string& what) {
-  if (!v.ok()) Die(absl::StrCat(what, ": ", v.status().ToString()));
-  return *std::move(v);
-}
-
-void Must(const absl::Status& st, const std::string& what) {
-  if (!st.ok()) Die(absl::StrCat(what, ": ", st.ToString()));
-}
-
-std::string SelfDir() {
-  return std::filesystem::read_symlink("/proc/self/exe").parent_path().string();
-}
 
 double ClientCpuSeconds() {
   rusage r;
@@ -98,46 +84,17 @@ double ClientCpuSeconds() {
   return bench::TvSeconds(r.ru_utime) + bench::TvSeconds(r.ru_stime);
 }
 
-using Server = testing::ServerProcess;
-
-// The diameshd next to this binary, on a free loopback port, serving.
-// Stop it with Kill(SIGTERM) (a clean shutdown) before a restart: its
-// destructor kills it.
+// diameshd --sync=SYNC --quiet on the data.
 std::unique_ptr<Server> StartServer(const std::string& data_dir, bool sync,
                                     const std::string& log_path) {
-  const std::string binary = SelfDir() + "/diameshd";
-  if (!std::filesystem::exists(binary)) Die(binary + " not found (build the diameshd target)");
-  auto server = std::make_unique<Server>(binary);
-  server->set_serve_timeout(std::chrono::seconds(60));  // a big mesh loads first
-  Must(server->Start(data_dir, log_path, {absl::StrCat("--sync=", sync ? "true" : "false"),
-                                          "--quiet"}),
-       "start diameshd");
-  return server;
-}
-
-client::MeshClient Connect(const Server& s) {
-  client::ClientOptions o;
-  o.deadline = std::chrono::minutes(10);
-  return Must(client::MeshClient::Connect(s.address(), o), "connect");
+  return bench::StartServer(data_dir, log_path,
+                            {absl::StrCat("--sync=", sync ? "true" : "false"), "--quiet"});
 }
 
 std::string Millions(double v) {
   char b[32];
   std::snprintf(b, sizeof b, "%.2f", v / 1e6);
   return b;
-}
-
-double Median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.empty() ? 0 : v[v.size() / 2];
-}
-
-// The q-quantile (nearest rank).
-double Quantile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const size_t i = static_cast<size_t>(std::ceil(q * v.size()));
-  return v[std::min(v.size() - 1, i == 0 ? 0 : i - 1)];
 }
 
 // --- sizes ---
@@ -214,39 +171,11 @@ ExtractRun TimeExtract(const client::MeshClient& c, const Server& s, const std::
 
 // --- refinement ---
 
-struct RefineRound {
-  std::vector<double> ms;  // the requests that changed the mesh
-  uint64_t noops = 0;
-};
-
-RefineRound TimeRefines(const client::MeshClient& c, const std::string& name, int d,
-                        const std::vector<Point>& centres) {
-  RefineRound out;
-  std::unique_ptr<client::RefineSession> s = c.Refine();
-  uint64_t version = Must(c.GetMesh(name), "GetMesh").version();
-  uint64_t id = 0;
-  for (const Point& p : centres) {
-    v1::RefineRequest req;
-    req.set_name(name);
-    req.set_request_id(++id);
-    for (int k = 0; k < d; ++k) req.mutable_refine_diamond()->add_centre(p[k]);
-    v1::RefineResponse resp;
-    const auto t0 = Clock::now();
-    if (!s->Send(req) || !s->Read(&resp)) Die("the Refine stream broke");
-    const double ms = SecondsSince(t0) * 1e3;
-    Must(client::RequestStatusToAbsl(resp.status()), "refine_diamond");
-    if (resp.version() == version) {
-      ++out.noops;
-    } else {
-      out.ms.push_back(ms);
-      version = resp.version();
-    }
-  }
-  s->WritesDone();
-  v1::RefineResponse ignored;
-  while (s->Read(&ignored)) {
-  }
-  Must(s->Finish(), "Refine finish");
+bench::RefineRound TimeRefines(const client::MeshClient& c, const std::string& name, int d,
+                               const std::vector<Point>& centres) {
+  bench::RefineRound out;
+  bench::RefineTimer timer(c);
+  for (const Point& p : centres) timer.TimeInto(bench::RefineDiamondRequest(name, d, p), out);
   return out;
 }
 
@@ -293,19 +222,6 @@ std::vector<Point> FrontDiamonds(const client::MeshClient& c, const std::string&
   return out;
 }
 
-// The centres (on grid N+1) of the leaves below level N, shuffled.
-std::vector<Point> LeafCentres(const CubeMesh& cubes, int N, std::mt19937_64& rng) {
-  std::vector<Point> out;
-  for (const Cube& c : cubes.cubes) {
-    if (c.level >= N) continue;
-    Point p{};
-    for (int k = 0; k < cubes.dim; ++k) p[k] = (2 * c.pos[k] + 1) << (N - c.level);
-    out.push_back(p);
-  }
-  std::shuffle(out.begin(), out.end(), rng);
-  return out;
-}
-
 int IntFlag(int argc, char** argv, const char* name, int def) {
   for (int i = 1; i + 1 < argc; ++i) {
     if (std::string_view(argv[i]) == name) return std::atoi(argv[i + 1]);
@@ -340,7 +256,7 @@ int main(int argc, char** argv) {
   std::printf("service_bench: data in %s, server log %s\n", data.c_str(), log.c_str());
 
   std::unique_ptr<Server> server = StartServer(data, /*sync=*/true, log);
-  client::MeshClient c = Connect(*server);
+  client::MeshClient c = bench::Connect(*server);
 
   // 1. The meshes.
   const CubeMesh sphere = Must(GenerateCubeMesh(d, GeneratorKind::kSphere, level), "generate");
@@ -507,7 +423,7 @@ int main(int argc, char** argv) {
   std::mt19937_64 rng(20240501);
   std::vector<Point> diamond_targets = FrontDiamonds(c, "torus", rng);
   const CubeMesh balanced = Balance(sphere, Connectivity::kEdge);
-  std::vector<Point> cube_targets = LeafCentres(balanced, level + 1, rng);
+  std::vector<Point> cube_targets = bench::LeafCentres(balanced, level + 1, rng);
   const size_t per_round = static_cast<size_t>(refines);
   const size_t need = per_round * 2 * rounds;
   if (diamond_targets.size() < need || cube_targets.size() < need) {
@@ -531,13 +447,13 @@ int main(int argc, char** argv) {
         server = StartServer(data, sync, log);
         std::printf("  restarted diameshd --sync=%s on the same data: serving after %.2f s\n",
                     sync ? "true" : "false", SecondsSince(t0));
-        c = Connect(*server);
+        c = bench::Connect(*server);
       }
       for (int mi = 0; mi < 2; ++mi) {
         const std::string& name = names[mi];
         const std::vector<Point>& t = mi == 0 ? cube_targets : diamond_targets;
         const std::vector<Point> these(t.begin() + next, t.begin() + next + per_round);
-        const RefineRound r = TimeRefines(c, name, d, these);
+        const bench::RefineRound r = TimeRefines(c, name, d, these);
         const uint64_t after = Must(c.GetMesh(name), "GetMesh").counts().simplices();
         std::printf("  round %d --sync=%-5s %-7s (%" PRIu64 " simplices after): p50 %.3f ms, "
                     "p99 %.3f ms, max %.3f ms over %zu refinements (%" PRIu64 " no-ops left out)\n",

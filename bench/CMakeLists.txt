@@ -82,3 +82,11 @@ target_link_libraries(extract_bench PRIVATE diamesh_client diamesh_core)
 add_dependencies(extract_bench diameshd)
 add_test(NAME bench_smoke_extract_bench COMMAND extract_bench --quick)
 set_tests_properties(bench_smoke_extract_bench PROPERTIES TIMEOUT 120 LABELS bench)
+
+# --- refine_latency_bench: single refines on 10^6 to 10^8 tetrahedra --------
+add_executable(refine_latency_bench refine_latency_bench.cc)
+target_include_directories(refine_latency_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(refine_latency_bench PRIVATE diamesh_client diamesh_core absl::flat_hash_set)
+add_dependencies(refine_latency_bench diameshd)
+add_test(NAME bench_smoke_refine_latency_bench COMMAND refine_latency_bench --quick)
+set_tests_properties(bench_smoke_refine_latency_bench PROPERTIES TIMEOUT 120 LABELS bench)

@@ -25,11 +25,16 @@
 //      on the same data; it opens a mesh on its first request, so the
 //      first request on each mesh (smallest first) is timed and reported
 //      apart, as "cold first request", with the server's VmRSS growth and
-//      peak over the open, per tetrahedron; then K more per mesh, in R
+//      peak over the open, per tetrahedron; in the first of them, a
+//      ListMeshes and a GetMesh of that mesh, each sent from its own thread
+//      100 ms into the request, are timed too; then K more per mesh, in R
 //      rounds;
 //   4. the goals, as PASS/FAIL lines: warm p99 <= 10 ms at 10^8
 //      tetrahedra, and max/min of the warm p50 over the sizes <= 1.5, per
 //      operation.
+// After each round of each phase, 20 appends of 512 bytes to a file in
+// the data directory's file system, each followed by fdatasync, are timed:
+// the floor that a synced write puts under the latency at that time.
 // Each request is one in flight on one Refine stream; latency = Send to
 // Read. Targets (fixed seed): distinct random leaves of the balanced mesh
 // (the client balances the uploaded cubes as the server does), different
@@ -41,21 +46,23 @@
 // is counted and left out.
 // "Cold" is the server process's: the data directory was just written, so
 // the operating system's page cache may hold its files.
-#include <sys/resource.h>
+#include <fcntl.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cinttypes>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <memory>
 #include <random>
 #include <string>
+#include <thread>
 #include <vector>
 
-#include "absl/container/flat_hash_set.h"
 #include "absl/strings/str_cat.h"
 #include "bench/bench_util.h"
 #include "bench/service_util.h"
@@ -75,6 +82,7 @@ namespace v1 = diamesh::v1;
 namespace {
 
 constexpr int kDim = 3;
+constexpr std::chrono::milliseconds kProbeDelay(100);
 constexpr int kOps = 2;  // refine_point, refine_diamond
 const char* const kOpName[kOps] = {"refine_point", "refine_diamond"};
 
@@ -176,10 +184,33 @@ void PickTargets(MeshCase& m, const CubeMesh& balanced, size_t per_op, std::mt19
   }
 }
 
+// The file system's share of a synced write, for comparison: n appends of
+// 512 bytes to a file in dir, each followed by fdatasync (a RocksDB write
+// with sync = true appends to its log and syncs it), in ms each.
+void TimeFsyncs(const std::string& dir, int n, std::vector<double>& out) {
+  const std::string path = dir + "/fsync_probe";
+  const int fd = open(path.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+  if (fd < 0) Die("cannot open " + path);
+  char buf[512];
+  std::memset(buf, 'x', sizeof buf);
+  for (int i = 0; i < n; ++i) {
+    const auto t0 = Clock::now();
+    if (write(fd, buf, sizeof buf) != static_cast<ssize_t>(sizeof buf) || fdatasync(fd) != 0) {
+      Die("write + fdatasync of " + path + " failed");
+    }
+    out.push_back(SecondsSince(t0) * 1e3);
+  }
+  close(fd);
+  std::filesystem::remove(path);
+}
+
 // K requests of each operation in `ops` per mesh, in `rounds` rounds over
-// all meshes and operations, into phase's latencies.
+// all meshes and operations, into phase's latencies; after each round,
+// kFsyncsPerRound fsyncs (TimeFsyncs) in dir into fsyncs.
+constexpr int kFsyncsPerRound = 20;
 void TimeInRounds(std::vector<MeshCase>& meshes, const std::vector<int>& ops, int phase, int k,
-                  int rounds, bench::RefineTimer& timer, std::mt19937_64& rng) {
+                  int rounds, bench::RefineTimer& timer, std::mt19937_64& rng,
+                  const std::string& dir, std::vector<double>& fsyncs) {
   for (int r = 0; r < rounds; ++r) {
     const int n = k * (r + 1) / rounds - k * r / rounds;
     for (MeshCase& m : meshes) {
@@ -187,7 +218,14 @@ void TimeInRounds(std::vector<MeshCase>& meshes, const std::vector<int>& ops, in
         for (int i = 0; i < n; ++i) timer.TimeInto(NextRequest(m, op, rng), m.rounds[phase][op]);
       }
     }
+    TimeFsyncs(dir, kFsyncsPerRound, fsyncs);
   }
+}
+
+void PrintFsyncs(const std::vector<double>& ms) {
+  std::printf("  for comparison, 512-byte append + fdatasync in the data directory's file "
+              "system, between the rounds: p50 %.3f ms, p99 %.3f ms, max %.3f ms (%zu)\n",
+              Quantile(ms, 0.5), Quantile(ms, 0.99), bench::Max(ms), ms.size());
 }
 
 void PrintRound(const char* label, const bench::RefineRound& r) {
@@ -296,6 +334,9 @@ int main(int argc, char** argv) {
     meshes.push_back(std::move(m));
   }
 
+  // fdatasync times per phase: warm, cold refine_point, cold refine_diamond.
+  std::vector<double> fsyncs[1 + kOps];
+
   // 2. Warm.
   {
     bench::RefineTimer timer(c);
@@ -305,7 +346,7 @@ int main(int argc, char** argv) {
         for (int i = 0; i < warmup; ++i) timer.TimeInto(NextRequest(m, op, rng), ignored);
       }
     }
-    TimeInRounds(meshes, {0, 1}, 0, K, rounds, timer, rng);
+    TimeInRounds(meshes, {0, 1}, 0, K, rounds, timer, rng, base, fsyncs[0]);
   }
   std::printf("\nWarm (the server that built the meshes, after %d untimed requests per mesh and "
               "operation):\n", warmup);
@@ -313,6 +354,7 @@ int main(int argc, char** argv) {
     std::printf("  %s (%" PRIu64 " tetrahedra):\n", m.name.c_str(), m.tets);
     for (int op = 0; op < kOps; ++op) PrintRound(kOpName[op], m.rounds[0][op]);
   }
+  PrintFsyncs(fsyncs[0]);
   std::fflush(stdout);
 
   // 3. Cold, once per operation.
@@ -331,7 +373,26 @@ int main(int argc, char** argv) {
     for (MeshCase& m : meshes) {
       const bool reset = bench::ResetProcessPeakRss(pid);
       m.rss_before_open[op] = bench::ProcessStatusBytes(pid, "VmRSS");
+      // In the first cold phase: a ListMeshes and a GetMesh of this mesh,
+      // each from its own thread, sent kProbeDelay into the first request.
+      double list_ms = -1, get_ms = -1;
+      std::vector<std::thread> probes;
+      if (op == 0) {
+        probes.emplace_back([&] {
+          std::this_thread::sleep_for(kProbeDelay);
+          const auto t = Clock::now();
+          Must(c.ListMeshes(), "ListMeshes");
+          list_ms = SecondsSince(t) * 1e3;
+        });
+        probes.emplace_back([&] {
+          std::this_thread::sleep_for(kProbeDelay);
+          const auto t = Clock::now();
+          Must(c.GetMesh(m.name), "GetMesh");
+          get_ms = SecondsSince(t) * 1e3;
+        });
+      }
       m.cold_first_ms[op] = timer.Time(NextRequest(m, op, rng), &m.cold_first_changed[op]);
+      for (std::thread& t : probes) t.join();
       m.rss_after_open[op] = bench::ProcessStatusBytes(pid, "VmRSS");
       m.hwm_open[op] = reset ? bench::ProcessStatusBytes(pid, "VmHWM") : -1;
       std::printf("  %s (%" PRIu64 " tetrahedra): cold first request %.1f ms%s; VmRSS +%s (%s), "
@@ -342,15 +403,21 @@ int main(int argc, char** argv) {
                   PerTet(m.rss_after_open[op] - m.rss_before_open[op], m.tets).c_str(),
                   reset ? Mb(m.hwm_open[op] - m.rss_before_open[op]).c_str() : "unknown",
                   reset ? PerTet(m.hwm_open[op] - m.rss_before_open[op], m.tets).c_str() : "-");
+      if (op == 0) {
+        std::printf("    sent %lld ms into that request: ListMeshes answered in %.1f ms, GetMesh "
+                    "of this mesh in %.1f ms\n",
+                    static_cast<long long>(kProbeDelay.count()), list_ms, get_ms);
+      }
       std::fflush(stdout);
     }
-    TimeInRounds(meshes, {op}, 1, K, rounds, timer, rng);
+    TimeInRounds(meshes, {op}, 1, K, rounds, timer, rng, base, fsyncs[1 + op]);
     std::printf("  the next %d requests per mesh:\n", K);
     for (MeshCase& m : meshes) {
       char label[64];
       std::snprintf(label, sizeof label, "%s", m.name.c_str());
       PrintRound(label, m.rounds[1][op]);
     }
+    PrintFsyncs(fsyncs[1 + op]);
     std::printf("  server VmRSS with every mesh open: %s (%s over all %" PRIu64
                 " tetrahedra), VmHWM %s\n",
                 Mb(bench::ProcessStatusBytes(pid, "VmRSS")).c_str(),

@@ -7,8 +7,12 @@
 #   bash scripts/bench.sh [--quick] [--instructions] [--no-build] [BENCH ...]
 #
 #   BENCH           any of: balance triangulate encoding pipeline service extract
-#                   (default: all six, in that order; about 10-15 minutes
-#                   on two cores, plus the first build)
+#                   latency (default: all seven, in that order; about
+#                   15-20 minutes on two cores, plus the first build).
+#                   latency (refine_latency_bench: meshes of 10^6, 10^7 and
+#                   10^8 tetrahedra) takes about 4 minutes of them, and
+#                   diameshd peaks at about 5 GB of RSS while it builds the
+#                   10^8 one
 #   --quick         the benchmarks' smoke sizes (seconds; the figures mean
 #                   little, the goals are set for the full sizes)
 #   --instructions  also count Triangulator::Run's instructions per cube
@@ -28,12 +32,12 @@ for a in "$@"; do
     --quick) quick=(--quick) ;;
     --instructions) instructions=1 ;;
     --no-build) build=0 ;;
-    balance|triangulate|encoding|pipeline|service|extract) benches+=("$a") ;;
-    -h|--help) sed -n '2,21p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    balance|triangulate|encoding|pipeline|service|extract|latency) benches+=("$a") ;;
+    -h|--help) sed -n '2,25p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "bench.sh: unknown argument '$a' (see --help)" >&2; exit 2 ;;
   esac
 done
-((${#benches[@]})) || benches=(balance triangulate encoding pipeline service extract)
+((${#benches[@]})) || benches=(balance triangulate encoding pipeline service extract latency)
 
 if ((build)); then
   scripts/install-deps.sh --bench
@@ -54,13 +58,21 @@ headline() {
     pipeline) grep -E '^pipeline_bench|whole pipeline|Sigma_p build time' ;;
     service) grep -E '^(sphere|torus): [0-9]+ simplices|explicit/diamond =|Extract as|diamonds/explicit throughput|ExtractToMesh|restarted diameshd|^  Refine|goals:' ;;
     extract) grep -E '^extract_bench|max/min per simplex' ;;
+    latency) grep -E '^  sphere_l[0-9]+: level|fdatasync|^  (mesh|sphere_l[0-9]+) .*\||per tetrahedron|^    sphere_l[0-9]+ .* tets:|goal:' ;;
+  esac
+}
+
+exe_of() {  # NAME: the benchmark's executable
+  case "$1" in
+    latency) echo refine_latency_bench ;;
+    *) echo "$1_bench" ;;
   esac
 }
 
 run() {  # NAME ARGS...: runs NAME's benchmark, its output in bench-out/NAME.txt
   local name=$1
   shift
-  local exe=$bin/${name}_bench
+  local exe=$bin/$(exe_of "$name")
   [[ -x $exe ]] || { echo "$exe is missing: build without --no-build" >&2; exit 2; }
   echo "== $name: $exe $* (full output: $out/$name.txt)"
   local t0=$SECONDS
@@ -82,6 +94,9 @@ for b in "${benches[@]}"; do
     service) run service "${quick[@]}" ;;
     # ExtractToMesh's client time and peak memory per simplex, 2e5 to 1.3e7.
     extract) run extract "${quick[@]}" ;;
+    # Single refine_point / refine_diamond latency, warm and cold, on
+    # 10^6 to 10^8 tetrahedra, and the server's RSS per tetrahedron.
+    latency) run latency "${quick[@]}" ;;
   esac
 done
 if ((instructions)); then
@@ -93,7 +108,7 @@ fi
   echo
   echo "==================== summary ===================="
   for b in "${benches[@]}"; do
-    echo "-- $b (${b}_bench ${quick[*]})"
+    echo "-- $b ($(exe_of "$b") ${quick[*]})"
     headline "$b" <"$out/$b.txt" |
       sed -e 's/^ */  /' -e 's/: [0-9]* rounds over all sizes.*/:/' || true
   done

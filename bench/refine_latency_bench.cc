@@ -3,7 +3,7 @@
 // per tetrahedron, in one run.
 //
 //   refine_latency_bench [--quick] [--max-size S] [--refines K] [--rounds R]
-//                        [--warmup W] [--seed X] [--keep]
+//                        [--warmup W] [--seed X] [--no-sync] [--keep]
 //
 // It starts the diameshd next to itself on a free 127.0.0.1 port with a
 // fresh data directory (--sync=true, the default; --quiet; --max_cells
@@ -18,9 +18,10 @@
 //      each mesh's exact counts, and the server's VmRSS and VmHWM around
 //      each upload (VmHWM reset first), as bytes per tetrahedron;
 //   2. warm: per mesh and operation W (default 5) untimed requests, then K
-//      (default 300) timed ones, in R (default 5) rounds over all meshes
-//      and operations (a burst of other load on the machine then slows a
-//      round of every size, not all requests of one);
+//      (default 300) timed ones, in R (default 30) rounds over all meshes
+//      and operations (a burst of other load on the machine, or a slow
+//      spell of the disk's syncs, then slows a round of every size, not
+//      all requests of one);
 //   3. cold, once per operation: diameshd stopped (SIGTERM) and restarted
 //      on the same data; it opens a mesh on its first request, so the
 //      first request on each mesh (smallest first) is timed and reported
@@ -32,9 +33,14 @@
 //   4. the goals, as PASS/FAIL lines: warm p99 <= 10 ms at 10^8
 //      tetrahedra, and max/min of the warm p50 over the sizes <= 1.5, per
 //      operation.
-// After each round of each phase, 20 appends of 512 bytes to a file in
+// After each round of each phase, 5 appends of 512 bytes to a file in
 // the data directory's file system, each followed by fdatasync, are timed:
-// the floor that a synced write puts under the latency at that time.
+// the file system's sync time at that moment, for comparison (a file of
+// this process: not RocksDB's log, whose syncs may cost otherwise). Per
+// phase it prints their quantiles, and per round their median next to the
+// median of the round's requests.
+// --no-sync runs diameshd --sync=false instead, to see the latency without
+// the disk's syncs; the goals are for --sync=true.
 // Each request is one in flight on one Refine stream; latency = Send to
 // Read. Targets (fixed seed): distinct random leaves of the balanced mesh
 // (the client balances the uploaded cubes as the server does), different
@@ -204,28 +210,50 @@ void TimeFsyncs(const std::string& dir, int n, std::vector<double>& out) {
   std::filesystem::remove(path);
 }
 
+// A phase's fdatasync times (TimeFsyncs), and per round the median of
+// those and of the round's Refine latencies (all meshes and operations).
+struct PhaseTimes {
+  std::vector<double> fsyncs;
+  std::vector<double> round_fsync_p50, round_refine_p50;
+};
+
 // K requests of each operation in `ops` per mesh, in `rounds` rounds over
 // all meshes and operations, into phase's latencies; after each round,
-// kFsyncsPerRound fsyncs (TimeFsyncs) in dir into fsyncs.
-constexpr int kFsyncsPerRound = 20;
+// kFsyncsPerRound fsyncs (TimeFsyncs) in dir.
+constexpr int kFsyncsPerRound = 5;
 void TimeInRounds(std::vector<MeshCase>& meshes, const std::vector<int>& ops, int phase, int k,
                   int rounds, bench::RefineTimer& timer, std::mt19937_64& rng,
-                  const std::string& dir, std::vector<double>& fsyncs) {
+                  const std::string& dir, PhaseTimes& times) {
   for (int r = 0; r < rounds; ++r) {
     const int n = k * (r + 1) / rounds - k * r / rounds;
+    std::vector<double> refines, fsyncs;
     for (MeshCase& m : meshes) {
       for (int op : ops) {
-        for (int i = 0; i < n; ++i) timer.TimeInto(NextRequest(m, op, rng), m.rounds[phase][op]);
+        for (int i = 0; i < n; ++i) {
+          bool changed = false;
+          const double ms = timer.Time(NextRequest(m, op, rng), &changed);
+          m.rounds[phase][op].Add(ms, changed);
+          if (changed) refines.push_back(ms);
+        }
       }
     }
     TimeFsyncs(dir, kFsyncsPerRound, fsyncs);
+    times.fsyncs.insert(times.fsyncs.end(), fsyncs.begin(), fsyncs.end());
+    times.round_fsync_p50.push_back(Quantile(fsyncs, 0.5));
+    times.round_refine_p50.push_back(Quantile(refines, 0.5));
   }
 }
 
-void PrintFsyncs(const std::vector<double>& ms) {
+void PrintPhaseTimes(const PhaseTimes& t) {
+  const std::vector<double>& ms = t.fsyncs;
   std::printf("  for comparison, 512-byte append + fdatasync in the data directory's file "
               "system, between the rounds: p50 %.3f ms, p99 %.3f ms, max %.3f ms (%zu)\n",
               Quantile(ms, 0.5), Quantile(ms, 0.99), bench::Max(ms), ms.size());
+  for (int which = 0; which < 2; ++which) {
+    std::printf("  per round, p50 ms of %s:", which ? "the requests" : "fdatasync   ");
+    for (double v : which ? t.round_refine_p50 : t.round_fsync_p50) std::printf(" %.1f", v);
+    std::printf("\n");
+  }
 }
 
 void PrintRound(const char* label, const bench::RefineRound& r) {
@@ -255,7 +283,7 @@ int main(int argc, char** argv) {
   const bool keep = bench::HasFlag(argc, argv, "--keep");
   const double max_size = FlagDouble(argc, argv, "--max-size", 1e8);
   const int K = bench::IntFlag(argc, argv, "--refines", quick ? 20 : 300, 1, 1000000);
-  const int rounds = std::min(K, bench::IntFlag(argc, argv, "--rounds", quick ? 2 : 5, 1, 1000));
+  const int rounds = std::min(K, bench::IntFlag(argc, argv, "--rounds", quick ? 2 : 30, 1, 1000));
   const int warmup = bench::IntFlag(argc, argv, "--warmup", 5, 0, 1000);
   const int seed = bench::IntFlag(argc, argv, "--seed", 20240519, 0, INT32_MAX);
   const std::vector<SizeSpec> sizes = Sizes(quick, max_size);
@@ -264,10 +292,12 @@ int main(int argc, char** argv) {
   const std::string base = testing::MakeTempDir("refine_latency_bench");
   if (base.empty()) Die("mkdtemp failed");
   const std::string data = base + "/data", log = base + "/diameshd.log";
-  const std::vector<std::string> flags = {"--sync=true", "--quiet", "--max_cells=1000000000"};
-  std::printf("refine_latency_bench: data in %s, server log %s; diameshd --sync=true --quiet "
+  const bool sync = !bench::HasFlag(argc, argv, "--no-sync");
+  const char* sync_flag = sync ? "--sync=true" : "--sync=false";
+  const std::vector<std::string> flags = {sync_flag, "--quiet", "--max_cells=1000000000"};
+  std::printf("refine_latency_bench: data in %s, server log %s; diameshd %s --quiet "
               "--max_cells=1000000000; load average %s\n",
-              data.c_str(), log.c_str(), LoadAverage().c_str());
+              data.c_str(), log.c_str(), sync_flag, LoadAverage().c_str());
   std::printf("  %d timed requests per mesh, operation and phase, one in flight, in %d rounds; "
               "%d untimed first (warm); seed %d\n",
               K, rounds, warmup, seed);
@@ -335,7 +365,7 @@ int main(int argc, char** argv) {
   }
 
   // fdatasync times per phase: warm, cold refine_point, cold refine_diamond.
-  std::vector<double> fsyncs[1 + kOps];
+  PhaseTimes phase_times[1 + kOps];
 
   // 2. Warm.
   {
@@ -346,7 +376,7 @@ int main(int argc, char** argv) {
         for (int i = 0; i < warmup; ++i) timer.TimeInto(NextRequest(m, op, rng), ignored);
       }
     }
-    TimeInRounds(meshes, {0, 1}, 0, K, rounds, timer, rng, base, fsyncs[0]);
+    TimeInRounds(meshes, {0, 1}, 0, K, rounds, timer, rng, base, phase_times[0]);
   }
   std::printf("\nWarm (the server that built the meshes, after %d untimed requests per mesh and "
               "operation):\n", warmup);
@@ -354,7 +384,7 @@ int main(int argc, char** argv) {
     std::printf("  %s (%" PRIu64 " tetrahedra):\n", m.name.c_str(), m.tets);
     for (int op = 0; op < kOps; ++op) PrintRound(kOpName[op], m.rounds[0][op]);
   }
-  PrintFsyncs(fsyncs[0]);
+  PrintPhaseTimes(phase_times[0]);
   std::fflush(stdout);
 
   // 3. Cold, once per operation.
@@ -410,14 +440,14 @@ int main(int argc, char** argv) {
       }
       std::fflush(stdout);
     }
-    TimeInRounds(meshes, {op}, 1, K, rounds, timer, rng, base, fsyncs[1 + op]);
+    TimeInRounds(meshes, {op}, 1, K, rounds, timer, rng, base, phase_times[1 + op]);
     std::printf("  the next %d requests per mesh:\n", K);
     for (MeshCase& m : meshes) {
       char label[64];
       std::snprintf(label, sizeof label, "%s", m.name.c_str());
       PrintRound(label, m.rounds[1][op]);
     }
-    PrintFsyncs(fsyncs[1 + op]);
+    PrintPhaseTimes(phase_times[1 + op]);
     std::printf("  server VmRSS with every mesh open: %s (%s over all %" PRIu64
                 " tetrahedra), VmHWM %s\n",
                 Mb(bench::ProcessStatusBytes(pid, "VmRSS")).c_str(),
@@ -426,8 +456,8 @@ int main(int argc, char** argv) {
   }
 
   // 4. Summary and goals.
-  std::printf("\nSummary (3D CUBES meshes, --sync=true, one request in flight; load average "
-              "%s)\n", LoadAverage().c_str());
+  std::printf("\nSummary (3D CUBES meshes, %s, one request in flight; load average "
+              "%s)\n", sync_flag, LoadAverage().c_str());
   std::printf("  %-11s %11s  %-14s | %-26s | %-10s %-26s\n", "mesh", "tetrahedra", "operation",
               "warm p50 / p99 / max ms", "cold first", "cold next p50 / p99 ms");
   for (const MeshCase& m : meshes) {
@@ -453,6 +483,10 @@ int main(int argc, char** argv) {
   }
   const MeshCase& largest = meshes.back();
   const bool full = !quick && meshes.size() == 3;
+  if (!sync) {
+    std::printf("  (--no-sync: the goal lines below compare only; the goals are for "
+                "--sync=true)\n");
+  }
   const bool at_1e8 = largest.tets >= 50'000'000;
   for (int op = 0; op < kOps; ++op) {
     const double p99 = Quantile(largest.rounds[0][op].ms, 0.99);

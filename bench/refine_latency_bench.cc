@@ -3,7 +3,8 @@
 // per tetrahedron, in one run.
 //
 //   refine_latency_bench [--quick] [--max-size S] [--refines K] [--rounds R]
-//                        [--warmup W] [--seed X] [--no-sync] [--keep]
+//                        [--warmup W] [--seed X] [--no-sync] [--server-log]
+//                        [--keep]
 //
 // It starts the diameshd next to itself on a free 127.0.0.1 port with a
 // fresh data directory (--sync=true, the default; --quiet; --max_cells
@@ -40,7 +41,8 @@
 // phase it prints their quantiles, and per round their median next to the
 // median of the round's requests.
 // --no-sync runs diameshd --sync=false instead, to see the latency without
-// the disk's syncs; the goals are for --sync=true.
+// the disk's syncs; the goals are for --sync=true. --server-log: diameshd
+// without --quiet, a line per request in its log (with --keep, to read).
 // Each request is one in flight on one Refine stream; latency = Send to
 // Read. Targets (fixed seed): distinct random leaves of the balanced mesh
 // (the client balances the uploaded cubes as the server does), different
@@ -294,10 +296,15 @@ int main(int argc, char** argv) {
   const std::string data = base + "/data", log = base + "/diameshd.log";
   const bool sync = !bench::HasFlag(argc, argv, "--no-sync");
   const char* sync_flag = sync ? "--sync=true" : "--sync=false";
-  const std::vector<std::string> flags = {sync_flag, "--quiet", "--max_cells=1000000000"};
-  std::printf("refine_latency_bench: data in %s, server log %s; diameshd %s --quiet "
+  // --server-log: diameshd logs every RPC and Refine request (its time
+  // and delta), to find what a slow request did; kept with --keep.
+  const bool server_log = bench::HasFlag(argc, argv, "--server-log");
+  std::vector<std::string> flags = {sync_flag, "--max_cells=1000000000"};
+  if (!server_log) flags.push_back("--quiet");
+  std::printf("refine_latency_bench: data in %s, server log %s; diameshd %s%s "
               "--max_cells=1000000000; load average %s\n",
-              data.c_str(), log.c_str(), sync_flag, LoadAverage().c_str());
+              data.c_str(), log.c_str(), sync_flag, server_log ? "" : " --quiet",
+              LoadAverage().c_str());
   std::printf("  %d timed requests per mesh, operation and phase, one in flight, in %d rounds; "
               "%d untimed first (warm); seed %d\n",
               K, rounds, warmup, seed);

@@ -18,7 +18,10 @@
 //      S leaves out the sizes whose target is above S, e.g. 1e7). It prints
 //      each mesh's exact counts, and the server's VmRSS and VmHWM around
 //      each upload (VmHWM reset first), as bytes per tetrahedron;
-//   2. warm: per mesh and operation W (default 5) untimed requests, then K
+//   2. warm: per mesh and operation W (default 5) untimed requests; then,
+//      once diameshd is idle (below 5% of a CPU over 1 s: the first write
+//      after an upload makes RocksDB flush and compact the upload's
+//      memtables, seconds of work after the 10^8 one), K
 //      (default 300) timed ones, in R (default 30) rounds over all meshes
 //      and operations (a burst of other load on the machine, or a slow
 //      spell of the disk's syncs, then slows a round of every size, not
@@ -375,6 +378,7 @@ int main(int argc, char** argv) {
   PhaseTimes phase_times[1 + kOps];
 
   // 2. Warm.
+  double idle_s = 0;
   {
     bench::RefineTimer timer(c);
     bench::RefineRound ignored;
@@ -383,10 +387,15 @@ int main(int argc, char** argv) {
         for (int i = 0; i < warmup; ++i) timer.TimeInto(NextRequest(m, op, rng), ignored);
       }
     }
+    // The uploads' memtables (one batch each, past RocksDB's write buffer)
+    // are flushed when the first write after them arrives, and compacted
+    // then: seconds of background CPU after the 10^8 one.
+    idle_s = bench::WaitServerIdle(*server);
     TimeInRounds(meshes, {0, 1}, 0, K, rounds, timer, rng, base, phase_times[0]);
   }
   std::printf("\nWarm (the server that built the meshes, after %d untimed requests per mesh and "
-              "operation):\n", warmup);
+              "operation, then %.1f s until diameshd used < 5%% of a CPU over 1 s):\n",
+              warmup, idle_s);
   for (MeshCase& m : meshes) {
     std::printf("  %s (%" PRIu64 " tetrahedra):\n", m.name.c_str(), m.tets);
     for (int op = 0; op < kOps; ++op) PrintRound(kOpName[op], m.rounds[0][op]);

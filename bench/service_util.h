@@ -87,6 +87,22 @@ inline double StopServer(Server& server, std::chrono::seconds patience = std::ch
   return SecondsSince(t0);
 }
 
+// Waits until the server has used less than `fraction` of a CPU over
+// `window` (e.g. RocksDB's background flushes and compactions are done),
+// for at most `limit`. Returns the seconds waited.
+inline double WaitServerIdle(const Server& server, double fraction = 0.05,
+                             std::chrono::milliseconds window = std::chrono::seconds(1),
+                             std::chrono::seconds limit = std::chrono::seconds(300)) {
+  const auto t0 = Clock::now();
+  const double w = std::chrono::duration<double>(window).count();
+  while (Clock::now() - t0 < limit) {
+    const double c0 = server.CpuSeconds();
+    std::this_thread::sleep_for(window);
+    if (server.CpuSeconds() - c0 < fraction * w) break;
+  }
+  return SecondsSince(t0);
+}
+
 inline client::MeshClient Connect(const Server& s,
                                   std::chrono::milliseconds deadline = std::chrono::minutes(10)) {
   client::ClientOptions o;

@@ -17,6 +17,7 @@
 #include "core/field/synthetic_fields.h"
 #include "core/validate/delta_check.h"
 #include "core/validate/validate.h"
+#include "store/cube_writer.h"
 #include "store/storage_keys.h"
 
 namespace diamesh::server {
@@ -500,8 +501,8 @@ absl::StatusOr<std::unique_ptr<MeshState>> MeshState::Create(MeshStore* store, u
   rocksdb::WriteBatch batch;
   store->DeleteMeshData(batch, id);  // nothing there: ids are fresh; defensive
   if (s->tree_) {
-    for (const Cube& c : s->tree_->ToMesh().cubes) {
-      batch.Put(store->cubes(), CubeKey(id, AnchorKey(d, N, c), c.level), CubeValue());
+    if (absl::Status st = PutCubes(*store, batch, id, d, N, s->tree_->ToMesh().cubes); !st.ok()) {
+      return st;
     }
   }
   s->PutRecordsAndExplicit(batch, s->records_);
@@ -734,8 +735,8 @@ absl::StatusOr<v1::Mesh> MeshState::ReplaceCubes(const CubeMesh& cubes) {
   for (auto* cf : {store_->cubes(), store_->diamonds(), store_->simplices()}) {
     batch.DeleteRange(cf, MeshPrefix(id_), MeshEnd(id_));
   }
-  for (const Cube& c : b->tree->ToMesh().cubes) {
-    batch.Put(store_->cubes(), CubeKey(id_, AnchorKey(d_, N_, c), c.level), CubeValue());
+  if (absl::Status st = PutCubes(*store_, batch, id_, d_, N_, b->tree->ToMesh().cubes); !st.ok()) {
+    return st;
   }
   PutRecordsAndExplicit(batch, b->records);
   v1::Mesh next = current_;
@@ -1225,14 +1226,9 @@ absl::Status MeshState::Commit(Delta& delta, const InterruptCheck& interrupt, bo
       }
     }
   }
-  for (const auto& [code, entry] : delta.cubes) {
-    const std::string key = CubeKey(id_, code.first, code.second);
-    if (entry.second < 0) {
-      batch.Delete(store_->cubes(), key);
-    } else {
-      batch.Put(store_->cubes(), key, CubeValue());
-    }
-  }
+  std::vector<CubeChange> cube_changes;
+  for (const auto& [code, e] : delta.cubes) cube_changes.push_back({e.first, e.second > 0});
+  if (absl::Status st = PutCubeChanges(*store_, batch, id_, d, N_, cube_changes); !st.ok()) return st;
   if (stores_explicit()) {
     for (const Part& p : removed_parts) {
       for (size_t t = 0; t < p.count; ++t) {

@@ -8,6 +8,7 @@
 #include "core/field/field_interpolation.h"
 #include "core/hierarchy/diamond_hierarchy.h"
 #include "core/util/coding.h"
+#include "store/cube_page.h"
 #include "store/storage_keys.h"
 
 namespace diamesh::server {
@@ -284,16 +285,39 @@ absl::Status LoadCubes(const MeshStore& store, const rocksdb::Snapshot* snap, ui
                        int d, int max_level, CubeMesh* cubes) {
   cubes->dim = d;
   cubes->cubes.clear();
+  const int p = CubePageLevels(d, max_level);
   RangeIterator it(store.db(), store.cubes(), snap, MeshPrefix(id), MeshEnd(id));
+  // Pages (kCubePageKeySize) or, in a store written before them, one entry
+  // per leaf (kLegacyCubeKeySize); never both.
+  size_t key_size = 0;
   for (; it.Valid(); it.Next()) {
-    Cube c;
     const rocksdb::Slice k = it.key();
-    if (absl::Status st = DecodeCubeKey(std::string_view(k.data(), k.size()), d, max_level, &c);
+    const rocksdb::Slice v = it.value();
+    if (key_size == 0) key_size = k.size();
+    if (k.size() != key_size) {
+      return absl::DataLossError(absl::StrCat("corrupt record: the cubes of mesh ", id,
+                                              " mix cube pages and per-cube entries"));
+    }
+    if (key_size == kCubePageKeySize) {
+      if (absl::Status st = DecodeCubePage(d, max_level, p, CubePageKeyPage(k.data()),
+                                           std::string_view(v.data(), v.size()), cubes->cubes);
+          !st.ok()) {
+        return st;
+      }
+      continue;
+    }
+    if (key_size != kLegacyCubeKeySize) {
+      return absl::DataLossError(
+          absl::StrCat("corrupt record: cube key of ", k.size(), " bytes in mesh ", id));
+    }
+    Cube c;
+    if (absl::Status st = DecodeLegacyCubeKey(std::string_view(k.data(), k.size()), d, max_level, &c);
         !st.ok()) {
       return st;
     }
-    const rocksdb::Slice v = it.value();
-    if (absl::Status st = CheckCubeValue(std::string_view(v.data(), v.size())); !st.ok()) return st;
+    if (absl::Status st = CheckLegacyCubeValue(std::string_view(v.data(), v.size())); !st.ok()) {
+      return st;
+    }
     cubes->cubes.push_back(c);
   }
   return it.status();

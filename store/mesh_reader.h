@@ -138,6 +138,9 @@ class DiamondChunker : public ExtractSink {
 };
 
 // --- loading (startup) ---
+// The leaves of a CUBES mesh in Morton order, from its cube pages, or from
+// the per-cube entries of a store written before them (storage_keys.h).
+// DATA_LOSS on a malformed page or entry, or on both forms in one mesh.
 absl::Status LoadCubes(const MeshStore& store, const rocksdb::Snapshot* snap, uint32_t id,
                        int d, int max_level, CubeMesh* cubes);
 absl::Status LoadRecords(const MeshStore& store, const rocksdb::Snapshot* snap, uint32_t id,

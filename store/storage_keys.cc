@@ -53,17 +53,25 @@ absl::Status DecodeMeshValue(std::string_view name, std::string_view value, uint
 
 // --- cubes ---
 
-std::string CubeKey(uint32_t id, uint64_t anchor, int level) {
+std::string CubePageKey(uint32_t id, uint64_t page) {
   std::string s;
-  s.reserve(kCubeKeySize);
+  s.reserve(kCubePageKeySize);
+  PutFixedBE<uint32_t>(s, id);
+  PutFixedBE<uint64_t>(s, page);
+  return s;
+}
+
+std::string LegacyCubeKey(uint32_t id, uint64_t anchor, int level) {
+  std::string s;
+  s.reserve(kLegacyCubeKeySize);
   PutFixedBE<uint32_t>(s, id);
   PutFixedBE<uint64_t>(s, anchor);
   s.push_back(static_cast<char>(level));
   return s;
 }
 
-absl::Status DecodeCubeKey(std::string_view key, int d, int max_level, Cube* cube) {
-  if (key.size() != kCubeKeySize) return Loss("cube key size");
+absl::Status DecodeLegacyCubeKey(std::string_view key, int d, int max_level, Cube* cube) {
+  if (key.size() != kLegacyCubeKeySize) return Loss("cube key size");
   const uint64_t anchor = GetFixedBE<uint64_t>(key.data() + 4);
   const int level = static_cast<uint8_t>(key[12]);
   if (level > max_level) return Loss(absl::StrCat("cube level ", level, " > ", max_level));
@@ -77,9 +85,9 @@ absl::Status DecodeCubeKey(std::string_view key, int d, int max_level, Cube* cub
   return absl::OkStatus();
 }
 
-std::string CubeValue() { return std::string(1, static_cast<char>(kFormatV1)); }
+std::string LegacyCubeValue() { return std::string(1, static_cast<char>(kFormatV1)); }
 
-absl::Status CheckCubeValue(std::string_view value) {
+absl::Status CheckLegacyCubeValue(std::string_view value) {
   if (value.size() != 1 || static_cast<uint8_t>(value[0]) != kFormatV1) {
     return Loss("cube value format");
   }

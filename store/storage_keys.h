@@ -2,7 +2,8 @@
 // column families. Every integer in a key is big-endian, so the byte order
 // of keys is the numeric order of their fields; every integer in a value is
 // little-endian. Every value starts with a format byte (kFormatV1 = 1, but
-// kDiamondPageFormat = 2 for the pages of diamond records); a reader that
+// kDiamondPageFormat = 2 for the pages of diamond records and
+// kCubePageFormat = 3 for the pages of cubes); a reader that
 // meets another format, a wrong size, a bad CRC or an impossible field
 // reports DATA_LOSS.
 //
@@ -10,10 +11,16 @@
 //                   value: u8 format | u32 BE mesh id | serialized
 //                          diamesh.v1.Mesh (the descriptor: kind, dim,
 //                          max_level, storage, field spec, version, counts)
-//   CF "cubes"      key:   u32 mesh id | u64 AnchorKey(d, N, cube) | u8 level
-//                   value: u8 format
-//                   (CUBES meshes only: the leaves of the nested mesh; the
-//                   keys sort in Morton (depth-first) order)
+//   CF "cubes"      key:   u32 mesh id | u64 page: an AnchorKey(d, N, cube)
+//                          with its low d * CubePageLevels(d, N) bits zero
+//                   value: a cube page of cube_page.h, format 3
+//                   (CUBES meshes only: the leaves of the nested mesh, in
+//                   pages of the leaves anchored in one aligned Morton
+//                   block. Stores written before the pages hold instead one
+//                   entry per leaf, key u32 mesh id | u64 AnchorKey | u8
+//                   level and value u8 format (1): LoadCubes still reads
+//                   them, and the first change through PutCubeChanges
+//                   rewrites the mesh's cubes as pages)
 //   CF "diamonds"   key:   u32 mesh id | u64 page: a CentreKey with its low
 //                          DiamondPageShift(d) bits zero
 //                   value: u8 format (2) | LEB128 n >= 1 | n LEB128 steps:
@@ -80,13 +87,18 @@ absl::Status DecodeMeshValue(std::string_view name, std::string_view value, uint
                              diamesh::v1::Mesh* mesh);
 
 // --- cubes ---
-std::string CubeKey(uint32_t id, uint64_t anchor, int level);
-inline constexpr size_t kCubeKeySize = 13;
-// [in] key of kCubeKeySize bytes. Decodes the anchor and level; DATA_LOSS if
-// the level exceeds max_level or the anchor is not aligned to it.
-absl::Status DecodeCubeKey(std::string_view key, int d, int max_level, Cube* cube);
-std::string CubeValue();
-absl::Status CheckCubeValue(std::string_view value);
+// The key of a cube page (cube_page.h).
+std::string CubePageKey(uint32_t id, uint64_t page);
+inline constexpr size_t kCubePageKeySize = 12;
+inline uint64_t CubePageKeyPage(const char* key) { return GetFixedBE<uint64_t>(key + 4); }
+// The legacy form, one entry per leaf (read, never written by the server).
+std::string LegacyCubeKey(uint32_t id, uint64_t anchor, int level);
+inline constexpr size_t kLegacyCubeKeySize = 13;
+// [in] key of kLegacyCubeKeySize bytes. Decodes the anchor and level;
+// DATA_LOSS if the level exceeds max_level or the anchor is not aligned to it.
+absl::Status DecodeLegacyCubeKey(std::string_view key, int d, int max_level, Cube* cube);
+std::string LegacyCubeValue();
+absl::Status CheckLegacyCubeValue(std::string_view value);
 
 // --- diamonds ---
 std::string DiamondKey(uint32_t id, uint64_t centre_key);

@@ -86,9 +86,11 @@ diamesh_test(core/adapt/epsilon_search_test)
 add_executable(mesh_store_test store/mesh_store_test.cc)
 target_link_libraries(mesh_store_test PRIVATE diamesh_store GTest::gtest_main)
 gtest_discover_tests(mesh_store_test TEST_PREFIX "mesh_store_test." DISCOVERY_TIMEOUT 60)
-# Cube pages: the format (store/cube_page.h).
+# Cube pages: the format (store/cube_page.h) and the writer (store/cube_writer.h).
 diamesh_test(store/cube_page_test)
 target_link_libraries(cube_page_test PRIVATE diamesh_store)
+diamesh_test(store/cube_writer_test)
+target_link_libraries(cube_writer_test PRIVATE diamesh_store)
 foreach(t mesh_state_test mesh_service_test)
   add_executable(${t} server/${t}.cc)
   target_link_libraries(${t} PRIVATE diamesh_server diamesh_client GTest::gtest_main)

@@ -765,6 +765,36 @@ TEST(MeshState, ReopenGivesTheSameState) {
   EXPECT_EQ(n, saved.size());
 }
 
+// A CUBES mesh stored with one entry per cube (before the cube pages)
+// loads the same, and its next refinement stores its cubes as pages.
+TEST(MeshState, CubesStoredPerCubeStillLoad) {
+  TempStore ts;
+  const int d = 3, N = 4;
+  absl::StatusOr<std::unique_ptr<MeshState>> made =
+      MeshState::Create(ts.get(), 1, MakeCreate("old", d, N, v1::MESH_KIND_CUBES), {});
+  ASSERT_TRUE(made.ok()) << made.status();
+  v1::RefineResponse resp;
+  ASSERT_TRUE((*made)->Refine(PointRequest({0.2, 0.7, 0.4}, 4), nullptr, &resp).ok());
+  const Stored saved = ReadStored(*ts.get(), **made);
+  const v1::Mesh desc = *(*made)->Descriptor();
+  made->reset();
+  rocksdb::WriteBatch batch;
+  batch.DeleteRange(ts.get()->cubes(), MeshPrefix(1), MeshEnd(1));
+  for (const Cube& c : saved.cubes.cubes) {
+    batch.Put(ts.get()->cubes(), LegacyCubeKey(1, AnchorKey(d, N, c), c.level), LegacyCubeValue());
+  }
+  ASSERT_TRUE(ts.get()->Write(&batch, true).ok());
+  absl::StatusOr<std::unique_ptr<MeshState>> m = MeshState::Load(ts.get(), 1, desc, {});
+  ASSERT_TRUE(m.ok()) << m.status();
+  EXPECT_TRUE(ReadStored(*ts.get(), **m) == saved);
+  ASSERT_TRUE((*m)->Refine(PointRequest({0.9, 0.1, 0.1}, 3), nullptr, &resp).ok());
+  ExpectCubesConsistent(*ts.get(), **m);
+  RangeIterator it(ts.get()->db(), ts.get()->cubes(), nullptr, MeshPrefix(1), MeshEnd(1));
+  size_t pages = 0;
+  for (; it.Valid(); it.Next(), ++pages) EXPECT_EQ(it.key().size(), kCubePageKeySize);
+  EXPECT_GE(pages, 1u);
+}
+
 TEST(MeshState, CorruptStoreIsDataLoss) {
   TempStore ts;
   absl::StatusOr<std::unique_ptr<MeshState>> made =

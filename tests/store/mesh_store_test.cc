@@ -30,7 +30,8 @@ TEST(StorageKeys, BigEndianKeysSortLikeTheirFields) {
     const bool less = std::make_pair(ida, a) < std::make_pair(idb, b);
     EXPECT_EQ(DiamondKey(ida, a) < DiamondKey(idb, b), less);
     EXPECT_EQ(SimplexKey(ida, a, 3, 1) < SimplexKey(idb, b, 3, 1), less);
-    EXPECT_EQ(CubeKey(ida, a, 2) < CubeKey(idb, b, 2), less);
+    EXPECT_EQ(CubePageKey(ida, a) < CubePageKey(idb, b), less);
+    EXPECT_EQ(LegacyCubeKey(ida, a, 2) < LegacyCubeKey(idb, b, 2), less);
     // Every key of a mesh lies in [MeshPrefix, MeshEnd).
     EXPECT_GE(DiamondKey(ida, a), MeshPrefix(ida));
     EXPECT_LT(DiamondKey(ida, a), MeshEnd(ida));
@@ -46,21 +47,22 @@ TEST(StorageKeys, BigEndianKeysSortLikeTheirFields) {
   }
 }
 
-TEST(StorageKeys, CubeKeysAreInMortonOrder) {
+// The per-cube entries of stores written before the cube pages.
+TEST(StorageKeys, LegacyCubeKeysAreInMortonOrder) {
   const int d = 3, N = 3;
   Cube parent{1, {1, 0, 1}};
   Cube child{2, {2, 1, 3}};  // inside parent
   Cube other{1, {0, 1, 1}};
-  const std::string kp = CubeKey(1, AnchorKey(d, N, parent), parent.level);
-  const std::string kc = CubeKey(1, AnchorKey(d, N, child), child.level);
-  const std::string ko = CubeKey(1, AnchorKey(d, N, other), other.level);
+  const std::string kp = LegacyCubeKey(1, AnchorKey(d, N, parent), parent.level);
+  const std::string kc = LegacyCubeKey(1, AnchorKey(d, N, child), child.level);
+  const std::string ko = LegacyCubeKey(1, AnchorKey(d, N, other), other.level);
   EXPECT_LT(kp, kc);  // depth-first: a cube before its descendants
   EXPECT_EQ(AnchorKey(d, N, other) < AnchorKey(d, N, parent), ko < kp);
   Cube back;
-  ASSERT_TRUE(DecodeCubeKey(kc, d, N, &back).ok());
+  ASSERT_TRUE(DecodeLegacyCubeKey(kc, d, N, &back).ok());
   EXPECT_EQ(back, child);
-  EXPECT_EQ(DecodeCubeKey(CubeKey(1, 1, 0), d, N, &back).code(), absl::StatusCode::kDataLoss);
-  EXPECT_EQ(DecodeCubeKey(CubeKey(1, 0, 9), d, N, &back).code(), absl::StatusCode::kDataLoss);
+  EXPECT_EQ(DecodeLegacyCubeKey(LegacyCubeKey(1, 1, 0), d, N, &back).code(), absl::StatusCode::kDataLoss);
+  EXPECT_EQ(DecodeLegacyCubeKey(LegacyCubeKey(1, 0, 9), d, N, &back).code(), absl::StatusCode::kDataLoss);
 }
 
 // Every point of the box has its CentreKey in one of the ranges; with a

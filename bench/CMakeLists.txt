@@ -82,3 +82,8 @@ target_link_libraries(extract_bench PRIVATE diamesh_client diamesh_core)
 add_dependencies(extract_bench diameshd)
 add_test(NAME bench_smoke_extract_bench COMMAND extract_bench --quick)
 set_tests_properties(bench_smoke_extract_bench PROPERTIES TIMEOUT 120 LABELS bench)
+
+# --- cube_store_bench: cube page formats and compression, bytes after compaction
+add_executable(cube_store_bench cube_store_bench.cc)
+target_include_directories(cube_store_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(cube_store_bench PRIVATE diamesh_store diamesh_core)

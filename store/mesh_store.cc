@@ -38,7 +38,8 @@ void RangeIterator::SetRange(std::string lower, std::string upper) {
   it_->Seek(lower_);
 }
 
-absl::StatusOr<std::unique_ptr<MeshStore>> MeshStore::Open(const std::string& dir) {
+absl::StatusOr<std::unique_ptr<MeshStore>> MeshStore::Open(const std::string& dir,
+                                                           const Options& options) {
   std::unique_ptr<MeshStore> store(new MeshStore());
   rocksdb::CompressionType compression = rocksdb::kNoCompression;
   store->compression_ = "none";
@@ -70,8 +71,14 @@ absl::StatusOr<std::unique_ptr<MeshStore>> MeshStore::Open(const std::string& di
 
   std::vector<rocksdb::ColumnFamilyDescriptor> descriptors;
   descriptors.emplace_back(rocksdb::kDefaultColumnFamilyName, cf_options);
+  rocksdb::ColumnFamilyOptions paged = cf_options;
+  if (options.dict_bytes > 0 && compression == rocksdb::kZSTD) {
+    paged.compression_opts.max_dict_bytes = options.dict_bytes;
+    paged.compression_opts.zstd_max_train_bytes = options.dict_train_bytes;
+  }
   for (const char* name : {kMeshesCf, kCubesCf, kDiamondsCf, kFieldsCf, kSimplicesCf}) {
-    descriptors.emplace_back(name, cf_options);
+    const bool pages = std::string_view(name) == kCubesCf || std::string_view(name) == kDiamondsCf;
+    descriptors.emplace_back(name, pages ? paged : cf_options);
   }
   std::vector<rocksdb::ColumnFamilyHandle*> handles;
   rocksdb::Status st = rocksdb::DB::Open(db_options, dir, descriptors, &handles, &store->db_);

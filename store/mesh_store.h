@@ -55,9 +55,21 @@ class RangeIterator {
 
 class MeshStore {
  public:
+  struct Options {
+    // zstd dictionaries for the cubes and diamonds CFs, one per SST file
+    // (RocksDB's CompressionOptions max_dict_bytes, 0 = none, trained on
+    // zstd_max_train_bytes of samples). Options() is what diameshd uses;
+    // benches measure others.
+    uint32_t dict_bytes = 0;
+    uint32_t dict_train_bytes = 0;
+  };
   // Opens (creating if needed) the DB under dir. INTERNAL with RocksDB's
   // message on failure (e.g. another process holds the directory's lock).
-  static absl::StatusOr<std::unique_ptr<MeshStore>> Open(const std::string& dir);
+  static absl::StatusOr<std::unique_ptr<MeshStore>> Open(const std::string& dir,
+                                                         const Options& options);
+  static absl::StatusOr<std::unique_ptr<MeshStore>> Open(const std::string& dir) {
+    return Open(dir, Options());
+  }
   ~MeshStore();  // Close()
   MeshStore(const MeshStore&) = delete;
   MeshStore& operator=(const MeshStore&) = delete;

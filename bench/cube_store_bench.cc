@@ -1,7 +1,7 @@
 // Bytes of the cubes (and diamonds) column families after compaction, to
 // choose the cube page format, its size and the compression.
 //
-//   cube_store_bench --sphere L [--dim D] [--p P] [--dict B --train B]
+//   cube_store_bench --sphere L [--dim D] [--p P] [--dict B]
 //                    [--snapshot]
 //     The edge-balanced sphere octree of level L (max_level N = L+1, as
 //     service_bench and scripts/startup-bench.sh create it), written into
@@ -11,15 +11,16 @@
 //     stored format), and as the cube pages of store/cube_page.h, for page
 //     sizes of p = 2..7 levels (or P only); and its diamond records in
 //     their pages. Prints raw bytes, pages, and each CF's bytes after
-//     compaction (MeshStore::Bytes, as Stats reports them), with the zstd
-//     dictionary options given (0: none, the default). --snapshot holds a
+//     compaction (MeshStore::Bytes, as Stats reports them), with a zstd
+//     dictionary of B bytes for both CFs, trained on 100 B (0: none, the
+//     default here; diameshd's own choice is MeshStore::Options()). --snapshot holds a
 //     snapshot taken before the writes during the compaction, as a running
 //     diameshd holds the snapshot of the mesh's first version: RocksDB then
 //     keeps every entry's sequence number (8 bytes per key before
 //     compression), where without it they are zeroed.
-//   cube_store_bench --data DIR [--dict B --train B] [--as-is]
-//     A diameshd data directory (the server stopped), opened with those
-//     dictionary options: compacts each mesh (not with --as-is) and prints
+//   cube_store_bench --data DIR [--dict B] [--as-is]
+//     A diameshd data directory (the server stopped), opened with that
+//     dictionary: compacts each mesh (not with --as-is) and prints
 //     its cubes and diamonds bytes. Compaction rewrites DIR's files: give it
 //     a copy.
 #include <stdlib.h>
@@ -124,8 +125,8 @@ void SphereSweep(int d, int level, int only_p, const Run& run) {
   const double S = double(tri.num_simplices());
   std::printf("sphere octree d=%d level %d, edge-balanced, max_level %d: %zu leaves, %zu simplices, "
               "%zu diamonds; zstd dictionary %u B (trained on %u B)%s\n",
-              d, level, N, leaves.size(), tri.num_simplices(), rec.size(), run.options.dict_bytes,
-              run.options.dict_train_bytes, run.snapshot ? ", a snapshot held" : "");
+              d, level, N, leaves.size(), tri.num_simplices(), rec.size(), run.options.cubes_dict_bytes,
+              100 * run.options.cubes_dict_bytes, run.snapshot ? ", a snapshot held" : "");
   {
     std::vector<Entry> e;
     for (size_t i = 0; i < rec.size();) {
@@ -173,7 +174,8 @@ void SphereSweep(int d, int level, int only_p, const Run& run) {
 void DataDir(const std::string& dir, const Run& run, bool as_is) {
   std::unique_ptr<MeshStore> store = bench::ValueOrDie(MeshStore::Open(dir, run.options), "open");
   std::printf("%s: compression %s, dictionary %u B (trained on %u B)%s\n", dir.c_str(),
-              store->compression().c_str(), run.options.dict_bytes, run.options.dict_train_bytes,
+              store->compression().c_str(), run.options.cubes_dict_bytes,
+              100 * run.options.cubes_dict_bytes,
               as_is ? ", as it is" : ", compacted");
   RangeIterator it(store->db(), store->meshes(), nullptr, "", std::string(1, '\xff'));
   for (; it.Valid(); it.Next()) {
@@ -202,6 +204,7 @@ int main(int argc, char** argv) {
   std::string data;
   Run run;
   bool as_is = false;
+  uint32_t dict = 0;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     const char* v = i + 1 < argc ? argv[i + 1] : "0";
@@ -211,18 +214,19 @@ int main(int argc, char** argv) {
     else if (a == "--dim") d = std::atoi(v), ++i;
     else if (a == "--p") only_p = std::atoi(v), ++i;
     else if (a == "--data") data = v, ++i;
-    else if (a == "--dict") run.options.dict_bytes = static_cast<uint32_t>(std::atol(v)), ++i;
-    else if (a == "--train") run.options.dict_train_bytes = static_cast<uint32_t>(std::atol(v)), ++i;
+    else if (a == "--dict") dict = static_cast<uint32_t>(std::atol(v)), ++i;
     else {
       std::fprintf(stderr, "cube_store_bench: unknown argument '%s'\n", a.c_str());
       return 2;
     }
   }
+  run.options.cubes_dict_bytes = dict;
+  run.options.diamonds_dict_bytes = dict;
   if (sphere >= 0) SphereSweep(d, sphere, only_p, run);
   if (!data.empty()) DataDir(data, run, as_is);
   if (sphere < 0 && data.empty()) {
     std::fprintf(stderr, "usage: cube_store_bench --sphere L [--dim D] [--p P] [--snapshot] | "
-                         "--data DIR [--as-is]; [--dict B --train B]\n");
+                         "--data DIR [--as-is]; [--dict B]\n");
     return 2;
   }
   return 0;

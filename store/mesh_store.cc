@@ -71,14 +71,19 @@ absl::StatusOr<std::unique_ptr<MeshStore>> MeshStore::Open(const std::string& di
 
   std::vector<rocksdb::ColumnFamilyDescriptor> descriptors;
   descriptors.emplace_back(rocksdb::kDefaultColumnFamilyName, cf_options);
-  rocksdb::ColumnFamilyOptions paged = cf_options;
-  if (options.dict_bytes > 0 && compression == rocksdb::kZSTD) {
-    paged.compression_opts.max_dict_bytes = options.dict_bytes;
-    paged.compression_opts.zstd_max_train_bytes = options.dict_train_bytes;
-  }
+  auto with_dictionary = [&](uint32_t bytes) {
+    rocksdb::ColumnFamilyOptions o = cf_options;
+    if (bytes > 0 && compression == rocksdb::kZSTD) {
+      o.compression_opts.max_dict_bytes = bytes;
+      o.compression_opts.zstd_max_train_bytes = 100 * bytes;
+    }
+    return o;
+  };
   for (const char* name : {kMeshesCf, kCubesCf, kDiamondsCf, kFieldsCf, kSimplicesCf}) {
-    const bool pages = std::string_view(name) == kCubesCf || std::string_view(name) == kDiamondsCf;
-    descriptors.emplace_back(name, pages ? paged : cf_options);
+    const std::string_view n(name);
+    descriptors.emplace_back(name, n == kCubesCf      ? with_dictionary(options.cubes_dict_bytes)
+                                   : n == kDiamondsCf ? with_dictionary(options.diamonds_dict_bytes)
+                                                      : cf_options);
   }
   std::vector<rocksdb::ColumnFamilyHandle*> handles;
   rocksdb::Status st = rocksdb::DB::Open(db_options, dir, descriptors, &handles, &store->db_);

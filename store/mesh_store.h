@@ -1,8 +1,10 @@
 // The RocksDB database of diameshd: one DB under the data directory with the
 // column families of storage_keys.h, all with the same options (so that the
-// diamond and the explicit forms are measured alike):
+// diamond and the explicit forms are measured alike), but for a dictionary:
 //   - compression: zstd when this RocksDB build has it, else lz4, else
 //     snappy, else none; the same for every level, bottommost included;
+//     with zstd, the diamonds CF's SST files carry a trained dictionary of
+//     16 KiB (Options);
 //   - block-based tables with 16 KiB blocks, default cache;
 //   - create_if_missing, create_missing_column_families.
 // A commit is one WriteBatch (atomic, also across column families), written
@@ -56,12 +58,12 @@ class RangeIterator {
 class MeshStore {
  public:
   struct Options {
-    // zstd dictionaries for the cubes and diamonds CFs, one per SST file
-    // (RocksDB's CompressionOptions max_dict_bytes, 0 = none, trained on
-    // zstd_max_train_bytes of samples). Options() is what diameshd uses;
-    // benches measure others.
-    uint32_t dict_bytes = 0;
-    uint32_t dict_train_bytes = 0;
+    // zstd dictionaries, one per SST file (RocksDB's CompressionOptions
+    // max_dict_bytes, 0 = none, trained on 100 times as many sample bytes,
+    // zstd_max_train_bytes), for the cubes and the diamonds CFs. The
+    // defaults are what diameshd uses (cube_store_bench measured them).
+    uint32_t cubes_dict_bytes = 0;
+    uint32_t diamonds_dict_bytes = 16384;
   };
   // Opens (creating if needed) the DB under dir. INTERNAL with RocksDB's
   // message on failure (e.g. another process holds the directory's lock).

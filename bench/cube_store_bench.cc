@@ -18,6 +18,10 @@
 //     diameshd holds the snapshot of the mesh's first version: RocksDB then
 //     keeps every entry's sequence number (8 bytes per key before
 //     compression), where without it they are zeroed.
+//   cube_store_bench --sphere L --splits K [--dim D]
+//     K leaf splits of that mesh (the deepest of 8 random leaves, so mostly
+//     in dense pages), each committed alone:
+//     the time of PutCubeChanges (read, merge, encode the pages touched).
 //   cube_store_bench --data DIR [--dict B] [--as-is]
 //     A diameshd data directory (the server stopped), opened with that
 //     dictionary: compacts each mesh (not with --as-is) and prints
@@ -25,10 +29,12 @@
 //     a copy.
 #include <stdlib.h>
 
+#include <algorithm>
 #include <cinttypes>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -171,6 +177,51 @@ void SphereSweep(int d, int level, int only_p, const Run& run) {
   }
 }
 
+// K random leaf splits of the sphere octree, each committed alone through
+// PutCubeChanges (timed: reading, merging and encoding the touched pages,
+// without the write).
+void SplitLatency(int d, int level, int k) {
+  const int N = level + 1;
+  CubeTree tree = bench::ValueOrDie(CubeTree::Create(bench::BalancedSphere(d, level), N), "tree");
+  const std::string dir = TempDir();
+  {
+    std::unique_ptr<MeshStore> store = bench::ValueOrDie(MeshStore::Open(dir), "open");
+    rocksdb::WriteBatch batch;
+    bench::CheckOk(PutCubes(*store, batch, 1, d, N, tree.ToMesh().cubes), "PutCubes");
+    bench::CheckOk(store->Write(&batch, false), "write");
+    bench::CheckOk(store->CompactMesh(1), "compact");  // the pages in SST files, as after Stats
+    std::mt19937_64 rng(1);
+    std::vector<Cube> leaves = tree.ToMesh().cubes;
+    std::vector<double> ms;
+    size_t changed = 0;
+    for (int i = 0; i < k; ++i) {
+      // The deepest of 8 random leaves: most pages touched are dense ones.
+      Cube leaf = leaves[rng() % leaves.size()];
+      for (int t = 0; t < 7; ++t) {
+        const Cube& o = leaves[rng() % leaves.size()];
+        if (o.level > leaf.level) leaf = o;
+      }
+      if (leaf.level == N || !tree.IsLeaf(leaf)) continue;
+      absl::StatusOr<CubeTree::Change> ch = tree.Split(leaf);
+      bench::CheckOk(ch.status(), "split");
+      std::vector<CubeChange> changes;
+      for (const Cube& c : ch->removed) changes.push_back({c, false});
+      for (const Cube& c : ch->added) changes.push_back({c, true});
+      changed += changes.size();
+      batch.Clear();
+      const auto t0 = bench::Clock::now();
+      bench::CheckOk(PutCubeChanges(*store, batch, 1, d, N, changes), "PutCubeChanges");
+      ms.push_back(1e3 * bench::SecondsSince(t0));
+      bench::CheckOk(store->Write(&batch, false), "write");
+    }
+    std::sort(ms.begin(), ms.end());
+    std::printf("sphere octree d=%d level %d: %zu splits (%zu changed leaves), PutCubeChanges p50 %.3f ms, "
+                "p99 %.3f ms, max %.3f ms\n", d, level, ms.size(), changed, ms[ms.size() / 2],
+                ms[ms.size() * 99 / 100], ms.back());
+  }
+  std::filesystem::remove_all(dir);
+}
+
 void DataDir(const std::string& dir, const Run& run, bool as_is) {
   std::unique_ptr<MeshStore> store = bench::ValueOrDie(MeshStore::Open(dir, run.options), "open");
   std::printf("%s: compression %s, dictionary %u B (trained on %u B)%s\n", dir.c_str(),
@@ -200,7 +251,7 @@ void DataDir(const std::string& dir, const Run& run, bool as_is) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  int sphere = -1, d = 3, only_p = 0;
+  int sphere = -1, d = 3, only_p = 0, splits = 0;
   std::string data;
   Run run;
   bool as_is = false;
@@ -212,6 +263,7 @@ int main(int argc, char** argv) {
     else if (a == "--as-is") as_is = true;
     else if (a == "--sphere") sphere = std::atoi(v), ++i;
     else if (a == "--dim") d = std::atoi(v), ++i;
+    else if (a == "--splits") splits = std::atoi(v), ++i;
     else if (a == "--p") only_p = std::atoi(v), ++i;
     else if (a == "--data") data = v, ++i;
     else if (a == "--dict") dict = static_cast<uint32_t>(std::atol(v)), ++i;
@@ -222,6 +274,10 @@ int main(int argc, char** argv) {
   }
   run.options.cubes_dict_bytes = dict;
   run.options.diamonds_dict_bytes = dict;
+  if (sphere >= 0 && splits > 0) {
+    SplitLatency(d, sphere, splits);
+    return 0;
+  }
   if (sphere >= 0) SphereSweep(d, sphere, only_p, run);
   if (!data.empty()) DataDir(data, run, as_is);
   if (sphere < 0 && data.empty()) {

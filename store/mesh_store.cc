@@ -38,7 +38,8 @@ void RangeIterator::SetRange(std::string lower, std::string upper) {
   it_->Seek(lower_);
 }
 
-absl::StatusOr<std::unique_ptr<MeshStore>> MeshStore::Open(const std::string& dir) {
+absl::StatusOr<std::unique_ptr<MeshStore>> MeshStore::Open(const std::string& dir,
+                                                           const Options& options) {
   std::unique_ptr<MeshStore> store(new MeshStore());
   rocksdb::CompressionType compression = rocksdb::kNoCompression;
   store->compression_ = "none";
@@ -70,8 +71,19 @@ absl::StatusOr<std::unique_ptr<MeshStore>> MeshStore::Open(const std::string& di
 
   std::vector<rocksdb::ColumnFamilyDescriptor> descriptors;
   descriptors.emplace_back(rocksdb::kDefaultColumnFamilyName, cf_options);
+  auto with_dictionary = [&](uint32_t bytes) {
+    rocksdb::ColumnFamilyOptions o = cf_options;
+    if (bytes > 0 && compression == rocksdb::kZSTD) {
+      o.compression_opts.max_dict_bytes = bytes;
+      o.compression_opts.zstd_max_train_bytes = 100 * bytes;
+    }
+    return o;
+  };
   for (const char* name : {kMeshesCf, kCubesCf, kDiamondsCf, kFieldsCf, kSimplicesCf}) {
-    descriptors.emplace_back(name, cf_options);
+    const std::string_view n(name);
+    descriptors.emplace_back(name, n == kCubesCf      ? with_dictionary(options.cubes_dict_bytes)
+                                   : n == kDiamondsCf ? with_dictionary(options.diamonds_dict_bytes)
+                                                      : cf_options);
   }
   std::vector<rocksdb::ColumnFamilyHandle*> handles;
   rocksdb::Status st = rocksdb::DB::Open(db_options, dir, descriptors, &handles, &store->db_);

@@ -94,8 +94,15 @@ absl::StatusOr<std::shared_ptr<MeshServiceImpl::MeshSlot>> MeshServiceImpl::Find
 }
 
 std::shared_ptr<MeshState> MeshServiceImpl::Open(MeshSlot& slot) const {
-  absl::MutexLock lock(&slot.mu);
-  if (slot.state) return slot.state;
+  {
+    absl::MutexLock lock(&slot.mu);
+    if (slot.state) return slot.state;
+  }
+  absl::MutexLock opening(&slot.open_mu);
+  {
+    absl::MutexLock lock(&slot.mu);
+    if (slot.state) return slot.state;  // another request opened it meanwhile
+  }
   const std::string& name = slot.stored.name();
   const auto start = Clock::now();
   absl::Status error = slot.stored_error;
@@ -103,18 +110,23 @@ std::shared_ptr<MeshState> MeshServiceImpl::Open(MeshSlot& slot) const {
     absl::StatusOr<std::unique_ptr<MeshState>> m =
         MeshState::Load(store_, slot.id, slot.stored, options_.limits);
     if (m.ok()) {
-      slot.state = std::shared_ptr<MeshState>(std::move(*m));
+      std::shared_ptr<MeshState> state(std::move(*m));
       log_.Event("opened", absl::StrCat("mesh=", name, " version=", slot.stored.version(),
-                                        " simplices=", slot.state->ListEntry()->counts().simplices(),
+                                        " simplices=", state->ListEntry()->counts().simplices(),
                                         " ms=", MillisSince(start)));
-      return slot.state;
+      absl::MutexLock lock(&slot.mu);
+      slot.state = state;
+      return state;
     }
     error = m.status();
   }
   log_.Event("open_failed",
              absl::StrCat("mesh=", name, " message=\"", std::string(error.message()), "\""));
-  slot.state = MeshState::Broken(store_, slot.id, slot.stored, error, options_.limits);
-  return slot.state;
+  std::shared_ptr<MeshState> broken =
+      MeshState::Broken(store_, slot.id, slot.stored, error, options_.limits);
+  absl::MutexLock lock(&slot.mu);
+  slot.state = broken;
+  return broken;
 }
 
 absl::StatusOr<std::shared_ptr<MeshState>> MeshServiceImpl::Find(const std::string& name) const {

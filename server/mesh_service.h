@@ -108,7 +108,12 @@ class MeshServiceImpl final : public diamesh::v1::MeshService::Service {
     uint32_t id = 0;
     diamesh::v1::Mesh stored;
     absl::Status stored_error;  // the descriptor did not decode
-    absl::Mutex mu;
+    // Held while the mesh is loaded, so that it is loaded once; never
+    // while mu is.
+    absl::Mutex open_mu;
+    // Held for microseconds: GetMesh and ListMeshes answer from stored
+    // while a load is under way, not after it.
+    absl::Mutex mu ABSL_ACQUIRED_AFTER(open_mu);
     std::shared_ptr<MeshState> state ABSL_GUARDED_BY(mu);
   };
   // The slot of a mesh name; NOT_FOUND (or INVALID_ARGUMENT for a bad name).

@@ -447,7 +447,9 @@ std::vector<v1::RefineResponse> ReadAnswer(v1::MeshService::Stub& stub,
   }
   EXPECT_TRUE(stream->Finish().ok());
   EXPECT_FALSE(out.empty());
-  if (!out.empty()) EXPECT_TRUE(out.back().last());
+  if (!out.empty()) {
+    EXPECT_TRUE(out.back().last());
+  }
   return out;
 }
 

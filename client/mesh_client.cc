@@ -74,7 +74,13 @@ namespace {
 
 // Appends a block's records, expanded, to s as coords.
 absl::Status AppendBlock(const v1::DiamondRecordBlock& b, v1::Simplices* s) {
-  if (b.count() == 0) return absl::OkStatus();
+  if (b.count() == 0) {
+    if (s->dim() == 0) {
+      s->set_dim(b.dim());
+      s->set_grid(b.grid());
+    }
+    return absl::OkStatus();
+  }
   DiamondRecords records;
   if (absl::Status st = DecodeRecordBlock(b, &records); !st.ok()) return st;
   if (s->dim() != 0 && (s->dim() != records.dim || s->grid() != records.grid)) {
@@ -86,6 +92,8 @@ absl::Status AppendBlock(const v1::DiamondRecordBlock& b, v1::Simplices* s) {
   const int bits = PointKeyBits(d);
   const uint64_t field = (uint64_t{1} << bits) - 1;
   std::vector<uint64_t> buf;
+  s->mutable_coords()->Reserve(
+      static_cast<int>(s->coords_size() + CountSimplices(records, 0, records.size()) * (d + 1) * d));
   return ExpandRecords(records, buf, [&](const uint64_t* pts, size_t n) {
     for (size_t v = 0; v < n * (d + 1); ++v) {
       for (int k = 0; k < d; ++k) s->add_coords(static_cast<uint32_t>((pts[v] >> (k * bits)) & field));
@@ -101,6 +109,18 @@ bool RefineSession::Read(v1::RefineResponse* response) {
   v1::RefineResponse message;
   for (bool first = true;; first = false) {
     if (!stream_->Read(&message)) return false;
+    if (!chunked_) {
+      // Known once the first message is in; a server without it answers
+      // each request with one message.
+      const auto& md = context_->GetServerInitialMetadata();
+      auto it = md.find("diamesh-refine-answers");
+      chunked_ = it != md.end() && it->second == "chunked";
+    }
+    if (!*chunked_) {
+      response->Swap(&message);
+      response->set_last(true);
+      return true;
+    }
     absl::Status st;
     if (!first && message.request_id() != response->request_id()) {
       st = absl::InvalidArgumentError(absl::StrCat("request_id ", message.request_id(),

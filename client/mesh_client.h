@@ -91,6 +91,9 @@ class RefineSession {
   std::unique_ptr<grpc::ClientReaderWriter<v1::RefineRequest, v1::RefineResponse>> stream_;
   bool finished_ = false;
   absl::Status error_;  // a malformed answer, for Finish
+  // Whether the server's answers may take several messages (its initial
+  // metadata); unknown until the first message.
+  std::optional<bool> chunked_;
 };
 
 // What ExtractToMesh may expect to receive (GetMesh's counts for a whole

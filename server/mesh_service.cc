@@ -426,6 +426,8 @@ grpc::Status MeshServiceImpl::Refine(
   bool served = false;  // the token was good: the line gets the counts
   return Serve("Refine", context, [&]() -> grpc::Status {
     served = true;
+    // Tells clients that an answer may take several messages (proto).
+    context->AddInitialMetadata("diamesh-refine-answers", "chunked");
     const InterruptCheck interrupt = ContextCheck(context);
     v1::RefineRequest req;
     while (stream->Read(&req)) {

@@ -140,9 +140,9 @@ class MeshState {
   // version's snapshot (DATA_LOSS if it cannot be).
   absl::StatusOr<View> Read(uint64_t version) const;
 
-  // Applies one Refine request (see the service's contract) and fills
-  // response (version, removed, added, counts; the caller sets request_id).
-  // On error nothing has changed; response is left for the caller to fill.
+  // Applies one Refine request (see the service's contract) and returns
+  // what it did (version, counts, the changed records and their expanded
+  // parts), for WriteRefineAnswer. On error nothing has changed.
   // Limits (RESOURCE_EXHAUSTED, nothing changed, the message giving the
   // estimate and the limit):
   //   - refine_box on CUBES: before any split, the level-L cells meeting the

@@ -99,10 +99,16 @@ bool WriteRefineAnswer(const RefineAnswer& a, const AnswerOptions& o, uint64_t r
   const int d = a.dim;
   const size_t room = o.max_bytes > kHeaderBytes ? o.max_bytes - kHeaderBytes : 1;
   if (o.as_diamonds) {
+    // Empty blocks say what they would hold, as the simplices do.
+    for (v1::DiamondRecordBlock* b :
+         {out.Header().mutable_removed_diamonds(), out.Header().mutable_added_diamonds()}) {
+      b->set_dim(d);
+      b->set_grid(a.grid);
+    }
     for (const bool removed : {true, false}) {
       DiamondChunker chunker(d, a.grid, SIZE_MAX, room, [&](v1::DiamondRecordBlock& b) {
         v1::RefineResponse& m = out.ForChunk(b.ByteSizeLong(), room, [&](const v1::RefineResponse& r) {
-          return removed ? r.has_removed_diamonds() : r.has_added_diamonds();
+          return (removed ? r.removed_diamonds() : r.added_diamonds()).count() > 0;
         });
         (removed ? m.mutable_removed_diamonds() : m.mutable_added_diamonds())->Swap(&b);
         b.set_dim(d);  // the chunker goes on with what the swap left it
@@ -125,8 +131,11 @@ bool WriteRefineAnswer(const RefineAnswer& a, const AnswerOptions& o, uint64_t r
   // Coordinates are at most 2^grid; a value is a float.
   const size_t per_simplex =
       (d + 1) * (d * VarintBytes(uint64_t{1} << a.grid) + (sampler ? 4 : 0));
-  const size_t chunk = std::max<size_t>(1, room / per_simplex);
+  const size_t most = std::max<size_t>(1, room / per_simplex);
   for (const bool removed : {true, false}) {
+    const std::vector<uint64_t>& pts = removed ? a.expanded.removed : a.expanded.added;
+    // The chunker reserves a chunk: no more than there is.
+    const size_t chunk = std::clamp<size_t>(pts.size() / (d + 1), 1, most);
     SimplexChunker chunker(d, a.grid, chunk, sampler ? &*sampler : nullptr,
                            [&](v1::Simplices& s) {
                              v1::RefineResponse& m =
@@ -139,7 +148,6 @@ bool WriteRefineAnswer(const RefineAnswer& a, const AnswerOptions& o, uint64_t r
                              s.set_grid(a.grid);
                              return out.ok();
                            });
-    const std::vector<uint64_t>& pts = removed ? a.expanded.removed : a.expanded.added;
     if (!chunker.AddSimplices(pts.data(), pts.size() / (d + 1)).ok() || !chunker.Finish().ok()) {
       return false;
     }

@@ -2,7 +2,9 @@
 // field is INVALID_ARGUMENT "FIELD: what is wrong" (BadArg), so that a
 // client sees the same message for the same mistake in Refine and Extract.
 // Checks that need the mesh's state (its kind, its store, its field) are
-// the callers'; these need only the mesh's dimension and grid.
+// the callers', made after these: a request with a bad field gets
+// INVALID_ARGUMENT whatever the mesh. These need only the mesh's dimension
+// and grid.
 #ifndef DIAMESH_SERVER_REQUEST_PARSING_H_
 #define DIAMESH_SERVER_REQUEST_PARSING_H_
 

@@ -367,8 +367,8 @@ Command AddRefineCommand(CLI::App& app) {
   sub->add_flag("--relative", o->relative, "--error values relative to the field's range");
   sub->add_flag("--quiet", o->quiet, "print only the failed requests");
   sub->add_flag("--counts-only", o->counts_only,
-                "answers without the removed and added simplices (for changes too big for "
-                "one message)");
+                "answers without the removed and added simplices (the mesh is read by "
+                "extract)");
   AddServerFlags(sub, o->server);
   return {sub, [o, sub] { return RunRefine(*o, *sub); }};
 }

@@ -68,8 +68,6 @@ RefineSession::~RefineSession() {
 
 bool RefineSession::Send(const v1::RefineRequest& request) { return stream_->Write(request); }
 
-bool RefineSession::ReadMessage(v1::RefineResponse* message) { return stream_->Read(message); }
-
 namespace {
 
 // Appends a block's records, expanded, to s as coords.
@@ -89,14 +87,13 @@ absl::Status AppendBlock(const v1::DiamondRecordBlock& b, v1::Simplices* s) {
   s->set_dim(records.dim);
   s->set_grid(records.grid);
   const int d = records.dim;
-  const int bits = PointKeyBits(d);
-  const uint64_t field = (uint64_t{1} << bits) - 1;
   std::vector<uint64_t> buf;
   s->mutable_coords()->Reserve(
       static_cast<int>(s->coords_size() + CountSimplices(records, 0, records.size()) * (d + 1) * d));
   return ExpandRecords(records, buf, [&](const uint64_t* pts, size_t n) {
     for (size_t v = 0; v < n * (d + 1); ++v) {
-      for (int k = 0; k < d; ++k) s->add_coords(static_cast<uint32_t>((pts[v] >> (k * bits)) & field));
+      const Point p = UnpackPoint(d, pts[v]);
+      for (int k = 0; k < d; ++k) s->add_coords(p[k]);
     }
     return absl::OkStatus();
   });

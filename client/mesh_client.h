@@ -75,8 +75,6 @@ class RefineSession {
   // the stream, when it broke, or on a malformed answer (then Finish gives
   // INTERNAL naming the fault, and the stream is cancelled).
   bool Read(v1::RefineResponse* response);
-  // The next message as the server sent it (an answer may take several).
-  bool ReadMessage(v1::RefineResponse* message);
   // No more requests; the server then ends the stream after its answers.
   bool WritesDone();
   // After Read returned false: the stream's final status.

@@ -433,16 +433,16 @@ grpc::Status MeshServiceImpl::Refine(
     while (stream->Read(&req)) {
       const auto start = Clock::now();
       ++requests;
-      std::shared_ptr<MeshState> mesh;
+      std::shared_ptr<MeshState> mesh;  // found: a failure reports its version
       const absl::StatusOr<AnswerOptions> options =
           ParseAnswerOptions(req, options_.limits.max_message_bytes);
-      absl::StatusOr<RefineAnswer> answer = absl::InternalError("not answered");
-      if (absl::StatusOr<std::shared_ptr<MeshState>> m = Find(req.name()); !m.ok()) {
-        answer = m.status();
-      } else {
+      const absl::StatusOr<RefineAnswer> answer = [&]() -> absl::StatusOr<RefineAnswer> {
+        absl::StatusOr<std::shared_ptr<MeshState>> m = Find(req.name());
+        if (!m.ok()) return m.status();
         mesh = *m;
-        answer = options.ok() ? mesh->Refine(req, interrupt) : options.status();
-      }
+        if (!options.ok()) return options.status();
+        return mesh->Refine(req, interrupt);
+      }();
       last_name = req.name();
       const absl::Status st = answer.status();
       bool written = true;

@@ -4,9 +4,7 @@
 #include <bit>
 #include <cmath>
 
-#include "absl/container/flat_hash_set.h"
 #include "absl/strings/str_cat.h"
-#include "absl/strings/str_join.h"
 #include "core/adapt/interpolation_error.h"
 #include "core/bisection/diamond.h"
 #include "core/bisection/triangulate.h"
@@ -242,11 +240,6 @@ void MeshState::InitConstants(uint32_t id, const v1::Mesh& m) {
   kind_ = m.kind();
   storage_ = m.storage() == v1::STORAGE_FORM_UNSPECIFIED ? v1::STORAGE_FORM_DIAMOND : m.storage();
   grid_ = kind_ == v1::MESH_KIND_CUBES ? N_ + 1 : N_;
-}
-
-uint64_t MeshState::CountOfSimplices(uint64_t key, const Mask& mask) const {
-  return static_cast<uint64_t>(MaskOnes(mask.data(), kMaxMaskBytes)) *
-         SimplicesPerMaskBit(d_, ClassOfKey(d_, key));
 }
 
 void MeshState::FillCounts(v1::MeshCounts* counts) const {

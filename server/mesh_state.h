@@ -223,7 +223,6 @@ class MeshState {
       ABSL_EXCLUSIVE_LOCKS_REQUIRED(write_mu_);
   absl::StatusOr<RefineAnswer> Commit(Delta& delta, const InterruptCheck& interrupt)
       ABSL_EXCLUSIVE_LOCKS_REQUIRED(write_mu_);
-  uint64_t CountOfSimplices(uint64_t key, const Mask& mask) const;
   void FillCounts(diamesh::v1::MeshCounts* counts) const ABSL_EXCLUSIVE_LOCKS_REQUIRED(write_mu_);
   void PutRecordsAndExplicit(rocksdb::WriteBatch& batch, const RecordMap& records) const;
 

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <optional>
 
+#include "core/util/coding.h"
+
 namespace diamesh::server {
 
 namespace v1 = diamesh::v1;
@@ -13,15 +15,6 @@ namespace {
 // version, counts, last, and the two blocks' own fields. Well above their
 // largest encoding (some 150 bytes).
 constexpr size_t kHeaderBytes = 512;
-
-int VarintBytes(uint64_t v) {
-  int n = 1;
-  while (v >= 128) {
-    v >>= 7;
-    ++n;
-  }
-  return n;
-}
 
 // Fills messages one at a time: the first is the header's; each chunk of
 // parts goes into a message of its own (the first chunk into the header's),
@@ -130,7 +123,7 @@ bool WriteRefineAnswer(const RefineAnswer& a, const AnswerOptions& o, uint64_t r
   if (a.field) sampler.emplace(a.field.get(), a.field_level, a.grid);
   // Coordinates are at most 2^grid; a value is a float.
   const size_t per_simplex =
-      (d + 1) * (d * VarintBytes(uint64_t{1} << a.grid) + (sampler ? 4 : 0));
+      (d + 1) * (d * VarintLength(uint64_t{1} << a.grid) + (sampler ? 4 : 0));
   const size_t most = std::max<size_t>(1, room / per_simplex);
   for (const bool removed : {true, false}) {
     const std::vector<uint64_t>& pts = removed ? a.expanded.removed : a.expanded.added;

@@ -15,6 +15,16 @@ absl::Status Loss(std::string_view what) {
   return absl::DataLossError(absl::StrCat("corrupt record: ", std::string(what)));
 }
 
+// The mesh id, then a 64-bit Morton key, both big-endian: the key of a cube
+// page or a diamond page.
+std::string MortonKeyOf(uint32_t id, uint64_t key) {
+  std::string s;
+  s.reserve(12);
+  PutFixedBE<uint32_t>(s, id);
+  PutFixedBE<uint64_t>(s, key);
+  return s;
+}
+
 }  // namespace
 
 std::string MeshPrefix(uint32_t id) {
@@ -53,13 +63,7 @@ absl::Status DecodeMeshValue(std::string_view name, std::string_view value, uint
 
 // --- cubes ---
 
-std::string CubePageKey(uint32_t id, uint64_t page) {
-  std::string s;
-  s.reserve(kCubePageKeySize);
-  PutFixedBE<uint32_t>(s, id);
-  PutFixedBE<uint64_t>(s, page);
-  return s;
-}
+std::string CubePageKey(uint32_t id, uint64_t page) { return MortonKeyOf(id, page); }
 
 std::string LegacyCubeKey(uint32_t id, uint64_t anchor, int level) {
   std::string s;
@@ -96,13 +100,7 @@ absl::Status CheckLegacyCubeValue(std::string_view value) {
 
 // --- diamonds ---
 
-std::string DiamondKey(uint32_t id, uint64_t centre_key) {
-  std::string s;
-  s.reserve(kDiamondKeySize);
-  PutFixedBE<uint32_t>(s, id);
-  PutFixedBE<uint64_t>(s, centre_key);
-  return s;
-}
+std::string DiamondKey(uint32_t id, uint64_t centre_key) { return MortonKeyOf(id, centre_key); }
 
 std::string DiamondPageValue(int d, const uint64_t* keys, const uint8_t* masks, size_t n) {
   const int mb = MaskBytes(d);

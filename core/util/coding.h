@@ -51,6 +51,13 @@ inline void PutVarint64(std::string& s, uint64_t v) {
   s.push_back(static_cast<char>(v));
 }
 
+// The bytes PutVarint64 takes for v.
+inline int VarintLength(uint64_t v) {
+  int n = 1;
+  for (; v >= 0x80; v >>= 7) ++n;
+  return n;
+}
+
 enum class VarintResult {
   kOk,
   kTruncated,  // the bytes end inside the number

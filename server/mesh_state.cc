@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <cstring>
 
 #include "absl/strings/str_cat.h"
 #include "core/adapt/interpolation_error.h"
@@ -242,9 +243,9 @@ void MeshState::InitConstants(uint32_t id, const v1::Mesh& m) {
   grid_ = kind_ == v1::MESH_KIND_CUBES ? N_ + 1 : N_;
 }
 
-void MeshState::FillCounts(v1::MeshCounts* counts) const {
+void MeshState::FillCounts(v1::MeshCounts* counts, uint64_t diamonds) const {
   counts->set_cubes(tree_ ? tree_->size() : 0);
-  counts->set_diamonds(records_.size());
+  counts->set_diamonds(diamonds);
   counts->set_refined_diamonds(hierarchy_ ? hierarchy_->num_refined() : 0);
   counts->set_simplices(simplices_);
   counts->set_vertices(vertices_);
@@ -328,13 +329,17 @@ void MeshState::Publish(std::shared_ptr<const rocksdb::Snapshot> snapshot) {
   published_ = current_;
   pub_broken_ = broken_;
   pub_deleted_ = deleted_;
+  // Every change but SetField keeps the field: a reader may have loaded it
+  // for the latest version already.
+  if (!field_ && current_.has_field_samples() && !versions_.empty()) field_ = versions_.back().field;
   if (snapshot) {
     // Older versions whose field is not the current one read it from their
     // snapshot from now on, so that at most one field stays in memory.
     for (KeptVersion& kv : versions_) {
       if (kv.field != field_) kv.field.reset();
     }
-    versions_.push_back({current_.version(), std::move(snapshot), current_, field_, field_ != nullptr});
+    versions_.push_back({current_.version(), std::move(snapshot), current_, field_,
+                         current_.has_field_samples()});
     while (versions_.size() > kKeptVersions) versions_.pop_front();
   }
 }
@@ -371,12 +376,13 @@ absl::StatusOr<std::unique_ptr<MeshState>> MeshState::Create(MeshStore* store, u
   m.set_grid(s->grid_);
   const int d = s->d_, N = s->N_;
 
+  RecordMap records;
   if (s->kind_ == v1::MESH_KIND_CUBES) {
     CubeMesh root{d, {Cube{}}};
     absl::StatusOr<CubesBuild> b = BuildCubes(d, N, root, limits);
     if (!b.ok()) return b.status();
     s->tree_ = std::move(b->tree);
-    s->records_ = std::move(b->records);
+    records = std::move(b->records);
     s->vertex_uses_ = std::move(b->uses);
     s->simplices_ = b->simplices;
     s->vertices_ = b->vertices;
@@ -385,7 +391,7 @@ absl::StatusOr<std::unique_ptr<MeshState>> MeshState::Create(MeshStore* store, u
     if (!h.ok()) return h.status();
     const DiamondRecords rec = h->Encode();
     for (size_t r = 0; r < rec.size(); ++r) {
-      s->records_.emplace(rec.keys[r], MaskFromBytes(d, rec.mask(r)));
+      records.emplace(rec.keys[r], MaskFromBytes(d, rec.mask(r)));
     }
     s->simplices_ = CountSimplices(rec, 0, rec.size());
     s->vertices_ = (uint64_t{1} << d) + h->num_refined();
@@ -399,7 +405,7 @@ absl::StatusOr<std::unique_ptr<MeshState>> MeshState::Create(MeshStore* store, u
     field = *std::move(f);
     m.set_has_field_samples(true);
   }
-  s->FillCounts(m.mutable_counts());
+  s->FillCounts(m.mutable_counts(), records.size());
 
   rocksdb::WriteBatch batch;
   store->DeleteMeshData(batch, id);  // nothing there: ids are fresh; defensive
@@ -408,7 +414,7 @@ absl::StatusOr<std::unique_ptr<MeshState>> MeshState::Create(MeshStore* store, u
       return st;
     }
   }
-  s->PutRecordsAndExplicit(batch, s->records_);
+  s->PutRecordsAndExplicit(batch, records);
   if (field) {
     const int64_t total = field->SampleCount();
     for (uint32_t chunk = 0; chunk < FieldChunks(total); ++chunk) {
@@ -423,6 +429,9 @@ absl::StatusOr<std::unique_ptr<MeshState>> MeshState::Create(MeshStore* store, u
     s->field_range_ = field->range();
     s->field_ = std::make_shared<const ScalarField>(*std::move(field));
   }
+  if (!s->stores_diamonds()) s->explicit_records_ = std::move(records);
+  s->loaded_ = true;
+  s->structure_bytes_ = s->StructureBytes();
   s->current_ = m;
   s->Publish(store->Snapshot());
   return s;
@@ -446,59 +455,197 @@ absl::StatusOr<std::unique_ptr<MeshState>> MeshState::Load(MeshStore* store, uin
     return absl::DataLossError(absl::StrCat("mesh '", m.name(), "': impossible descriptor"));
   }
   s->InitConstants(id, m);
-  const int N = s->N_;
-  std::shared_ptr<const rocksdb::Snapshot> snap = store->Snapshot();
-  auto loss = [&](const absl::Status& st) {
-    return absl::Status(st.code() == absl::StatusCode::kInvalidArgument ? absl::StatusCode::kDataLoss
-                                                                        : st.code(),
-                        absl::StrCat("mesh '", m.name(), "': ", std::string(st.message())));
-  };
-  absl::Status st = s->stores_diamonds()
-                        ? LoadRecords(*store, snap.get(), id, d, s->grid_, &s->records_)
-                        : LoadRecordsFromExplicit(*store, snap.get(), id, d, s->grid_, &s->records_);
-  if (!st.ok()) return loss(st);
-  DiamondRecords rec;
-  rec.dim = d;
-  rec.grid = s->grid_;
-  rec.keys.reserve(s->records_.size());
-  for (const auto& [key, mask] : s->records_) {
-    rec.keys.push_back(key);
-    rec.masks.insert(rec.masks.end(), mask.begin(), mask.begin() + MaskBytes(d));
-  }
-  s->simplices_ = static_cast<uint64_t>(CountSimplices(rec, 0, rec.size()));
-  if (cubes) {
-    CubeMesh mesh;
-    if (st = LoadCubes(*store, snap.get(), id, d, N, &mesh); !st.ok()) return loss(st);
-    absl::StatusOr<CubeTree> tree = CubeTree::Create(mesh, N);
-    if (!tree.ok()) return loss(tree.status());
-    s->tree_ = *std::move(tree);
-    // Vertex uses, from the decoded simplices.
-    const size_t cap = std::max<size_t>(65536, MaxSimplicesPerRecord(d));
-    std::vector<uint64_t> buf(cap * (d + 1));
-    size_t next = 0;
-    while (next < rec.size()) {
-      const size_t n = DecodeChunk(rec, next, rec.size(), buf.data(), cap);
-      for (size_t i = 0; i < n * (d + 1); ++i) ++s->vertex_uses_[buf[i]];
-    }
-    s->vertices_ = s->vertex_uses_.size();
-  } else {
-    absl::StatusOr<DiamondHierarchy> h = DiamondHierarchy::FromRecords(rec);
-    if (!h.ok()) return loss(h.status());
-    s->hierarchy_ = *std::move(h);
-    s->vertices_ = (uint64_t{1} << d) + s->hierarchy_->num_refined();
-  }
-  if (m.has_field_samples()) {
-    ScalarField f;
-    if (st = LoadField(*store, snap.get(), id, d, N, &f); !st.ok()) return loss(st);
-    s->field_range_ = f.range();
-    s->field_ = std::make_shared<const ScalarField>(std::move(f));
-  }
   s->current_ = m;
   s->current_.set_storage(s->storage_);
   s->current_.set_grid(s->grid_);
-  s->FillCounts(s->current_.mutable_counts());
-  s->Publish(std::move(snap));
+  s->simplices_ = m.counts().simplices();
+  s->vertices_ = m.counts().vertices();
+  s->Publish(store->Snapshot());
   return s;
+}
+
+absl::Status MeshState::LoadStructures(bool with_field) {
+  if (!loaded_) {
+    const int d = d_, N = N_;
+    std::shared_ptr<const rocksdb::Snapshot> snap = store_->Snapshot();
+    const v1::MeshCounts& counts = current_.counts();
+    auto loss = [&](const absl::Status& st) {
+      absl::Status out(st.code() == absl::StatusCode::kInvalidArgument ? absl::StatusCode::kDataLoss
+                                                                       : st.code(),
+                       absl::StrCat("mesh '", name_, "': ", std::string(st.message())));
+      if (out.code() == absl::StatusCode::kDataLoss) {
+        broken_ = out;
+        Publish(nullptr);
+      }
+      return out;
+    };
+    // The records, only while loading (the store keeps them).
+    DiamondRecords rec;
+    rec.dim = d;
+    rec.grid = grid_;
+    RecordMap explicit_records;
+    if (stores_diamonds()) {
+      if (absl::Status st = LoadRecordsInBox(*store_, snap.get(), id_, d, grid_, std::nullopt, &rec);
+          !st.ok()) {
+        return loss(st);
+      }
+    } else {
+      if (absl::Status st =
+              LoadRecordsFromExplicit(*store_, snap.get(), id_, d, grid_, &explicit_records);
+          !st.ok()) {
+        return loss(st);
+      }
+      rec.keys.reserve(explicit_records.size());
+      for (const auto& [key, mask] : explicit_records) {
+        rec.keys.push_back(key);
+        rec.masks.insert(rec.masks.end(), mask.begin(), mask.begin() + MaskBytes(d));
+      }
+    }
+    const uint64_t simplices = static_cast<uint64_t>(CountSimplices(rec, 0, rec.size()));
+    if (simplices != counts.simplices() || rec.size() != counts.diamonds()) {
+      return loss(absl::DataLossError(absl::StrCat(
+          "the stored records hold ", rec.size(), " diamonds and ", simplices,
+          " simplices; the descriptor says ", counts.diamonds(), " and ", counts.simplices())));
+    }
+    std::optional<CubeTree> tree;
+    std::optional<DiamondHierarchy> hierarchy;
+    absl::flat_hash_map<uint64_t, uint32_t> uses;
+    uint64_t vertices = 0;
+    if (kind_ == v1::MESH_KIND_CUBES) {
+      CubeMesh mesh;
+      if (absl::Status st = LoadCubes(*store_, snap.get(), id_, d, N, &mesh); !st.ok()) return loss(st);
+      absl::StatusOr<CubeTree> t = CubeTree::Create(mesh, N);
+      if (!t.ok()) return loss(t.status());
+      tree = *std::move(t);
+      // Vertex uses, from the decoded simplices.
+      const size_t cap = std::max<size_t>(65536, MaxSimplicesPerRecord(d));
+      std::vector<uint64_t> buf(cap * (d + 1));
+      size_t next = 0;
+      while (next < rec.size()) {
+        const size_t n = DecodeChunk(rec, next, rec.size(), buf.data(), cap);
+        for (size_t i = 0; i < n * (d + 1); ++i) ++uses[buf[i]];
+      }
+      vertices = uses.size();
+    } else {
+      absl::StatusOr<DiamondHierarchy> h = DiamondHierarchy::FromRecords(rec);
+      if (!h.ok()) return loss(h.status());
+      hierarchy = *std::move(h);
+      vertices = (uint64_t{1} << d) + hierarchy->num_refined();
+    }
+    if (vertices != counts.vertices() || (tree && tree->size() != counts.cubes())) {
+      return loss(absl::DataLossError(absl::StrCat(
+          "the stored mesh has ", vertices, " vertices", tree ? absl::StrCat(" and ", tree->size(), " cubes") : "",
+          "; the descriptor says ", counts.vertices(),
+          tree ? absl::StrCat(" and ", counts.cubes()) : "")));
+    }
+    tree_ = std::move(tree);
+    hierarchy_ = std::move(hierarchy);
+    vertex_uses_ = std::move(uses);
+    explicit_records_ = std::move(explicit_records);
+    simplices_ = simplices;
+    vertices_ = vertices;
+    loaded_ = true;
+    structure_bytes_ = StructureBytes();
+  }
+  if (with_field && current_.has_field_samples() && !field_) {
+    // Through Read, so that readers and the writer share one copy.
+    absl::StatusOr<View> v = Read(current_.version());
+    if (!v.ok()) {
+      if (v.status().code() == absl::StatusCode::kDataLoss) {
+        broken_ = v.status();
+        Publish(nullptr);
+      }
+      return v.status();
+    }
+    field_ = v->field;
+    field_range_ = field_->range();
+  }
+  return absl::OkStatus();
+}
+
+size_t MeshState::StructureBytes() const {
+  // Slot sizes plus absl's per-slot control byte (flat tables) or node
+  // overhead (btrees, about a third over the values).
+  auto flat = [](const auto& m, size_t slot) { return m.capacity() * (slot + 1); };
+  size_t bytes = flat(vertex_uses_, 16) + explicit_records_.size() * sizeof(Mask) * 4 / 3;
+  if (tree_) bytes += tree_->MemoryBytes();
+  if (hierarchy_) bytes += hierarchy_->MemoryBytes();
+  return bytes;
+}
+
+size_t MeshState::ResidentBytes() const {
+  size_t bytes = structure_bytes_.load(std::memory_order_relaxed);
+  absl::MutexLock lock(&pub_mu_);
+  const ScalarField* last = nullptr;
+  for (const KeptVersion& kv : versions_) {
+    if (kv.field && kv.field.get() != last) bytes += kv.field->values.size() * sizeof(float);
+    last = kv.field.get();
+  }
+  return bytes;
+}
+
+bool MeshState::Evict() {
+  if (!write_mu_.TryLock()) return false;
+  loaded_ = false;
+  tree_.reset();
+  hierarchy_.reset();
+  explicit_records_ = RecordMap();
+  vertex_uses_ = absl::flat_hash_map<uint64_t, uint32_t>();
+  field_.reset();
+  structure_bytes_ = 0;
+  {
+    absl::MutexLock lock(&pub_mu_);
+    for (KeptVersion& kv : versions_) kv.field.reset();
+  }
+  write_mu_.Unlock();
+  return true;
+}
+
+absl::Status MeshState::ReadRecords(const std::vector<uint64_t>& keys,
+                                    std::vector<RecordChange>* changes, RecordPages* pages) const {
+  changes->clear();
+  changes->reserve(keys.size());
+  const int mb = MaskBytes(d_);
+  for (uint64_t key : keys) {
+    RecordChange rc{key};
+    if (stores_diamonds()) {
+      const uint64_t page = DiamondPageOf(d_, key);
+      auto [it, inserted] = pages->try_emplace(page);
+      if (inserted) {
+        if (absl::Status st = ReadRecordPage(*store_, nullptr, id_, d_, grid_, page, &it->second);
+            !st.ok()) {
+          return st;
+        }
+      }
+      const std::vector<uint64_t>& k = it->second.keys;
+      const auto at = std::lower_bound(k.begin(), k.end(), key);
+      if (at != k.end() && *at == key) {
+        std::memcpy(rc.old_mask.data(), it->second.masks.data() + (at - k.begin()) * mb, mb);
+        rc.had = true;
+      }
+    } else if (auto r = explicit_records_.find(key); r != explicit_records_.end()) {
+      rc.old_mask = r->second;
+      rc.had = true;
+    }
+    rc.new_mask = rc.old_mask;
+    changes->push_back(rc);
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<std::vector<uint64_t>> MeshState::AllRecordKeys() const {
+  if (!stores_diamonds()) {
+    std::vector<uint64_t> keys;
+    keys.reserve(explicit_records_.size());
+    for (const auto& [key, mask] : explicit_records_) keys.push_back(key);
+    return keys;
+  }
+  DiamondRecords rec;
+  if (absl::Status st = LoadRecordsInBox(*store_, nullptr, id_, d_, grid_, std::nullopt, &rec);
+      !st.ok()) {
+    return st;
+  }
+  return std::move(rec.keys);
 }
 
 std::unique_ptr<MeshState> MeshState::Broken(MeshStore* store, uint32_t id,
@@ -562,13 +709,19 @@ absl::StatusOr<MeshState::View> MeshState::Read(uint64_t version) const {
     load_field = kept->has_field && !kept->field;
   }
   if (load_field) {
-    // A field the mesh has replaced since: the version's snapshot holds it.
+    // Not loaded yet, or replaced since: the version's snapshot holds it.
     ScalarField f;
     if (absl::Status st = LoadField(*store_, v.snapshot.get(), id_, d_, N_, &f); !st.ok()) {
       return absl::Status(st.code(), absl::StrCat("mesh '", name_, "' version ", v.version,
                                                   ": its field: ", std::string(st.message())));
     }
     v.field = std::make_shared<const ScalarField>(std::move(f));
+    // The latest version's field stays for the next reader (ResidentBytes
+    // counts it, Evict drops it).
+    absl::MutexLock lock(&pub_mu_);
+    if (!versions_.empty() && versions_.back().version == v.version && !versions_.back().field) {
+      versions_.back().field = v.field;
+    }
   }
   return v;
 }
@@ -581,11 +734,13 @@ absl::Status MeshState::Delete() {
   batch.Delete(store_->meshes(), name_);
   if (absl::Status st = store_->Write(&batch, limits_.sync); !st.ok()) return st;
   deleted_ = true;
+  loaded_ = false;
   tree_.reset();
   hierarchy_.reset();
-  records_.clear();
+  explicit_records_ = RecordMap();
   vertex_uses_ = {};
   field_.reset();
+  structure_bytes_ = 0;
   Publish(nullptr);
   absl::MutexLock plock(&pub_mu_);
   versions_.clear();
@@ -653,10 +808,12 @@ absl::StatusOr<v1::Mesh> MeshState::ReplaceCubes(const CubeMesh& cubes) {
   batch.Put(store_->meshes(), name_, EncodeMeshValue(id_, next));
   if (absl::Status st = store_->Write(&batch, limits_.sync); !st.ok()) return st;
   tree_ = std::move(b->tree);
-  records_ = std::move(b->records);
+  explicit_records_ = stores_diamonds() ? RecordMap() : std::move(b->records);
   vertex_uses_ = std::move(b->uses);
   simplices_ = b->simplices;
   vertices_ = b->vertices;
+  loaded_ = true;
+  structure_bytes_ = StructureBytes();
   current_ = std::move(next);
   Publish(store_->Snapshot());
   return current_;
@@ -911,8 +1068,11 @@ absl::Status MeshState::ApplyOperation(const v1::RefineRequest& req, const Inter
           if (absl::Status st = tick(); !st.ok()) return st;
         }
       } else {
+        absl::StatusOr<std::vector<uint64_t>> keys = AllRecordKeys();
+        if (!keys.ok()) return keys.status();
         std::vector<Point> work;
-        for (const auto& [key, mask] : records_) work.push_back(CentreOfKey(d, key));
+        work.reserve(keys->size());
+        for (uint64_t key : *keys) work.push_back(CentreOfKey(d, key));
         // The callbacks run inside this call, write_mu_ held; the analysis
         // cannot follow them through the template, hence NO_..._ANALYSIS.
         return RefineLeavesWhile(
@@ -944,22 +1104,26 @@ absl::Status MeshState::ApplyOperation(const v1::RefineRequest& req, const Inter
                 "refine_box, refine_to_error");
 }
 
-absl::StatusOr<std::vector<RecordChange>> MeshState::CollectChanges(const Delta& delta) const {
+absl::StatusOr<std::vector<RecordChange>> MeshState::CollectChanges(const Delta& delta,
+                                                                   RecordPages* pages) const {
   const int d = d_;
-  std::vector<RecordChange> changes;
-  absl::flat_hash_map<uint64_t, size_t> index;
-  auto change_of = [&](uint64_t key) ABSL_EXCLUSIVE_LOCKS_REQUIRED(write_mu_) -> RecordChange& {
-    auto [it, inserted] = index.try_emplace(key, changes.size());
-    if (inserted) {
-      RecordChange rc{key};
-      if (auto r = records_.find(key); r != records_.end()) {
-        rc.old_mask = r->second;
-        rc.had = true;
+  std::vector<uint64_t> keys;
+  if (kind_ == v1::MESH_KIND_CUBES) {
+    for (const auto& [part, net] : delta.parts) keys.push_back(part.first);
+  } else {
+    for (const auto& [refined, p] : delta.ops) {
+      keys.push_back(CentreKey(d, p));
+      for (const Point& child : Diamond::FromCentre(d, grid_, p)->Children()) {
+        keys.push_back(CentreKey(d, child));
       }
-      rc.new_mask = rc.old_mask;
-      changes.push_back(rc);
     }
-    return changes[it->second];
+  }
+  std::sort(keys.begin(), keys.end());
+  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+  std::vector<RecordChange> changes;
+  if (absl::Status st = ReadRecords(keys, &changes, pages); !st.ok()) return st;
+  auto change_of = [&](uint64_t key) -> RecordChange& {
+    return changes[std::lower_bound(keys.begin(), keys.end(), key) - keys.begin()];
   };
   if (kind_ == v1::MESH_KIND_CUBES) {
     for (const auto& [part, net] : delta.parts) {
@@ -974,12 +1138,6 @@ absl::StatusOr<std::vector<RecordChange>> MeshState::CollectChanges(const Delta&
       }
     }
   } else {
-    for (const auto& [refined, p] : delta.ops) {
-      change_of(CentreKey(d, p));
-      for (const Point& child : Diamond::FromCentre(d, grid_, p)->Children()) {
-        change_of(CentreKey(d, child));
-      }
-    }
     for (RecordChange& rc : changes) {
       rc.new_mask = hierarchy_->MaskOf(CentreOfKey(d, rc.key));
     }
@@ -1031,7 +1189,8 @@ absl::StatusOr<RefineAnswer> MeshState::Commit(Delta& delta, const InterruptChec
   answer.dim = d_;
   answer.grid = grid_;
   answer.field_level = N_;
-  absl::StatusOr<std::vector<RecordChange>> changes = CollectChanges(delta);
+  RecordPages pages;
+  absl::StatusOr<std::vector<RecordChange>> changes = CollectChanges(delta, &pages);
   if (!changes.ok()) return changes.status();
   if (changes->empty() && delta.cubes.empty()) {
     // Nothing changed: nothing to commit (undo whatever cancelled out).
@@ -1045,7 +1204,7 @@ absl::StatusOr<RefineAnswer> MeshState::Commit(Delta& delta, const InterruptChec
   VertexDelta uses;
   absl::StatusOr<uint64_t> vertices = VerticesAfter(expanded, &uses);
   if (!vertices.ok()) return vertices.status();
-  int64_t diamonds = static_cast<int64_t>(records_.size());
+  int64_t diamonds = static_cast<int64_t>(current_.counts().diamonds());
   for (const RecordChange& rc : *changes) {
     const bool now = !IsEmptyMask(rc.new_mask);
     diamonds += (now && !rc.had) - (!now && rc.had);
@@ -1063,7 +1222,7 @@ absl::StatusOr<RefineAnswer> MeshState::Commit(Delta& delta, const InterruptChec
   counts->set_vertices(*vertices);
 
   rocksdb::WriteBatch batch;
-  if (stores_diamonds()) PutRecordPageChanges(*store_, batch, id_, d_, records_, *changes);
+  if (stores_diamonds()) PutRecordPageChanges(*store_, batch, id_, d_, pages, *changes);
   std::vector<CubeChange> cube_changes;
   for (const auto& [code, e] : delta.cubes) cube_changes.push_back({e.first, e.second > 0});
   if (absl::Status st = PutCubeChanges(*store_, batch, id_, d_, N_, cube_changes); !st.ok()) return st;
@@ -1075,11 +1234,13 @@ absl::StatusOr<RefineAnswer> MeshState::Commit(Delta& delta, const InterruptChec
   if (absl::Status st = store_->Write(&batch, limits_.sync); !st.ok()) return st;
 
   // Committed: now the in-memory view follows.
-  for (const RecordChange& rc : *changes) {
-    if (IsEmptyMask(rc.new_mask)) {
-      records_.erase(rc.key);
-    } else {
-      records_[rc.key] = rc.new_mask;
+  if (!stores_diamonds()) {
+    for (const RecordChange& rc : *changes) {
+      if (IsEmptyMask(rc.new_mask)) {
+        explicit_records_.erase(rc.key);
+      } else {
+        explicit_records_[rc.key] = rc.new_mask;
+      }
     }
   }
   for (const auto& [p, dv] : uses) {
@@ -1089,6 +1250,7 @@ absl::StatusOr<RefineAnswer> MeshState::Commit(Delta& delta, const InterruptChec
   }
   simplices_ = simplices;
   vertices_ = *vertices;
+  structure_bytes_ = StructureBytes();
   current_ = std::move(next);
   Publish(store_->Snapshot());
   delta = Delta();
@@ -1109,6 +1271,7 @@ absl::StatusOr<RefineAnswer> MeshState::Refine(const v1::RefineRequest& request,
                                                const InterruptCheck& interrupt) {
   absl::MutexLock lock(&write_mu_);
   if (absl::Status st = Usable(); !st.ok()) return st;
+  if (absl::Status st = LoadStructures(/*with_field=*/true); !st.ok()) return st;
   Delta delta;
   absl::Status st = ApplyOperation(request, interrupt, delta);
   if (st.ok()) {

@@ -1,41 +1,50 @@
-// The in-memory state of one mesh, and the operations that change it.
+// The state of one mesh, and the operations that change it.
 //
-// State (rebuilt from the store at startup, see Load):
+// What is resident, from the open on (Load reads nothing but the descriptor
+// and takes a snapshot, so opening costs the same whatever the mesh's size):
 //   - the descriptor (diamesh.v1.Mesh: kind, d, N, storage, field spec,
-//     version, counts);
+//     version, counts), and the kept versions (below).
+// The structures a change needs, loaded from the store by the first change
+// after the open or after an eviction (LoadStructures), and dropped by Evict:
 //   - CUBES: a CubeTree (max_level N, vertex grid N + 1), always edge-
-//     balanced; DIAMONDS: a DiamondHierarchy over the grid N;
-//   - the diamond records of the current mesh (key -> mask), for both kinds,
-//     whatever the storage form (an EXPLICIT-only mesh rebuilds them from
-//     the keys of its explicit simplices, which name their part);
-//   - CUBES: how many simplex corners use each vertex (for the vertex count;
-//     for DIAMONDS the count is 2^d + refined diamonds);
-//   - the field on the (2^N+1)^d grid, if it has samples.
+//     balanced, and how many simplex corners use each vertex (for the vertex
+//     count); DIAMONDS: a DiamondHierarchy over the grid N (the vertex count
+//     is 2^d + refined diamonds);
+//   - EXPLICIT-only storage: the diamond records, rebuilt from the keys of
+//     the explicit simplices (they name their part). Every other mesh keeps
+//     its records only in the store: a change reads the pages it touches.
+// The field on the (2^N+1)^d grid, if it has samples, is loaded by the
+// first reader or change that needs it, and dropped by Evict as well.
+// Checks: LoadStructures checks what it reads (DATA_LOSS, and the mesh is
+// broken from then on); readers check every page they decode.
 //
-// Concurrency. Writers (Refine, ReplaceCubes, SetField, Delete) hold the
-// mesh's write mutex for the whole operation, so a mesh's changes are
+// Concurrency. Writers (Refine, ReplaceCubes, SetField, Delete, Evict) hold
+// the mesh's write mutex for the whole operation, so a mesh's changes are
 // serialized. A change is computed on the in-memory structures, encoded in
 // one WriteBatch (records, cubes, explicit simplices, descriptor with
 // version + 1), written with WriteOptions.sync = Limits::sync, and only then
-// made visible (records map, counts, published descriptor) and answered; if
-// anything fails before the write succeeds, the in-memory structures are
-// reverted (CubeTree::Revert; hierarchy: coarsen what was refined, refine
-// what was coarsened) and nothing is written. Readers (View: Extract, Stats,
-// GetMesh) never take the write mutex: they copy one kept version (descriptor,
-// field, RocksDB snapshot) under a small mutex held for microseconds,
-// and read the store through the snapshot. The snapshots of the last
-// kKeptVersions committed versions are kept, so a reader can name one; after
-// a restart only the current version is held. A kept version is one state:
-// its descriptor, snapshot and field. Versions that share the current field
-// share it in memory; when SetField replaces it, the older versions drop
-// their pointer (a field can take gigabytes) and Read loads their field
-// from their snapshot, which still holds it, without any lock held.
+// made visible (counts, published descriptor) and answered; if anything
+// fails before the write succeeds, the in-memory structures are reverted
+// (CubeTree::Revert; hierarchy: coarsen what was refined, refine what was
+// coarsened) and nothing is written. Readers (View: Extract, Stats,
+// GetMesh) never take the write mutex: they copy one kept version
+// (descriptor, field, RocksDB snapshot) under a small mutex held for
+// microseconds, and read the store through the snapshot. The snapshots of
+// the last kKeptVersions committed versions are kept, so a reader can name
+// one; after a restart only the current version is held. Eviction keeps
+// them: a reader of an evicted mesh gets the same answers. A kept version is
+// one state: its descriptor, snapshot and field. Versions that share the
+// current field share it in memory; when SetField replaces it, the older
+// versions drop their pointer (a field can take gigabytes) and Read loads
+// their field from their snapshot, which still holds it, without any lock
+// held.
 //
 // A request that changes nothing (e.g. refining what is already refined)
 // commits nothing and answers the current version.
 #ifndef DIAMESH_SERVER_MESH_STATE_H_
 #define DIAMESH_SERVER_MESH_STATE_H_
 
+#include <atomic>
 #include <cstdint>
 #include <deque>
 #include <functional>
@@ -110,8 +119,8 @@ class MeshState {
   static absl::StatusOr<std::unique_ptr<MeshState>> Create(
       MeshStore* store, uint32_t id, const diamesh::v1::CreateMeshRequest& req,
       const Limits& limits);
-  // Rebuilds the state of a stored mesh. DATA_LOSS when the stored data are
-  // inconsistent.
+  // Opens a stored mesh: the descriptor and a snapshot, nothing else (see
+  // above). DATA_LOSS for an impossible descriptor.
   static absl::StatusOr<std::unique_ptr<MeshState>> Load(MeshStore* store, uint32_t id,
                                                          const diamesh::v1::Mesh& descriptor,
                                                          const Limits& limits);
@@ -179,6 +188,17 @@ class MeshState {
   // Deletes every key of the mesh and its descriptor in one batch.
   absl::Status Delete();
 
+  // Memory: an estimate of what the structures and the fields held now
+  // take (container capacities times their slot sizes), in bytes.
+  size_t ResidentBytes() const;
+  // Drops the structures and every held field, unless a writer holds the
+  // mesh (then false, nothing done). Kept versions stay: readers see no
+  // change, and the next change loads the structures again.
+  bool Evict();
+  // When the mesh was last used, in the caller's ticks (for eviction order).
+  void Touch(uint64_t tick) { last_used_.store(tick, std::memory_order_relaxed); }
+  uint64_t last_used() const { return last_used_.load(std::memory_order_relaxed); }
+
   // Tests only: called in each Refine commit on its record changes before
   // they are checked (CheckSimplexDelta) and written, so that a test can
   // inject a corrupt change and see it refused. Null in the server.
@@ -196,6 +216,20 @@ class MeshState {
                                                const Limits& limits);
   void InitConstants(uint32_t id, const diamesh::v1::Mesh& m);
   absl::Status Usable() const ABSL_EXCLUSIVE_LOCKS_REQUIRED(write_mu_);
+  // Loads the structures if they are not held (see above); a DATA_LOSS
+  // breaks the mesh. Then the field, if the mesh has samples, when
+  // with_field.
+  absl::Status LoadStructures(bool with_field) ABSL_EXCLUSIVE_LOCKS_REQUIRED(write_mu_);
+  // The estimate of ResidentBytes for the structures.
+  size_t StructureBytes() const ABSL_EXCLUSIVE_LOCKS_REQUIRED(write_mu_);
+  // The records of the latest version at these keys (sorted, distinct):
+  // [out] changes, one per key, old_mask and had set, new_mask = old_mask;
+  // pages: the pages read (diamond storage).
+  absl::Status ReadRecords(const std::vector<uint64_t>& keys, std::vector<RecordChange>* changes,
+                           RecordPages* pages) const ABSL_EXCLUSIVE_LOCKS_REQUIRED(write_mu_);
+  // The centre keys of every record of the latest version, in key order.
+  absl::StatusOr<std::vector<uint64_t>> AllRecordKeys() const
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(write_mu_);
   void Publish(std::shared_ptr<const rocksdb::Snapshot> snapshot)
       ABSL_EXCLUSIVE_LOCKS_REQUIRED(write_mu_);
 
@@ -215,7 +249,7 @@ class MeshState {
   // (CUBES: with the change of each vertex's uses); then one batch written,
   // and only then the in-memory state and the published version.
   using VertexDelta = absl::flat_hash_map<uint64_t, int64_t>;
-  absl::StatusOr<std::vector<RecordChange>> CollectChanges(const Delta& delta) const
+  absl::StatusOr<std::vector<RecordChange>> CollectChanges(const Delta& delta, RecordPages* pages) const
       ABSL_EXCLUSIVE_LOCKS_REQUIRED(write_mu_);
   absl::Status CheckChange(const ExpandedChange& change) const
       ABSL_EXCLUSIVE_LOCKS_REQUIRED(write_mu_);
@@ -223,7 +257,7 @@ class MeshState {
       ABSL_EXCLUSIVE_LOCKS_REQUIRED(write_mu_);
   absl::StatusOr<RefineAnswer> Commit(Delta& delta, const InterruptCheck& interrupt)
       ABSL_EXCLUSIVE_LOCKS_REQUIRED(write_mu_);
-  void FillCounts(diamesh::v1::MeshCounts* counts) const ABSL_EXCLUSIVE_LOCKS_REQUIRED(write_mu_);
+  void FillCounts(diamesh::v1::MeshCounts* counts, uint64_t diamonds) const ABSL_EXCLUSIVE_LOCKS_REQUIRED(write_mu_);
   void PutRecordsAndExplicit(rocksdb::WriteBatch& batch, const RecordMap& records) const;
 
   MeshStore* store_ = nullptr;
@@ -239,13 +273,19 @@ class MeshState {
   absl::Status broken_ ABSL_GUARDED_BY(write_mu_);
   bool deleted_ ABSL_GUARDED_BY(write_mu_) = false;
   diamesh::v1::Mesh current_ ABSL_GUARDED_BY(write_mu_);  // descriptor of the latest committed version
+  CommitHook commit_hook_ ABSL_GUARDED_BY(write_mu_);
+  // The structures (see above), held when loaded_.
+  bool loaded_ ABSL_GUARDED_BY(write_mu_) = false;
   std::optional<CubeTree> tree_ ABSL_GUARDED_BY(write_mu_);
   std::optional<DiamondHierarchy> hierarchy_ ABSL_GUARDED_BY(write_mu_);
-  RecordMap records_ ABSL_GUARDED_BY(write_mu_);
-  CommitHook commit_hook_ ABSL_GUARDED_BY(write_mu_);
+  RecordMap explicit_records_ ABSL_GUARDED_BY(write_mu_);  // EXPLICIT-only storage
   absl::flat_hash_map<uint64_t, uint32_t> vertex_uses_ ABSL_GUARDED_BY(write_mu_);  // CUBES
+  std::atomic<size_t> structure_bytes_{0};  // StructureBytes() after the last change
+  std::atomic<uint64_t> last_used_{0};
   uint64_t simplices_ ABSL_GUARDED_BY(write_mu_) = 0;
   uint64_t vertices_ ABSL_GUARDED_BY(write_mu_) = 0;
+  // The latest version's field, once loaded (null without samples, or not
+  // loaded yet: see current_.has_field_samples()).
   std::shared_ptr<const ScalarField> field_ ABSL_GUARDED_BY(write_mu_);
   ValueRange field_range_ ABSL_GUARDED_BY(write_mu_);
 
@@ -263,7 +303,7 @@ class MeshState {
     std::shared_ptr<const ScalarField> field;
     bool has_field = false;
   };
-  std::deque<KeptVersion> versions_ ABSL_GUARDED_BY(pub_mu_);
+  mutable std::deque<KeptVersion> versions_ ABSL_GUARDED_BY(pub_mu_);  // Read caches fields
 };
 
 }  // namespace diamesh::server

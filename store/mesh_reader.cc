@@ -347,6 +347,19 @@ absl::Status LoadRecords(const MeshStore& store, const rocksdb::Snapshot* snap, 
                   });
 }
 
+absl::Status ReadRecordPage(const MeshStore& store, const rocksdb::Snapshot* snap, uint32_t id,
+                            int d, int grid, uint64_t page, RecordPage* out) {
+  out->keys.clear();
+  out->masks.clear();
+  rocksdb::ReadOptions ro;
+  ro.snapshot = snap;
+  std::string value;
+  const rocksdb::Status s = store.db()->Get(ro, store.diamonds(), DiamondKey(id, page), &value);
+  if (s.IsNotFound()) return absl::OkStatus();
+  if (!s.ok()) return absl::InternalError(absl::StrCat("reading diamond page: ", s.ToString()));
+  return DecodeDiamondPage(d, grid, page, value, out->keys, out->masks);
+}
+
 absl::Status LoadRecordsFromExplicit(const MeshStore& store, const rocksdb::Snapshot* snap,
                                      uint32_t id, int d, int grid, RecordMap* records) {
   records->clear();

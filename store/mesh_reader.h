@@ -15,6 +15,7 @@
 #include <cstdint>
 #include <functional>
 #include <optional>
+#include <vector>
 
 #include "absl/container/btree_map.h"
 #include "absl/status/status.h"
@@ -149,6 +150,15 @@ absl::Status LoadRecords(const MeshStore& store, const rocksdb::Snapshot* snap, 
 // EXPLICIT-only meshes); checks every value and the resulting masks.
 absl::Status LoadRecordsFromExplicit(const MeshStore& store, const rocksdb::Snapshot* snap,
                                      uint32_t id, int d, int grid, RecordMap* records);
+// The records of one diamond page, in key order.
+struct RecordPage {
+  std::vector<uint64_t> keys;
+  std::vector<uint8_t> masks;  // MaskBytes(d) per key
+};
+// The page `page` (a DiamondPageOf value) as stored at snap (null: the
+// latest); empty when absent. DATA_LOSS on a malformed page.
+absl::Status ReadRecordPage(const MeshStore& store, const rocksdb::Snapshot* snap, uint32_t id,
+                            int d, int grid, uint64_t page, RecordPage* out);
 // Records of the whole mesh, or of the centres in box when given.
 absl::Status LoadRecordsInBox(const MeshStore& store, const rocksdb::Snapshot* snap,
                               uint32_t id, int d, int grid, const std::optional<GridBox>& box,

@@ -1,5 +1,7 @@
 #include "store/mesh_writer.h"
 
+#include <cstring>
+
 #include "store/storage_keys.h"
 
 namespace diamesh::server {
@@ -54,18 +56,28 @@ void PutRecordPages(const MeshStore& store, rocksdb::WriteBatch& batch, uint32_t
 }
 
 void PutRecordPageChanges(const MeshStore& store, rocksdb::WriteBatch& batch, uint32_t id, int d,
-                          const RecordMap& current, std::span<const RecordChange> changes) {
+                          const RecordPages& old_pages, std::span<const RecordChange> changes) {
   PageBuilder page(store, batch, id, d);
+  const size_t mb = MaskBytes(d);
+  static const RecordPage kEmpty;
   for (size_t i = 0; i < changes.size();) {
     const uint64_t first = DiamondPageOf(d, changes[i].key);
     const uint64_t last = first | ((uint64_t{1} << DiamondPageShift(d)) - 1);
-    auto r = current.lower_bound(first);
+    const auto found = old_pages.find(first);
+    const RecordPage& old = found == old_pages.end() ? kEmpty : found->second;
+    size_t r = 0;
+    auto add_old = [&] {
+      Mask m{};
+      std::memcpy(m.data(), old.masks.data() + r * mb, mb);
+      page.Add(old.keys[r], m);
+      ++r;
+    };
     for (; i < changes.size() && changes[i].key <= last; ++i) {
-      for (; r != current.end() && r->first < changes[i].key; ++r) page.Add(r->first, r->second);
-      if (r != current.end() && r->first == changes[i].key) ++r;
+      while (r < old.keys.size() && old.keys[r] < changes[i].key) add_old();
+      if (r < old.keys.size() && old.keys[r] == changes[i].key) ++r;
       page.Add(changes[i].key, changes[i].new_mask);
     }
-    for (; r != current.end() && r->first <= last; ++r) page.Add(r->first, r->second);
+    while (r < old.keys.size()) add_old();
     page.Finish(first, true);
   }
 }

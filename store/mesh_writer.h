@@ -14,6 +14,7 @@
 #include <span>
 #include <vector>
 
+#include "absl/container/flat_hash_map.h"
 #include "core/encoding/mask.h"
 #include "rocksdb/write_batch.h"
 #include "store/mesh_reader.h"
@@ -34,10 +35,12 @@ struct RecordChange {
 void PutRecordPages(const MeshStore& store, rocksdb::WriteBatch& batch, uint32_t id, int d,
                     const RecordMap& records);
 
-// Rewrites the pages that changes touch. [in] current: the records before
-// the change; changes: sorted by key, each key once.
+// Rewrites the pages that changes touch. [in] old_pages: every page a
+// change touches (DiamondPageOf its key) as it is before the change (empty
+// if absent); changes: sorted by key, each key once.
+using RecordPages = absl::flat_hash_map<uint64_t, RecordPage>;
 void PutRecordPageChanges(const MeshStore& store, rocksdb::WriteBatch& batch, uint32_t id, int d,
-                          const RecordMap& current, std::span<const RecordChange> changes);
+                          const RecordPages& old_pages, std::span<const RecordChange> changes);
 
 // Puts the explicit simplices of every part present in records.
 void PutExplicitSimplices(const MeshStore& store, rocksdb::WriteBatch& batch, uint32_t id, int d,

@@ -255,4 +255,11 @@ CubeMesh CubeTree::ToMesh() const {
   return m;
 }
 
+size_t CubeTree::MemoryBytes() const {
+  // btree nodes hold the values with about a third more in node overhead;
+  // a flat table holds capacity slots and one control byte per slot.
+  return leaves_.size() * sizeof(std::pair<uint64_t, uint8_t>) * 4 / 3 +
+         corners_.capacity() * (sizeof(std::pair<uint64_t, uint32_t>) + 1);
+}
+
 }  // namespace diamesh

@@ -64,6 +64,9 @@ class CubeTree {
   void Revert(const Change& change);
 
   CubeMesh ToMesh() const;  // Morton order
+  // An estimate of the heap bytes the tree holds (slot sizes and absl's
+  // per-slot overheads).
+  size_t MemoryBytes() const;
 
  private:
   uint64_t AnchorOf(const Cube& c) const { return AnchorKey(d_, max_level_, c); }

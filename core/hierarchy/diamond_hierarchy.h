@@ -123,6 +123,10 @@ class DiamondHierarchy {
   DiamondRecords Encode() const;
   // The refined diamonds' centres, in no particular order.
   std::vector<Point> RefinedCentres() const;
+  // An estimate of the heap bytes the refined set holds.
+  size_t MemoryBytes() const {
+    return sorted_.capacity() * sizeof(uint64_t) + refined_.capacity() * (sizeof(uint64_t) + 1);
+  }
 
  private:
   // Moves a sorted form into the hash set, before an edit (no-op in the

@@ -840,8 +840,99 @@ TEST(MeshState, CorruptStoreIsDataLoss) {
       batch.Put(ts.get()->fields(), FieldKey(1, 0), "\x01garbage");
     }
     ASSERT_TRUE(ts.get()->Write(&batch, true).ok());
-    EXPECT_EQ(MeshState::Load(ts.get(), 1, desc, {}).status().code(), absl::StatusCode::kDataLoss);
+    // Opening reads only the descriptor; what reads the bad data fails, and
+    // a change that cannot load its structures breaks the mesh.
+    absl::StatusOr<std::unique_ptr<MeshState>> m = MeshState::Load(ts.get(), 1, desc, {});
+    ASSERT_TRUE(m.ok()) << m.status();
+    if (what == 0) {
+      v1::RefineResponse resp;
+      EXPECT_EQ(RefineInto(**m, PointRequest({0.3, 0.3}, 2), nullptr, &resp).code(),
+                absl::StatusCode::kDataLoss);
+      EXPECT_EQ((*m)->Descriptor().status().code(), absl::StatusCode::kDataLoss);
+      EXPECT_EQ((*m)->Read(0).status().code(), absl::StatusCode::kDataLoss);
+    } else {
+      EXPECT_EQ((*m)->Read(0).status().code(), absl::StatusCode::kDataLoss);
+      v1::RefineResponse resp;
+      EXPECT_EQ(RefineInto(**m, PointRequest({0.3, 0.3}, 2), nullptr, &resp).code(),
+                absl::StatusCode::kDataLoss);
+    }
   }
+  // An impossible descriptor is refused at the open.
+  v1::Mesh bad = desc;
+  bad.set_dim(99);
+  EXPECT_EQ(MeshState::Load(ts.get(), 1, bad, {}).status().code(), absl::StatusCode::kDataLoss);
+}
+
+// Evicting the structures and fields between changes changes nothing a
+// reader or a writer sees: the same operations on an evicted twin give the
+// same stored mesh, and every held version reads the same after an
+// eviction as before it.
+TEST(MeshState, EvictionIsInvisible) {
+  for (const v1::MeshKind kind : {v1::MESH_KIND_CUBES, v1::MESH_KIND_DIAMONDS}) {
+    for (const v1::StorageForm storage : {v1::STORAGE_FORM_DIAMOND, v1::STORAGE_FORM_EXPLICIT}) {
+      SCOPED_TRACE(absl::StrCat(kind, " ", storage));
+      const int d = 3, N = kind == v1::MESH_KIND_CUBES ? 4 : 5;
+      TempStore kept_store, evicted_store;
+      auto kept = MeshState::Create(kept_store.get(), 1, MakeCreate("e", d, N, kind, storage, "sphere"), {});
+      auto evicted =
+          MeshState::Create(evicted_store.get(), 1, MakeCreate("e", d, N, kind, storage, "sphere"), {});
+      ASSERT_TRUE(kept.ok() && evicted.ok());
+      MeshState& a = **kept;
+      MeshState& b = **evicted;
+      EXPECT_GT(b.ResidentBytes(), 0u);
+      std::mt19937 rng(7);
+      std::vector<Stored> held;
+      std::vector<uint64_t> versions;
+      for (int i = 0; i < 8; ++i) {
+        std::vector<double> x(d);
+        for (double& v : x) v = std::uniform_real_distribution<double>(0, 1)(rng);
+        v1::RefineRequest req = PointRequest(x, 1 + rng() % (N - 1));
+        if (i == 5) {
+          req.Clear();
+          req.mutable_refine_to_error()->set_epsilon(0.2);
+          req.mutable_refine_to_error()->set_relative(true);
+        }
+        v1::RefineResponse ra, rb;
+        ASSERT_TRUE(RefineInto(a, req, nullptr, &ra).ok());
+        ASSERT_TRUE(b.Evict());
+        EXPECT_EQ(b.ResidentBytes(), 0u);
+        ASSERT_TRUE(RefineInto(b, req, nullptr, &rb).ok());
+        EXPECT_EQ(ra.SerializeAsString(), rb.SerializeAsString());
+        held.push_back(ReadStored(*evicted_store.get(), b));
+        versions.push_back(b.Read(0)->version);
+      }
+      EXPECT_TRUE(ReadStored(*kept_store.get(), a) == ReadStored(*evicted_store.get(), b));
+      // A reader holding a view across the eviction, and readers of every
+      // held version after it.
+      absl::StatusOr<MeshState::View> view = b.Read(versions[2]);
+      ASSERT_TRUE(view.ok());
+      const auto before = ExtractAll(*evicted_store.get(), b, b.stores_explicit(), std::nullopt, versions[2]);
+      ASSERT_TRUE(b.Evict());
+      EXPECT_EQ(ExtractAll(*evicted_store.get(), b, b.stores_explicit(), std::nullopt, versions[2]), before);
+      ASSERT_TRUE(b.Read(versions[2]).ok());
+      EXPECT_EQ(b.Read(versions[2])->field->values, view->field->values);
+      EXPECT_EQ(ReadStored(*evicted_store.get(), b).mesh.SerializeAsString(),
+                held.back().mesh.SerializeAsString());
+      if (kind == v1::MESH_KIND_CUBES) ExpectCubesConsistent(*evicted_store.get(), b);
+    }
+  }
+}
+
+// A writer holds the mesh: Evict does nothing then.
+TEST(MeshState, EvictWaitsForNoWriter) {
+  TempStore ts;
+  auto made = MeshState::Create(ts.get(), 1, MakeCreate("w", 2, 4, v1::MESH_KIND_CUBES), {});
+  ASSERT_TRUE(made.ok());
+  MeshState& m = **made;
+  bool evicted_inside = true;
+  m.SetCommitHookForTesting([&](std::vector<RecordChange>&) { evicted_inside = m.Evict(); });
+  v1::RefineResponse resp;
+  ASSERT_TRUE(RefineInto(m, PointRequest({0.3, 0.6}, 3), nullptr, &resp).ok());
+  EXPECT_FALSE(evicted_inside);
+  EXPECT_GT(m.ResidentBytes(), 0u);
+  EXPECT_TRUE(m.Evict());
+  EXPECT_EQ(m.ResidentBytes(), 0u);
+  ExpectCubesConsistent(*ts.get(), m);
 }
 
 // Writers on one mesh are serialized, readers run beside them: the final

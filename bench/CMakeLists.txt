@@ -95,3 +95,11 @@ set_tests_properties(bench_smoke_refine_latency_bench PROPERTIES TIMEOUT 120 LAB
 add_executable(cube_store_bench cube_store_bench.cc)
 target_include_directories(cube_store_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(cube_store_bench PRIVATE diamesh_store diamesh_core)
+
+# --- memory_bench: steady RSS with many big meshes under --cache_bytes ------
+add_executable(memory_bench memory_bench.cc)
+target_include_directories(memory_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(memory_bench PRIVATE diamesh_client diamesh_core)
+add_dependencies(memory_bench diameshd)
+add_test(NAME bench_smoke_memory_bench COMMAND memory_bench --quick)
+set_tests_properties(bench_smoke_memory_bench PROPERTIES TIMEOUT 120 LABELS bench)

@@ -7,12 +7,13 @@
 #   bash scripts/bench.sh [--quick] [--instructions] [--no-build] [BENCH ...]
 #
 #   BENCH           any of: balance triangulate encoding pipeline service extract
-#                   latency (default: all seven, in that order; about
-#                   15-20 minutes on two cores, plus the first build).
+#                   latency memory (default: all eight, in that order; about
+#                   20-25 minutes on two cores, plus the first build).
 #                   latency (refine_latency_bench: meshes of 10^6, 10^7 and
 #                   10^8 tetrahedra) takes about 4 minutes of them, and
 #                   diameshd peaks at about 5 GB of RSS while it builds the
-#                   10^8 one
+#                   10^8 one; memory (memory_bench: 10 meshes of 10^7
+#                   tetrahedra under --cache_bytes) about 5 minutes
 #   --quick         the benchmarks' smoke sizes (seconds; the figures mean
 #                   little, the goals are set for the full sizes)
 #   --instructions  also count Triangulator::Run's instructions per cube
@@ -32,12 +33,12 @@ for a in "$@"; do
     --quick) quick=(--quick) ;;
     --instructions) instructions=1 ;;
     --no-build) build=0 ;;
-    balance|triangulate|encoding|pipeline|service|extract|latency) benches+=("$a") ;;
+    balance|triangulate|encoding|pipeline|service|extract|latency|memory) benches+=("$a") ;;
     -h|--help) sed -n '2,25p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "bench.sh: unknown argument '$a' (see --help)" >&2; exit 2 ;;
   esac
 done
-((${#benches[@]})) || benches=(balance triangulate encoding pipeline service extract latency)
+((${#benches[@]})) || benches=(balance triangulate encoding pipeline service extract latency memory)
 
 if ((build)); then
   scripts/install-deps.sh --bench
@@ -59,12 +60,14 @@ headline() {
     service) grep -E '^(sphere|torus): [0-9]+ simplices|explicit/diamond =|Extract as|diamonds/explicit throughput|ExtractToMesh|restarted diameshd|^  Refine|goals:' ;;
     extract) grep -E '^extract_bench|max/min per simplex' ;;
     latency) grep -E '^  sphere_l[0-9]+: level|fdatasync|^  (mesh|sphere_l[0-9]+) .*\||per tetrahedron|^    sphere_l[0-9]+ .* tets:|goal:' ;;
+    memory) grep -E '^memory_bench|stored:|^[A-Z][a-z]+:|start until|steady|^(PASS|FAIL)' ;;
   esac
 }
 
 exe_of() {  # NAME: the benchmark's executable
   case "$1" in
     latency) echo refine_latency_bench ;;
+    memory) echo memory_bench ;;
     *) echo "$1_bench" ;;
   esac
 }

@@ -25,6 +25,7 @@
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
 #include <signal.h>
+#include <unistd.h>
 
 #include <cerrno>
 #include <chrono>
@@ -80,6 +81,9 @@ int main(int argc, char** argv) {
   bool no_sync = false;
   int64_t max_message_bytes = int64_t{64} << 20;
   uint64_t max_cells = 50'000'000;
+  // A quarter of the machine's memory.
+  uint64_t cache_bytes =
+      static_cast<uint64_t>(sysconf(_SC_PHYS_PAGES)) * static_cast<uint64_t>(sysconf(_SC_PAGE_SIZE)) / 4;
   std::string tls_cert, tls_key, auth_token_file;
   bool quiet = false;
   app.add_option("--listen", listen, "address to listen on, HOST:PORT")->capture_default_str();
@@ -92,6 +96,11 @@ int main(int argc, char** argv) {
   app.add_option("--max_cells", max_cells, "most simplices a mesh may have; larger requests are refused before the work")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
+  app.add_option("--cache_bytes,--cache-bytes", cache_bytes,
+                 "memory for the meshes held open (their structures and fields; the least recently "
+                 "used are evicted past it) and RocksDB's block cache (a quarter of it)")
+      ->capture_default_str()
+      ->check(CLI::Range(uint64_t{1} << 20, uint64_t{1} << 50));
   app.add_option("--tls_cert", tls_cert, "PEM certificate chain (with --tls_key)");
   app.add_option("--tls_key", tls_key, "PEM private key (with --tls_cert)");
   app.add_option("--auth_token_file", auth_token_file, "file holding the bearer token");
@@ -133,12 +142,15 @@ int main(int argc, char** argv) {
   }
 
   diamesh::server::RequestLog log(true);
-  absl::StatusOr<std::unique_ptr<MeshStore>> store = MeshStore::Open(data_dir);
+  MeshStore::Options store_options;
+  store_options.block_cache_bytes = cache_bytes / 4;
+  absl::StatusOr<std::unique_ptr<MeshStore>> store = MeshStore::Open(data_dir, store_options);
   if (!store.ok()) return Fail(1, std::string(store.status().message()));
   MeshServiceImpl::Options options;
   options.limits.max_cells = max_cells;
   options.limits.sync = sync;
   options.limits.max_message_bytes = static_cast<size_t>(max_message_bytes);
+  options.cache_bytes = cache_bytes - cache_bytes / 4;
   options.auth_token = token;
   options.log = !quiet;
   absl::StatusOr<std::unique_ptr<MeshServiceImpl>> service = MeshServiceImpl::Create(store->get(), options);

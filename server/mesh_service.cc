@@ -1,5 +1,8 @@
 #include "server/mesh_service.h"
 
+#include <malloc.h>
+
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -132,7 +135,56 @@ std::shared_ptr<MeshState> MeshServiceImpl::Open(MeshSlot& slot) const {
 absl::StatusOr<std::shared_ptr<MeshState>> MeshServiceImpl::Find(const std::string& name) const {
   absl::StatusOr<std::shared_ptr<MeshSlot>> slot = FindSlot(name);
   if (!slot.ok()) return slot.status();
-  return Open(**slot);
+  std::shared_ptr<MeshState> state = Open(**slot);
+  state->Touch(++ticks_);
+  return state;
+}
+
+std::vector<std::shared_ptr<MeshState>> MeshServiceImpl::OpenMeshes() const {
+  std::vector<std::shared_ptr<MeshSlot>> slots;
+  {
+    absl::MutexLock lock(&mu_);
+    for (const auto& [name, slot] : meshes_) slots.push_back(slot);
+  }
+  std::vector<std::shared_ptr<MeshState>> open;
+  for (const auto& slot : slots) {
+    absl::MutexLock lock(&slot->mu);
+    if (slot->state) open.push_back(slot->state);
+  }
+  return open;
+}
+
+size_t MeshServiceImpl::ResidentBytes() const {
+  size_t total = 0;
+  for (const auto& m : OpenMeshes()) total += m->ResidentBytes();
+  return total;
+}
+
+void MeshServiceImpl::KeepWithinBudget() const {
+  if (options_.cache_bytes == 0) return;
+  absl::MutexLock budget(&budget_mu_);
+  std::vector<std::pair<std::shared_ptr<MeshState>, size_t>> open;
+  size_t total = 0;
+  for (auto& m : OpenMeshes()) {
+    const size_t bytes = m->ResidentBytes();
+    total += bytes;
+    if (bytes > 0) open.emplace_back(std::move(m), bytes);
+  }
+  if (total <= options_.cache_bytes || open.size() < 2) return;
+  std::sort(open.begin(), open.end(), [](const auto& a, const auto& b) {
+    return a.first->last_used() < b.first->last_used();
+  });
+  open.pop_back();  // the most recently used one stays
+  size_t evicted = 0;
+  for (const auto& [m, bytes] : open) {
+    if (total <= options_.cache_bytes) break;
+    if (!m->Evict()) continue;
+    total -= bytes;
+    ++evicted;
+    log_.Event("evicted", absl::StrCat("mesh=", m->name(), " bytes=", bytes));
+  }
+  // glibc keeps freed memory in its arenas: give it back.
+  if (evicted > 0) malloc_trim(0);
 }
 
 template <typename Body, typename Fields>
@@ -141,6 +193,7 @@ grpc::Status MeshServiceImpl::Serve(const char* method, grpc::ServerContext* con
   const auto start = Clock::now();
   grpc::Status status = auth_.Check(*context);
   if (status.ok()) status = body();
+  KeepWithinBudget();
   // After body: the fields may name what it read (a streamed mesh name).
   const LogFields f = fields();
   log_.Rpc(method, f.mesh, status, MillisSince(start), f.extra);
@@ -167,6 +220,7 @@ grpc::Status MeshServiceImpl::CreateMesh(grpc::ServerContext* context,
     creating_.erase(request->name());
     if (!m.ok()) return ToGrpc(m.status());
     *response = *(*m)->ListEntry();
+    (*m)->Touch(++ticks_);
     auto slot = std::make_shared<MeshSlot>();
     slot->id = id;
     slot->stored = *response;
@@ -443,6 +497,7 @@ grpc::Status MeshServiceImpl::Refine(
         if (!options.ok()) return options.status();
         return mesh->Refine(req, interrupt);
       }();
+      KeepWithinBudget();
       last_name = req.name();
       const absl::Status st = answer.status();
       bool written = true;

@@ -40,10 +40,12 @@
 #ifndef DIAMESH_SERVER_MESH_SERVICE_H_
 #define DIAMESH_SERVER_MESH_SERVICE_H_
 
+#include <atomic>
 #include <map>
 #include <memory>
 #include <set>
 #include <string>
+#include <vector>
 
 #include "absl/synchronization/mutex.h"
 #include "diamesh/v1/mesh_service.grpc.pb.h"
@@ -60,6 +62,9 @@ class MeshServiceImpl final : public diamesh::v1::MeshService::Service {
     Limits limits;
     std::string auth_token;  // empty: no authentication
     bool log = true;
+    // The memory the meshes' structures and fields may hold together
+    // (MeshState::ResidentBytes); 0 = no limit. See KeepWithinBudget.
+    size_t cache_bytes = 0;
   };
 
   // Reads every stored mesh's descriptor, and nothing else: a mesh is opened
@@ -93,6 +98,8 @@ class MeshServiceImpl final : public diamesh::v1::MeshService::Service {
                      diamesh::v1::StatsResponse* response) override;
 
   size_t num_meshes() const;
+  // The sum of the open meshes' ResidentBytes.
+  size_t ResidentBytes() const;
   // Tests only: the mesh's state (e.g. for MeshState::SetCommitHookForTesting).
   absl::StatusOr<std::shared_ptr<MeshState>> FindForTesting(const std::string& name) const {
     return Find(name);
@@ -121,8 +128,15 @@ class MeshServiceImpl final : public diamesh::v1::MeshService::Service {
   // The slot's state, opening the mesh first if need be (one opening at a
   // time per mesh; other meshes are not held up).
   std::shared_ptr<MeshState> Open(MeshSlot& slot) const;
-  // FindSlot, then Open.
+  // FindSlot, then Open; marks the mesh as used now.
   absl::StatusOr<std::shared_ptr<MeshState>> Find(const std::string& name) const;
+  // Called after every request: while the open meshes hold more than
+  // cache_bytes, evicts the least recently used ones (MeshState::Evict;
+  // skipped while a writer holds one), never the most recently used one,
+  // and gives the freed memory back to the system. The budget is therefore
+  // exceeded only by that one mesh.
+  void KeepWithinBudget() const;
+  std::vector<std::shared_ptr<MeshState>> OpenMeshes() const;
 
   // The mesh and extra fields of an RPC's log line.
   struct LogFields {
@@ -142,6 +156,8 @@ class MeshServiceImpl final : public diamesh::v1::MeshService::Service {
   std::map<std::string, std::shared_ptr<MeshSlot>> meshes_ ABSL_GUARDED_BY(mu_);
   std::set<std::string> creating_ ABSL_GUARDED_BY(mu_);
   uint32_t next_id_ ABSL_GUARDED_BY(mu_) = 1;
+  mutable std::atomic<uint64_t> ticks_{0};  // MeshState::Touch's clock
+  mutable absl::Mutex budget_mu_;           // one KeepWithinBudget at a time
 };
 
 // absl::Status -> grpc::Status (same codes).

@@ -469,7 +469,7 @@ absl::Status MeshState::LoadStructures(bool with_field) {
     const int d = d_, N = N_;
     std::shared_ptr<const rocksdb::Snapshot> snap = store_->Snapshot();
     const v1::MeshCounts& counts = current_.counts();
-    auto loss = [&](const absl::Status& st) {
+    auto loss = [&](const absl::Status& st) ABSL_EXCLUSIVE_LOCKS_REQUIRED(write_mu_) {
       absl::Status out(st.code() == absl::StatusCode::kInvalidArgument ? absl::StatusCode::kDataLoss
                                                                        : st.code(),
                        absl::StrCat("mesh '", name_, "': ", std::string(st.message())));

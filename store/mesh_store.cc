@@ -1,5 +1,7 @@
 #include "store/mesh_store.h"
 
+#include "rocksdb/cache.h"
+
 #include <algorithm>
 
 #include "absl/strings/str_cat.h"
@@ -62,6 +64,7 @@ absl::StatusOr<std::unique_ptr<MeshStore>> MeshStore::Open(const std::string& di
   cf_options.bottommost_compression = compression;
   rocksdb::BlockBasedTableOptions table;
   table.block_size = 16 * 1024;
+  if (options.block_cache_bytes > 0) table.block_cache = rocksdb::NewLRUCache(options.block_cache_bytes);
   cf_options.table_factory.reset(rocksdb::NewBlockBasedTableFactory(table));
 
   rocksdb::DBOptions db_options;

@@ -64,6 +64,9 @@ class MeshStore {
     // defaults are what diameshd uses (cube_store_bench measured them).
     uint32_t cubes_dict_bytes = 0;
     uint32_t diamonds_dict_bytes = 16384;
+    // The block cache, one LRU cache shared by every CF; 0 = RocksDB's
+    // default (a cache per CF).
+    size_t block_cache_bytes = 0;
   };
   // Opens (creating if needed) the DB under dir. INTERNAL with RocksDB's
   // message on failure (e.g. another process holds the directory's lock).

@@ -10,6 +10,7 @@
 #include <stdlib.h>
 
 #include <filesystem>
+#include <random>
 #include <set>
 
 #include "client/mesh_client.h"
@@ -38,7 +39,8 @@ class ServiceTest : public ::testing::Test {
     Stop();
     std::filesystem::remove_all(dir_);
   }
-  void Start(uint64_t max_cells = 2'000'000, size_t max_message_bytes = size_t{64} << 20) {
+  void Start(uint64_t max_cells = 2'000'000, size_t max_message_bytes = size_t{64} << 20,
+             size_t cache_bytes = 0) {
     store_ = *MeshStore::Open(dir_);
     MeshServiceImpl::Options opt;
     opt.auth_token = "s3cret";
@@ -46,6 +48,7 @@ class ServiceTest : public ::testing::Test {
     opt.limits.max_message_bytes = max_message_bytes;
     opt.limits.sync = false;
     opt.log = false;
+    opt.cache_bytes = cache_bytes;
     service_ = *MeshServiceImpl::Create(store_.get(), opt);
     grpc::EnableDefaultHealthCheckService(true);
     grpc::ServerBuilder b;
@@ -801,6 +804,72 @@ TEST_F(ServiceTest, OldVersionsKeepTheirField) {
   ASSERT_TRUE(UploadVolume("f", {side, side, side}, std::vector<float>(side * side * side, 1.0f), &vr).ok());
   EXPECT_EQ(extract(v2, true, 0), values_before);
   EXPECT_EQ(extract(v2, true, lod), lod_before);
+}
+
+// Several meshes under a memory budget: after every request the open
+// meshes hold at most the budget plus the most recently used mesh, the
+// others are evicted, and every answer and extraction stays right.
+TEST_F(ServiceTest, MemoryBudgetIsHonouredWithSeveralMeshes) {
+  for (const size_t budget : {size_t{1}, size_t{400'000}}) {
+    SCOPED_TRACE(budget);
+    Stop();
+    std::filesystem::remove_all(dir_);
+    std::filesystem::create_directories(dir_);
+    Start(2'000'000, size_t{64} << 20, budget);
+    const int d = 3;
+    std::vector<std::string> names;
+    for (int i = 0; i < 4; ++i) {
+      const bool cubes = i % 2 == 0;
+      names.push_back(absl::StrCat("b", i));
+      ASSERT_TRUE(Create(names.back(), d, cubes ? 5 : 6, cubes ? v1::MESH_KIND_CUBES : v1::MESH_KIND_DIAMONDS,
+                         v1::STORAGE_FORM_DIAMOND, "sphere")
+                      .ok());
+    }
+    std::mt19937 rng(11);
+    size_t evictions_seen = 0;
+    for (int round = 0; round < 3; ++round) {
+      for (const std::string& name : names) {
+        v1::RefineRequest r;
+        r.set_name(name);
+        for (int k = 0; k < d; ++k) r.mutable_refine_point()->add_point(std::uniform_real_distribution<double>(0, 1)(rng));
+        r.mutable_refine_point()->set_level(4 + round / 2);
+        const std::vector<v1::RefineResponse> out = RefineAll({r});
+        ASSERT_EQ(out.size(), 1u);
+        ASSERT_EQ(out[0].status().code(), 0) << out[0].status().message();
+        const size_t mine = (*service_->FindForTesting(name))->ResidentBytes();
+        EXPECT_GT(mine, 0u);
+        size_t others = 0;
+        for (const std::string& other : names) {
+          if (other == name) continue;
+          const size_t b = (*service_->FindForTesting(other))->ResidentBytes();
+          others += b;
+          evictions_seen += b == 0;
+        }
+        EXPECT_LE(others, budget);
+        EXPECT_EQ(service_->ResidentBytes(), mine + others);
+        // Extract with values (loads the field) and check the mesh.
+        v1::ExtractRequest er;
+        er.set_name(name);
+        er.set_with_values(true);
+        grpc::Status st;
+        uint64_t simplices = 0, values = 0;
+        for (const auto& m : Extract(er, &st)) {
+          simplices += m.simplices().coords_size() / (d * (d + 1));
+          values += m.simplices().values_size();
+        }
+        ASSERT_TRUE(st.ok()) << st.error_message();
+        EXPECT_EQ(simplices, out[0].counts().simplices());
+        EXPECT_EQ(values, simplices * (d + 1));
+        const v1::Mesh desc = *(*service_->FindForTesting(name))->Descriptor();
+        const SimplexMesh mesh = ExtractMesh(name, d, desc.grid(), &st);
+        ASSERT_TRUE(st.ok());
+        EXPECT_TRUE(CheckConforming(mesh).ok()) << CheckConforming(mesh);
+        EXPECT_EQ(mesh.num_simplices(), desc.counts().simplices());
+        EXPECT_EQ(mesh.num_vertices(), desc.counts().vertices());
+      }
+    }
+    EXPECT_GT(evictions_seen, 0u);
+  }
 }
 
 // grpc.reflection.v1, as newer clients ask for it first: the services, a

@@ -145,8 +145,10 @@ class ServerProcess {
       auto channel = grpc::CreateCustomChannel(address(), creds, args);
       auto stub = grpc::health::v1::Health::NewStub(channel);
       grpc::ClientContext ctx;
+      // Not wait_for_ready: a refused connection fails at once, and the
+      // next attempt (a new subchannel) comes 20 ms later, not after the
+      // channel's reconnect backoff of about a second.
       ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::milliseconds(1000));
-      ctx.set_wait_for_ready(true);
       if (token) ctx.AddMetadata("authorization", "Bearer " + *token);
       grpc::health::v1::HealthCheckRequest req;
       grpc::health::v1::HealthCheckResponse resp;
@@ -157,7 +159,7 @@ class ServerProcess {
       last = st.ok() ? absl::UnavailableError(
                            absl::StrCat("health says ", client::ServingStatusName(resp.status())))
                      : client::GrpcToAbsl(st);
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
     return absl::DeadlineExceededError(
         absl::StrCat("diameshd not SERVING within the time limit; last: ", last.ToString()));

@@ -17,8 +17,7 @@
 //      [0.4, 0.6]^3 (the first request on the cold mesh: it opens it), then
 //      one refine_point (its first change: it loads the structures, which
 //      evicts others past the budget); each timed. Once diameshd is idle,
-//      its VmRSS: steady = VmRSS - C per stored tetrahedron (goal: at most
-//      3 B) and VmRSS itself;
+//      its VmRSS (goal: at most 3 B per stored tetrahedron plus C);
 //   3. baseline, the same run: restarted with --cache_bytes=1 TiB, so that
 //      nothing is evicted (every mesh held, as a server without a budget
 //      holds them), the same requests on fresh points; its VmRSS per
@@ -183,12 +182,15 @@ int main(int argc, char** argv) {
   bench::StopServer(*server);
   server.reset();
 
-  const double steady = static_cast<double>(budget.rss - cache) / static_cast<double>(stored);
+  const double allowed = 3.0 * static_cast<double>(stored) + static_cast<double>(cache);
   std::printf("\nsteady VmRSS with the budget / without: %.3f (%s / %s)\n",
               static_cast<double>(budget.rss) / static_cast<double>(baseline.rss),
               Mib(budget.rss).c_str(), Mib(baseline.rss).c_str());
-  std::printf("%s: steady VmRSS - cache = %.2f B per stored tetrahedron (goal <= 3)\n",
-              steady <= 3 ? "PASS" : "FAIL", steady);
+  std::printf("%s: steady VmRSS %s <= 3 B x %" PRIu64 " stored tetrahedra + the %s cache = %s "
+              "(%.2f B per stored tetrahedron, the cache included)\n",
+              static_cast<double>(budget.rss) <= allowed ? "PASS" : "FAIL", Mib(budget.rss).c_str(),
+              stored, Mib(cache).c_str(), Mib(static_cast<long long>(allowed)).c_str(),
+              static_cast<double>(budget.rss) / static_cast<double>(stored));
   std::printf("%s: start until healthy %.2f s, ListMeshes %.1f ms, GetMesh %.1f ms with %" PRIu64
               " tetrahedra stored (goal <= 1 s each)\n",
               budget.start_s <= 1 && budget.list_ms <= 1000 && budget.get_ms <= 1000 ? "PASS" : "FAIL",

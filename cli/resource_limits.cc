@@ -1,34 +1,17 @@
 #include "cli/resource_limits.h"
 
-#include <unistd.h>
-
 #include <algorithm>
 #include <cstdio>
-#include <fstream>
 #include <string>
 
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/strip.h"
+#include "core/util/machine_memory.h"
 
 namespace diamesh::cli {
 namespace {
-
-// The cgroup v2 limit of this process, 0 when none ("max") or unreadable.
-uint64_t CgroupMemoryMax() {
-  std::ifstream cg("/proc/self/cgroup");
-  std::string line, path;
-  while (std::getline(cg, line)) {
-    if (line.rfind("0::", 0) == 0) path = line.substr(3);
-  }
-  if (path.empty()) return 0;
-  std::ifstream in("/sys/fs/cgroup" + path + "/memory.max");
-  std::string text;
-  uint64_t v = 0;
-  if (!(in >> text) || !absl::SimpleAtoi(text, &v)) return 0;
-  return v;
-}
 
 // The digits, and for large counts their magnitude: "144115188075855872
 // (1.44e+17)".
@@ -39,13 +22,6 @@ std::string Count(uint64_t v) {
 }
 
 }  // namespace
-
-uint64_t MachineMemoryBytes() {
-  const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
-  uint64_t bytes = pages > 0 && page > 0 ? static_cast<uint64_t>(pages) * page : 0;
-  if (const uint64_t cg = CgroupMemoryMax(); cg > 0 && (bytes == 0 || cg < bytes)) bytes = cg;
-  return bytes;
-}
 
 uint64_t DefaultMemoryBudget() {
   const uint64_t m = MachineMemoryBytes();

@@ -13,10 +13,6 @@
 
 namespace diamesh::cli {
 
-// The memory this process can have: the machine's physical memory, or the
-// cgroup's memory.max when that is lower. 0 when neither can be read.
-uint64_t MachineMemoryBytes();
-
 // The default memory budget: half of MachineMemoryBytes (4 GiB when that is
 // unknown), leaving room for the page cache and other processes.
 uint64_t DefaultMemoryBudget();

@@ -7,8 +7,8 @@
 # byte coding of every binary format.
 diamesh_module(diamesh_util FILES
   util/huge_page_vector.h util/radix_sort.h util/recent_keys.h util/key_numbering.h
-  util/sort_prefix.h util/coding.h util/coding.cc
-  LIBS ZLIB::ZLIB)
+  util/sort_prefix.h util/coding.h util/coding.cc util/machine_memory.h util/machine_memory.cc
+  LIBS ZLIB::ZLIB absl::strings)
 
 # The grid: points, cubes, Morton codes, and the two mesh types.
 diamesh_module(diamesh_grid FILES

@@ -25,8 +25,8 @@
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
 #include <signal.h>
-#include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cstdio>
@@ -37,6 +37,7 @@
 
 #include "CLI/CLI.hpp"
 #include "absl/strings/str_cat.h"
+#include "core/util/machine_memory.h"
 #include "server/auth.h"
 #include "server/mesh_service.h"
 #include "server/reflection_v1.h"
@@ -80,10 +81,12 @@ int main(int argc, char** argv) {
   bool sync = true;
   bool no_sync = false;
   int64_t max_message_bytes = int64_t{64} << 20;
-  uint64_t max_cells = 50'000'000;
-  // A quarter of the machine's memory.
-  uint64_t cache_bytes =
-      static_cast<uint64_t>(sysconf(_SC_PHYS_PAGES)) * static_cast<uint64_t>(sysconf(_SC_PAGE_SIZE)) / 4;
+  // What fits: the memory this process can have (the cgroup's limit in a
+  // container). An upload peaks at 49-59 bytes per tetrahedron
+  // (refine_latency_bench), and the budget below leaves half for it.
+  const uint64_t memory = std::max<uint64_t>(diamesh::MachineMemoryBytes(), uint64_t{1} << 30);
+  uint64_t max_cells = memory / 2 / 64;
+  uint64_t cache_bytes = memory / 4;
   std::string tls_cert, tls_key, auth_token_file;
   bool quiet = false;
   app.add_option("--listen", listen, "address to listen on, HOST:PORT")->capture_default_str();
@@ -93,7 +96,9 @@ int main(int argc, char** argv) {
   app.add_option("--max_message_bytes", max_message_bytes, "gRPC message size limit")
       ->capture_default_str()
       ->check(CLI::Range(int64_t{4096}, int64_t{INT32_MAX}));
-  app.add_option("--max_cells", max_cells, "most simplices a mesh may have; larger requests are refused before the work")
+  app.add_option("--max_cells", max_cells,
+                 "most simplices a mesh may have (default: half of this machine's memory at 64 bytes "
+                 "each); larger requests are refused before the work")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   app.add_option("--cache_bytes,--cache-bytes", cache_bytes,
@@ -180,6 +185,7 @@ int main(int argc, char** argv) {
   log.Event("listening",
             absl::StrCat("address=", host, ":", port, " data_dir=", data_dir, " sync=", sync ? "true" : "false",
                          " compression=", (*store)->compression(), " meshes=", (*service)->num_meshes(),
+                         " cache_bytes=", cache_bytes, " max_cells=", max_cells,
                          " tls=", tls_cert.empty() ? "off" : "on", " auth=", token.empty() ? "off" : "on"));
 
   std::thread waiter([&] {

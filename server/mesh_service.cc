@@ -161,6 +161,9 @@ size_t MeshServiceImpl::ResidentBytes() const {
 }
 
 void MeshServiceImpl::KeepWithinBudget() const {
+  // glibc keeps freed memory in its arenas: give it back after a build
+  // (UploadCubes) or an eviction.
+  if (trim_.exchange(false)) malloc_trim(0);
   if (options_.cache_bytes == 0) return;
   absl::MutexLock budget(&budget_mu_);
   std::vector<std::pair<std::shared_ptr<MeshState>, size_t>> open;
@@ -183,7 +186,6 @@ void MeshServiceImpl::KeepWithinBudget() const {
     ++evicted;
     log_.Event("evicted", absl::StrCat("mesh=", m->name(), " bytes=", bytes));
   }
-  // glibc keeps freed memory in its arenas: give it back.
   if (evicted > 0) malloc_trim(0);
 }
 
@@ -368,6 +370,7 @@ grpc::Status MeshServiceImpl::UploadCubes(grpc::ServerContext* context,
     if (!mesh) return Invalid("name", "no message was received");
     if (absl::Status st = interrupt(); !st.ok()) return ToGrpc(st);
     absl::StatusOr<v1::Mesh> done = mesh->ReplaceCubes(cubes);
+    trim_ = true;  // the build's gigabytes are free now
     if (!done.ok()) return ToGrpc(done.status());
     *response->mutable_mesh() = *std::move(done);
     response->set_cubes_received(received);

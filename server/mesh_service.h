@@ -133,7 +133,8 @@ class MeshServiceImpl final : public diamesh::v1::MeshService::Service {
   // Called after every request: while the open meshes hold more than
   // cache_bytes, evicts the least recently used ones (MeshState::Evict;
   // skipped while a writer holds one), never the most recently used one,
-  // and gives the freed memory back to the system. The budget is therefore
+  // and gives the freed memory back to the system (also after an upload's
+  // build). The budget is therefore
   // exceeded only by that one mesh.
   void KeepWithinBudget() const;
   std::vector<std::shared_ptr<MeshState>> OpenMeshes() const;
@@ -158,6 +159,7 @@ class MeshServiceImpl final : public diamesh::v1::MeshService::Service {
   uint32_t next_id_ ABSL_GUARDED_BY(mu_) = 1;
   mutable std::atomic<uint64_t> ticks_{0};  // MeshState::Touch's clock
   mutable absl::Mutex budget_mu_;           // one KeepWithinBudget at a time
+  mutable std::atomic<bool> trim_{false};   // malloc_trim at the next KeepWithinBudget
 };
 
 // absl::Status -> grpc::Status (same codes).

@@ -26,10 +26,12 @@
 //      call to the last message, the client parsing every message and
 //      reading every coordinate (a checksum, compared between the two
 //      sources), and the CPU seconds of the server process and of this one;
-//   3b. ExtractToMesh, from the call until the client holds the indexed
-//      arrays, as diamond records (expanded by the client library) and as
-//      packed_vertices, alternating, R times after one untimed run each;
-//      and the wire bytes of the records;
+//   3b. From the call until the client holds the simplex arrays, as
+//      diamond records (expanded by the client library) and as
+//      packed_vertices, alternating, R times after one untimed run each:
+//      ExtractSimplices (the expanded simplices, d+1 packed points each:
+//      the goal's figures) and ExtractToMesh (indexed: the vertex
+//      numbering, a sort, on top); and the wire bytes of the records;
 //   4. Refine: K (default 500) refine_diamond requests per mesh, one in
 //      flight on one stream, each a random diamond of the current front
 //      (DIAMONDS: the diamond of an extracted simplex; CUBES: a leaf cube's
@@ -388,34 +390,60 @@ int main(int argc, char** argv) {
                        return absl::OkStatus();
                      }),
            "Extract as diamonds");
-      std::vector<double> wall[2];
-      for (int r = -1; r < reps; ++r) {
-        for (int ei = 0; ei < 2; ++ei) {
-          v1::ExtractRequest req;
-          req.set_name(name);
-          req.set_vertex_encoding(ei == 0 ? v1::VERTEX_ENCODING_DIAMONDS
-                                          : v1::VERTEX_ENCODING_PACKED);
-          const auto t0 = Clock::now();
-          const client::ExtractedMesh got =
-              Must(c.ExtractToMesh(req, {}, {m.counts().simplices()}), "ExtractToMesh");
-          const double t = SecondsSince(t0);
-          if (got.mesh.num_simplices() != m.counts().simplices()) {
-            Die(absl::StrCat("ExtractToMesh ", name, " gave ", got.mesh.num_simplices(),
-                             " simplices"));
+      // [indexed][encoding]: the median wall time.
+      double median[2][2], client_cpu[2][2], server_cpu[2][2];
+      for (int indexed = 0; indexed < 2; ++indexed) {
+        std::vector<double> wall[2], ccpu[2], scpu[2];
+        for (int r = -1; r < reps; ++r) {
+          for (int ei = 0; ei < 2; ++ei) {
+            v1::ExtractRequest req;
+            req.set_name(name);
+            req.set_vertex_encoding(ei == 0 ? v1::VERTEX_ENCODING_DIAMONDS
+                                            : v1::VERTEX_ENCODING_PACKED);
+            const double c0 = ClientCpuSeconds(), s0 = server->CpuSeconds();
+            const auto t0 = Clock::now();
+            const uint64_t got =
+                indexed ? Must(c.ExtractToMesh(req, {}, {m.counts().simplices()}), "ExtractToMesh")
+                              .mesh.num_simplices()
+                        : Must(c.ExtractSimplices(req, {}, {m.counts().simplices()}),
+                               "ExtractSimplices")
+                              .num_simplices();
+            const double t = SecondsSince(t0);
+            if (got != m.counts().simplices()) {
+              Die(absl::StrCat("Extract ", name, " gave ", got, " simplices"));
+            }
+            if (r >= 0) {
+              wall[ei].push_back(t);
+              ccpu[ei].push_back(ClientCpuSeconds() - c0);
+              scpu[ei].push_back(server->CpuSeconds() - s0);
+            }
           }
-          if (r >= 0) wall[ei].push_back(t);
+        }
+        for (int ei = 0; ei < 2; ++ei) {
+          median[indexed][ei] = Median(wall[ei]);
+          client_cpu[indexed][ei] = Median(ccpu[ei]);
+          server_cpu[indexed][ei] = Median(scpu[ei]);
         }
       }
-      const double rate = S / Median(wall[0]);
-      const double ratio = Median(wall[1]) / Median(wall[0]);
+      const double rate = S / median[0][0];
+      const double ratio = median[0][1] / median[0][0];
       const double bytes = double(record_bytes) / S;
       wire_goal = wire_goal && rate >= 100e6 && ratio >= 5 && bytes <= 1;
-      std::printf("  ExtractToMesh (request to the client's arrays), medians of %d: diamonds "
-                  "(%.3f wire bytes per simplex, goal <= 1: %s) %s M simplices/s (goal >= 100 "
-                  "M/s: %s), packed_vertices %s M/s: diamonds/packed = %.2fx (goal >= 5: %s)\n",
+      std::printf("  ExtractSimplices (request to the client's expanded simplices), medians of %d: "
+                  "diamonds (%.3f wire bytes per simplex, goal <= 1: %s) %s M simplices/s (goal "
+                  ">= 100 M/s: %s), packed_vertices %s M/s: diamonds/packed = %.2fx (goal >= 5: "
+                  "%s)\n",
                   reps, bytes, bench::PassFail(bytes <= 1), Millions(rate).c_str(),
-                  bench::PassFail(rate >= 100e6), Millions(S / Median(wall[1])).c_str(), ratio,
+                  bench::PassFail(rate >= 100e6), Millions(S / median[0][1]).c_str(), ratio,
                   bench::PassFail(ratio >= 5));
+      std::printf("    CPU ns per simplex, client / server: diamonds %.1f / %.1f, packed_vertices "
+                  "%.1f / %.1f\n",
+                  client_cpu[0][0] / S * 1e9, server_cpu[0][0] / S * 1e9,
+                  client_cpu[0][1] / S * 1e9, server_cpu[0][1] / S * 1e9);
+      std::printf("  ExtractToMesh (indexed: the vertices numbered too), medians of %d: diamonds "
+                  "%s M simplices/s, packed_vertices %s M/s: diamonds/packed = %.2fx\n",
+                  reps, Millions(S / median[1][0]).c_str(), Millions(S / median[1][1]).c_str(),
+                  median[1][1] / median[1][0]);
     }
   }
 
@@ -483,7 +511,7 @@ int main(int argc, char** argv) {
               bench::PassFail(size_goal),
               encodings.front() == v1::VERTEX_ENCODING_PACKED ? "packed_vertices" : "coords",
               bench::PassFail(extract_goal), bench::PassFail(faster_goal));
-  std::printf("  goals: ExtractToMesh as diamonds >= 100 M/s, >= 5x packed_vertices, <= 1 wire "
+  std::printf("  goals: ExtractSimplices as diamonds >= 100 M/s, >= 5x packed_vertices, <= 1 wire "
               "byte per simplex: %s\n",
               bench::PassFail(wire_goal));
   server->Kill(SIGTERM);

@@ -408,16 +408,37 @@ absl::StatusOr<uint64_t> MeshClient::Extract(
   return version;
 }
 
-absl::StatusOr<ExtractedMesh> MeshClient::ExtractToMesh(const v1::ExtractRequest& request,
-                                                        const ProgressFn& progress,
-                                                        const ExtractSizeHint& hint) const {
-  ExtractedMesh out;
-  SimplexMesh& m = out.mesh;
-  // Vertices numbered as the decoder numbers them (ExpandedIndexer: a sort
-  // at the end): a hash map of the vertices missed the cache on most probes
-  // once the mesh outgrew it. Made at the first chunk, from its dim.
-  std::optional<ExpandedIndexer> indexer;
-  std::vector<float> corner_values;  // per corner, when values are asked for
+namespace {
+
+// Where ReadExtraction puts an extraction's simplices: their corners, d+1
+// packed points (PackPoint on grid) per simplex, in wire order.
+class CornerSink {
+ public:
+  virtual ~CornerSink() = default;
+  // Once, at the first message that names them (checked), with the hint.
+  virtual void Start(int d, int grid, uint64_t hint_simplices) = 0;
+  // A block of records (DecodeRecordBlock checked its shape); the sink
+  // expands it (ExpandRecords' checks).
+  virtual absl::Status AddRecords(const DiamondRecords& block) = 0;
+  // One corner of a simplices message (checked).
+  virtual void Add(uint64_t key) = 0;
+  virtual size_t corners() const = 0;
+};
+
+// The client's limit on the corners of one extraction.
+constexpr size_t kMaxCorners = size_t{1} << 32;
+
+// Runs Extract on client, checks every message and hands its corners to
+// sink (and their values, if the server sends any, to corner_values).
+// [in] request: an unspecified vertex_encoding becomes DIAMONDS (or PACKED
+// with values or from the explicit store, or for a server that predates
+// DIAMONDS). [out] version, chunks, max_chunk_simplices.
+absl::Status ReadExtraction(const MeshClient& client, const v1::ExtractRequest& request,
+                            const ProgressFn& progress, const ExtractSizeHint& hint,
+                            CornerSink& sink, std::vector<float>* corner_values,
+                            uint64_t* out_version, uint64_t* out_chunks,
+                            uint64_t* out_max_chunk) {
+  int dim = 0, grid = 0;
   bool have_version = false;
   std::optional<bool> values_mode;  // whether chunks carry values
   uint64_t done = 0;
@@ -436,37 +457,32 @@ absl::StatusOr<ExtractedMesh> MeshClient::ExtractToMesh(const v1::ExtractRequest
                                 ? v1::VERTEX_ENCODING_PACKED
                                 : v1::VERTEX_ENCODING_DIAMONDS);
   }
-  // After a message's n simplices are indexed: the 32-bit limit, the
-  // chunk statistics and progress.
+  // After a message's n simplices: the 32-bit limit, the chunk statistics
+  // and progress.
   auto counted = [&](uint64_t n) -> absl::Status {
-    if (indexer->size() >= (size_t{1} << 32)) {
+    if (sink.corners() >= kMaxCorners) {
       return absl::ResourceExhaustedError(absl::StrCat(
-          "the extraction has ", indexer->size(), " simplex corners; the client's limit is 2^32"));
+          "the extraction has ", sink.corners(), " simplex corners; the client's limit is 2^32"));
     }
-    out.max_chunk_simplices = std::max<uint64_t>(out.max_chunk_simplices, n);
+    *out_max_chunk = std::max<uint64_t>(*out_max_chunk, n);
     done += n;
     if (progress) progress(done, hint.simplices);
     return absl::OkStatus();
   };
-  std::vector<uint64_t> decoded;  // records expanded
   DiamondRecords block;
   // Checks a message's dim and grid against the first message's, and
-  // prepares the arrays at the first.
-  auto start = [&](int d, int grid) -> absl::Status {
+  // starts the sink at the first.
+  auto start = [&](int d, int g) -> absl::Status {
     if (!IsSupportedDim(d)) return malformed("dim ", d);
-    if (grid < 1 || grid > MaxGridLevel(d)) return malformed("grid ", grid);
-    if (m.dim == 0) {
-      m.dim = d;
-      m.grid = grid;
-      // Once, from the hint: an exact reserve per message would copy the
-      // arrays again for every message (quadratic in the mesh's size).
+    if (g < 1 || g > MaxGridLevel(d)) return malformed("grid ", g);
+    if (dim == 0) {
+      dim = d;
+      grid = g;
       // Vertex ids are 32-bit: no hint beyond that is believed.
-      const size_t cap = size_t{1} << 32;
-      const size_t simplices = std::min<uint64_t>(hint.simplices, cap);
-      indexer.emplace(d, m.grid, simplices * (d + 1));
-      if (req.with_values()) corner_values.reserve(simplices * (d + 1));
-    } else if (m.dim != d || m.grid != grid) {
-      return malformed("dim ", d, " grid ", grid, " after dim ", m.dim, " grid ", m.grid);
+      sink.Start(d, g, std::min<uint64_t>(hint.simplices, kMaxCorners / (d + 1)));
+      if (req.with_values()) corner_values->reserve(hint.simplices * (d + 1));
+    } else if (dim != d || grid != g) {
+      return malformed("dim ", d, " grid ", g, " after dim ", dim, " grid ", grid);
     }
     return absl::OkStatus();
   };
@@ -476,22 +492,17 @@ absl::StatusOr<ExtractedMesh> MeshClient::ExtractToMesh(const v1::ExtractRequest
     }
     if (absl::Status st = DecodeRecordBlock(b, &block); !st.ok()) return malformed(st.message());
     if (absl::Status st = start(block.dim, block.grid); !st.ok()) return st;
-    const int d = m.dim;
-    absl::Status st = ExpandRecords(block, decoded, [&](const uint64_t* pts, size_t n) {
-      for (size_t v = 0; v < n * (d + 1); ++v) indexer->Add(pts[v]);
-      return absl::OkStatus();
-    });
-    if (!st.ok()) return malformed(st.message());
+    if (absl::Status st = sink.AddRecords(block); !st.ok()) return malformed(st.message());
     return counted(b.simplices());
   };
   auto on_chunk = [&](const v1::ExtractResponse& r) -> absl::Status {
     const v1::Simplices& s = r.simplices();
-    if (have_version && r.version() != out.version) {
-      return malformed("version ", r.version(), " after ", out.version);
+    if (have_version && r.version() != *out_version) {
+      return malformed("version ", r.version(), " after ", *out_version);
     }
-    out.version = r.version();
+    *out_version = r.version();
     have_version = true;
-    ++out.chunks;
+    ++*out_chunks;
     if (r.has_diamonds()) {
       if (r.has_simplices()) return malformed("both simplices and diamonds");
       return add_records(r.diamonds());
@@ -501,7 +512,7 @@ absl::StatusOr<ExtractedMesh> MeshClient::ExtractToMesh(const v1::ExtractRequest
       return absl::OkStatus();
     }
     if (absl::Status st = start(s.dim(), s.grid()); !st.ok()) return st;
-    const int d = m.dim;
+    const int d = dim;
     const bool packed = s.packed_vertices_size() > 0;
     if (packed && s.coords_size() > 0) return malformed("both coords and packed_vertices");
     const int per = packed ? d + 1 : (d + 1) * d;
@@ -517,7 +528,7 @@ absl::StatusOr<ExtractedMesh> MeshClient::ExtractToMesh(const v1::ExtractRequest
     if (n > 0 && values_mode && *values_mode != (s.values_size() != 0)) {
       return malformed("chunks with and without values");
     }
-    const uint32_t side = uint32_t{1} << m.grid;
+    const uint32_t side = uint32_t{1} << grid;
     const int bits = PointKeyBits(d);
     const uint64_t field = (uint64_t{1} << bits) - 1;
     const size_t verts = n * (d + 1);
@@ -537,30 +548,108 @@ absl::StatusOr<ExtractedMesh> MeshClient::ExtractToMesh(const v1::ExtractRequest
         if (p[k] > side) return malformed("coordinate ", p[k], " beyond 2^grid");
       }
       if (!packed) key = PackPoint(d, p);
-      indexer->Add(key);
-      if (s.values_size()) corner_values.push_back(s.values(static_cast<int>(v)));
+      sink.Add(key);
+      if (s.values_size()) corner_values->push_back(s.values(static_cast<int>(v)));
     }
     // (A mismatch with earlier chunks was refused above.)
     if (n > 0 && !values_mode) values_mode = s.values_size() != 0;
     return counted(n);
   };
-  absl::StatusOr<uint64_t> version = Extract(req, on_chunk);
-  if (!chosen && req.vertex_encoding() == v1::VERTEX_ENCODING_DIAMONDS && out.chunks == 0 &&
+  absl::StatusOr<uint64_t> version = client.Extract(req, on_chunk);
+  if (!chosen && req.vertex_encoding() == v1::VERTEX_ENCODING_DIAMONDS && *out_chunks == 0 &&
       absl::IsInvalidArgument(version.status()) &&
       absl::StartsWith(version.status().message(), "vertex_encoding")) {
     req.set_vertex_encoding(v1::VERTEX_ENCODING_PACKED);
-    version = Extract(req, on_chunk);
+    version = client.Extract(req, on_chunk);
   }
-  if (!version.ok()) return version.status();
-  if (!indexer) return out;
-  absl::StatusOr<SimplexMesh> indexed = std::move(*indexer).Finish();
+  return version.status();
+}
+
+// Numbers the corners as the decoder numbers them (ExpandedIndexer: a sort
+// at the end): a hash map of the vertices missed the cache on most probes
+// once the mesh outgrew it.
+class IndexingSink : public CornerSink {
+ public:
+  void Start(int d, int grid, uint64_t hint_simplices) override {
+    indexer.emplace(d, grid, hint_simplices * (d + 1));
+  }
+  absl::Status AddRecords(const DiamondRecords& block) override {
+    const int d = block.dim;
+    return ExpandRecords(block, decoded_, [&](const uint64_t* pts, size_t n) {
+      for (size_t v = 0; v < n * (d + 1); ++v) indexer->Add(pts[v]);
+      return absl::OkStatus();
+    });
+  }
+  void Add(uint64_t key) override { indexer->Add(key); }
+  size_t corners() const override { return indexer ? indexer->size() : 0; }
+
+  std::optional<ExpandedIndexer> indexer;
+
+ private:
+  std::vector<uint64_t> decoded_;
+};
+
+// Keeps the corners as they come, records decoded straight into the array.
+class ExpandingSink : public CornerSink {
+ public:
+  explicit ExpandingSink(ExtractedSimplices* out) : out_(out) {}
+  void Start(int d, int grid, uint64_t hint_simplices) override {
+    out_->dim = d;
+    out_->grid = grid;
+    // Once, from the hint: an exact reserve per message would copy the
+    // array again for every message (quadratic in the mesh's size).
+    out_->packed.reserve(hint_simplices * (d + 1));
+  }
+  absl::Status AddRecords(const DiamondRecords& block) override {
+    return ExpandRecordsInto(block, out_->packed);
+  }
+  void Add(uint64_t key) override { out_->packed.push_back(key); }
+  size_t corners() const override { return out_->packed.size(); }
+
+ private:
+  ExtractedSimplices* out_;
+};
+
+}  // namespace
+
+absl::StatusOr<ExtractedMesh> MeshClient::ExtractToMesh(const v1::ExtractRequest& request,
+                                                        const ProgressFn& progress,
+                                                        const ExtractSizeHint& hint) const {
+  ExtractedMesh out;
+  IndexingSink sink;
+  std::vector<float> corner_values;  // per corner, when values are asked for
+  if (absl::Status st = ReadExtraction(*this, request, progress, hint, sink, &corner_values,
+                                       &out.version, &out.chunks, &out.max_chunk_simplices);
+      !st.ok()) {
+    return st;
+  }
+  if (!sink.indexer) return out;
+  absl::StatusOr<SimplexMesh> indexed = std::move(*sink.indexer).Finish();
   if (!indexed.ok()) return indexed.status();
-  m = *std::move(indexed);
+  out.mesh = *std::move(indexed);
   if (!corner_values.empty()) {
-    out.vertex_values.assign(m.num_vertices(), 0.0f);
+    out.vertex_values.assign(out.mesh.num_vertices(), 0.0f);
     for (size_t i = 0; i < corner_values.size(); ++i) {
-      out.vertex_values[m.simplices[i]] = corner_values[i];
+      out.vertex_values[out.mesh.simplices[i]] = corner_values[i];
     }
+  }
+  return out;
+}
+
+absl::StatusOr<ExtractedSimplices> MeshClient::ExtractSimplices(const v1::ExtractRequest& request,
+                                                                const ProgressFn& progress,
+                                                                const ExtractSizeHint& hint) const {
+  if (request.with_values()) {
+    return absl::InvalidArgumentError(
+        "with_values: ExtractSimplices gives no values; ExtractToMesh gives them per vertex");
+  }
+  ExtractedSimplices out;
+  ExpandingSink sink(&out);
+  uint64_t chunks = 0, max_chunk = 0;
+  if (absl::Status st = ReadExtraction(*this, request, progress, hint, sink, nullptr, &out.version,
+                                       &chunks, &max_chunk);
+      !st.ok()) {
+    return st;
   }
   return out;
 }

@@ -101,6 +101,18 @@ struct ExtractSizeHint {
   uint64_t simplices = 0;
 };
 
+// A mesh read by Extract as expanded simplices: what a renderer or a
+// per-simplex computation takes, without the vertex numbering (a sort)
+// that an indexed mesh costs.
+struct ExtractedSimplices {
+  int dim = 0, grid = 0;
+  uint64_t version = 0;
+  // d+1 packed points (PackPoint on grid) per simplex, positively oriented,
+  // in the order of the chunks.
+  std::vector<uint64_t> packed;
+  size_t num_simplices() const { return dim ? packed.size() / (dim + 1) : 0; }
+};
+
 // A mesh read by Extract, indexed.
 struct ExtractedMesh {
   // Vertices deduplicated, in increasing order of their packed keys
@@ -178,6 +190,13 @@ class MeshClient {
                                               const ProgressFn& progress = {},
                                               const ExtractSizeHint& hint = {}) const;
 
+  // Extract into expanded simplices, not indexed (ExtractedSimplices): the
+  // records decoded straight into one array, at the decoder's speed.
+  // INVALID_ARGUMENT with with_values (ExtractToMesh gives values);
+  // otherwise as ExtractToMesh.
+  absl::StatusOr<ExtractedSimplices> ExtractSimplices(const v1::ExtractRequest& request,
+                                                      const ProgressFn& progress = {},
+                                                      const ExtractSizeHint& hint = {}) const;
   absl::StatusOr<v1::StatsResponse> Stats(const std::string& name) const;
   absl::StatusOr<v1::StatsResponse> Stats(const v1::StatsRequest& request) const;
 

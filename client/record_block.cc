@@ -52,27 +52,51 @@ absl::Status DecodeRecordBlock(const v1::DiamondRecordBlock& b, DiamondRecords* 
   return absl::OkStatus();
 }
 
+namespace {
+
+// INVALID_ARGUMENT unless each of the n corners lies in the domain.
+absl::Status CheckCorners(int d, int grid, const uint64_t* pts, size_t n) {
+  const uint32_t side = uint32_t{1} << grid;
+  const int bits = PointKeyBits(d);
+  const uint64_t field = (uint64_t{1} << bits) - 1;
+  for (size_t v = 0; v < n; ++v) {
+    for (int k = 0; k < d; ++k) {
+      if (((pts[v] >> (k * bits)) & field) > side) {
+        return Malformed("a record's part reaches outside the domain");
+      }
+    }
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
 absl::Status ExpandRecords(const DiamondRecords& records, std::vector<uint64_t>& buf,
                            const std::function<absl::Status(const uint64_t*, size_t)>& use) {
   const int d = records.dim;
   const size_t cap = std::max<size_t>(65536, MaxSimplicesPerRecord(d));
   buf.resize(cap * (d + 1));
-  const uint32_t side = uint32_t{1} << records.grid;
-  const int bits = PointKeyBits(d);
-  const uint64_t field = (uint64_t{1} << bits) - 1;
   size_t next = 0;
   while (next < records.size()) {
     const size_t n = DecodeChunk(records, next, records.size(), buf.data(), cap);
-    for (size_t v = 0; v < n * (d + 1); ++v) {
-      for (int k = 0; k < d; ++k) {
-        if (((buf[v] >> (k * bits)) & field) > side) {
-          return Malformed("a record's part reaches outside the domain");
-        }
-      }
-    }
+    if (absl::Status st = CheckCorners(d, records.grid, buf.data(), n * (d + 1)); !st.ok()) return st;
     if (absl::Status st = use(buf.data(), n); !st.ok()) return st;
   }
   return absl::OkStatus();
+}
+
+absl::Status ExpandRecordsInto(const DiamondRecords& records, std::vector<uint64_t>& out) {
+  const int d = records.dim;
+  const size_t at = out.size();
+  const size_t n = static_cast<size_t>(CountSimplices(records, 0, records.size()));
+  out.resize(at + n * (d + 1));
+  size_t next = 0;
+  const size_t got = DecodeChunk(records, next, records.size(), out.data() + at, n);
+  absl::Status st = got == n && next == records.size()
+                        ? CheckCorners(d, records.grid, out.data() + at, n * (d + 1))
+                        : Malformed("the records decode to other than their count of simplices");
+  if (!st.ok()) out.resize(at);
+  return st;
 }
 
 }  // namespace diamesh::client

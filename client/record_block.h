@@ -29,6 +29,10 @@ absl::Status DecodeRecordBlock(const v1::DiamondRecordBlock& b, DiamondRecords* 
 absl::Status ExpandRecords(const DiamondRecords& records, std::vector<uint64_t>& buf,
                            const std::function<absl::Status(const uint64_t*, size_t)>& use);
 
+// The same, decoded in place: appends the expanded simplices to out. On
+// error, out is as it was.
+absl::Status ExpandRecordsInto(const DiamondRecords& records, std::vector<uint64_t>& out);
+
 }  // namespace diamesh::client
 
 #endif  // DIAMESH_CLIENT_RECORD_BLOCK_H_

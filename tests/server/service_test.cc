@@ -984,7 +984,9 @@ TEST_F(ServiceTest, RefineBoxFarOverTheLimitIsRefusedQuickly) {
     EXPECT_CODE(st, kResourceExhausted);
     EXPECT_THAT(std::string(st.message()),
                 HasSubstr(absl::StrCat("would make at least ", 6 * (uint64_t{1} << (d * level)),
-                                       " simplices, over the server's limit of 50000000")));
+                                       " simplices, over the server's limit of ")));
+    // The default limit follows this machine's memory.
+    EXPECT_THAT(std::string(st.message()), HasSubstr("(--max_cells)"));
     EXPECT_LT(seconds, 5.0);
     ExpectUnchanged(before, "refine_box far over the limit");
   }
@@ -1469,6 +1471,27 @@ TEST_F(ServiceTest, ExtractAsDiamondsGivesWhatPackedGives) {
                            Extract(cs.name, v1::EXTRACT_SOURCE_DIAMOND, cs.version, cs.box, 0,
                                    false, cs.lod));
       EXPECT_EQ(plain.mesh.simplices, packed.mesh.simplices);
+      // Unindexed: the same corners from either encoding, and indexed they
+      // are the mesh above.
+      std::vector<uint64_t> corners[2];
+      for (int e = 0; e < 2; ++e) {
+        v1::ExtractRequest r;
+        r.set_name(cs.name);
+        r.set_version(cs.version);
+        if (cs.box) *r.mutable_box() = *cs.box;
+        r.set_lod_error(cs.lod);
+        r.set_vertex_encoding(e == 0 ? v1::VERTEX_ENCODING_DIAMONDS : v1::VERTEX_ENCODING_PACKED);
+        ASSERT_OK_AND_ASSIGN(client::ExtractedSimplices got, c().ExtractSimplices(r));
+        EXPECT_EQ(got.version, packed.version);
+        EXPECT_EQ(got.dim, d);
+        EXPECT_EQ(got.grid, packed.mesh.grid);
+        EXPECT_EQ(got.num_simplices(), packed.mesh.num_simplices());
+        corners[e] = std::move(got.packed);
+      }
+      EXPECT_EQ(corners[0], corners[1]);
+      const SimplexMesh indexed = IndexExpanded(d, packed.mesh.grid, corners[0]);
+      EXPECT_EQ(indexed.coords, packed.mesh.coords);
+      EXPECT_EQ(indexed.simplices, packed.mesh.simplices);
     }
     // Bytes on the wire per simplex, whole mesh.
     for (const std::string& name : {cubes, diamonds}) {
@@ -1498,6 +1521,12 @@ TEST_F(ServiceTest, ExtractAsDiamondsGivesWhatPackedGives) {
   EXPECT_CODE(Extract("both", v1::EXTRACT_SOURCE_EXPLICIT, 0, nullptr, 0, false, 0,
                       v1::VERTEX_ENCODING_DIAMONDS),
               kInvalidArgument);
+  {
+    v1::ExtractRequest r;
+    r.set_name("cubes3");
+    r.set_with_values(true);
+    EXPECT_CODE(c().ExtractSimplices(r), kInvalidArgument);
+  }
   // Without an encoding, values and EXPLICIT come as PACKED.
   ASSERT_OK(Extract("cubes3", v1::EXTRACT_SOURCE_DIAMOND, 0, nullptr, 0, true).status());
   ASSERT_OK(Extract("both", v1::EXTRACT_SOURCE_EXPLICIT).status());

@@ -58,8 +58,9 @@ absl::Status CheckTriangulationFits(const CubeMesh& balanced, uint64_t max_cells
 // decode, also run by triangulate on a .diamonds input.
 struct DecodeFlags {
   std::string in;   // .diamonds
-  std::string out;  // .simplices
+  std::string out;  // .simplices or .vtu, by its extension
   std::string vtu;  // optional .vtu (dim 2 or 3)
+  bool ascii = false;  // .vtu as ASCII
   bool json = false;
   uint64_t max_cells = 0;  // 0: the memory default
 };

@@ -211,27 +211,69 @@ OutputFile::~OutputFile() {
   }
 }
 
-absl::StatusOr<MeshOutputFiles> CreateMeshOutputFiles(const std::string& simplices_path,
-                                                      const std::string& vtu_path) {
+absl::StatusOr<MeshFormat> MeshFormatOf(std::string_view flag, const std::string& path) {
+  if (path.ends_with(".simplices")) return MeshFormat::kSimplices;
+  if (path.ends_with(".vtu")) return MeshFormat::kVtu;
+  return absl::InvalidArgumentError(
+      absl::StrCat(std::string(flag), " '", path,
+                   "': unknown extension; a mesh is written as .simplices "
+                   "(diamesh's text format) or .vtu (VTK, for ParaView and meshio)"));
+}
+
+absl::Status CheckMeshOutputPaths(const std::string& out, const std::string& vtu_path) {
+  if (!vtu_path.empty() && vtu_path == out) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("--vtu and --out name the same file '", out, "'"));
+  }
+  if (absl::StatusOr<MeshFormat> f = MeshFormatOf("--out", out); !f.ok()) return f.status();
+  if (!vtu_path.empty() && !vtu_path.ends_with(".vtu")) {
+    return absl::InvalidArgumentError(absl::StrCat("--vtu '", vtu_path, "': expected a .vtu file"));
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<MeshOutputFiles> CreateMeshOutputFiles(const std::string& out,
+                                                      const std::string& vtu_path, int dim,
+                                                      bool ascii) {
+  if (absl::Status st = CheckMeshOutputPaths(out, vtu_path); !st.ok()) return st;
+  struct Wanted {
+    const char* flag;
+    std::string path;
+    MeshFormat format;
+  };
+  std::vector<Wanted> wanted = {{"--out", out, *MeshFormatOf("--out", out)}};
+  if (!vtu_path.empty()) wanted.push_back({"--vtu", vtu_path, MeshFormat::kVtu});
   MeshOutputFiles files;
-  absl::StatusOr<std::unique_ptr<OutputFile>> out = OutputFile::Create(simplices_path);
-  if (!out.ok()) return out.status();
-  files.simplices = std::move(*out);
-  if (!vtu_path.empty()) {
-    absl::StatusOr<std::unique_ptr<OutputFile>> vtu = OutputFile::Create(vtu_path);
-    if (!vtu.ok()) return vtu.status();
-    files.vtu = std::move(*vtu);
+  files.vtu.encoding = ascii ? VtuOptions::Encoding::kAscii : VtuOptions::Encoding::kZlib;
+  for (const Wanted& w : wanted) {
+    if (w.format == MeshFormat::kVtu && dim != 2 && dim != 3) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(w.flag, " '", w.path, "': .vtu holds dim 2 or 3; the mesh has dim ", dim,
+                       " (write .simplices)"));
+    }
+  }
+  for (Wanted& w : wanted) {
+    absl::StatusOr<std::unique_ptr<OutputFile>> file = OutputFile::Create(w.path);
+    if (!file.ok()) return file.status();
+    files.files.push_back({w.format, std::move(*file)});
   }
   return files;
 }
 
-absl::Status WriteMeshOutputFiles(const SimplexMesh& mesh, MeshOutputFiles& files) {
-  WriteSimplices(mesh, files.simplices->stream());
-  if (files.vtu) {
-    if (absl::Status st = WriteVtu(mesh, files.vtu->stream()); !st.ok()) return st;
+absl::Status WriteMeshOutputFiles(const SimplexMesh& mesh, MeshOutputFiles& files,
+                                  const std::vector<float>* point_values) {
+  for (MeshOutputFiles::File& f : files.files) {
+    if (f.format == MeshFormat::kVtu) {
+      if (absl::Status st = WriteVtu(mesh, f.file->stream(), point_values, files.vtu); !st.ok()) {
+        return st;
+      }
+    } else {
+      WriteSimplices(mesh, f.file->stream());
+    }
   }
-  if (absl::Status st = files.simplices->Commit(); !st.ok()) return st;
-  if (files.vtu) return files.vtu->Commit();
+  for (MeshOutputFiles::File& f : files.files) {
+    if (absl::Status st = f.file->Commit(); !st.ok()) return st;
+  }
   return absl::OkStatus();
 }
 

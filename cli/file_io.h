@@ -6,6 +6,7 @@
 #include <fstream>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "absl/status/status.h"
@@ -14,6 +15,7 @@
 #include "core/field/scalar_field.h"
 #include "core/grid/cube_mesh.h"
 #include "core/grid/simplex_mesh.h"
+#include "core/io/vtu_writer.h"
 
 namespace diamesh::cli {
 
@@ -75,21 +77,42 @@ class OutputFile {
   bool committed_ = false;
 };
 
-// A mesh's outputs: a .simplices file and, optionally, a .vtu beside it.
-// Created before the work, so that a bad path fails early; written and
-// committed together afterwards.
+// The formats a mesh is written in, chosen by the file's extension: one
+// rule for every command that writes a mesh.
+enum class MeshFormat { kSimplices, kVtu };
+// INVALID_ARGUMENT naming the flag and listing the known extensions when
+// path has none of them.
+absl::StatusOr<MeshFormat> MeshFormatOf(std::string_view flag, const std::string& path);
+
+// The checks of CreateMeshOutputFiles that need no mesh (extensions, the
+// two flags naming one file), for a command to make before it reads input.
+absl::Status CheckMeshOutputPaths(const std::string& out, const std::string& vtu_path);
+
+// A mesh's outputs, created before the work, so that a bad path fails
+// early; written and committed together afterwards.
 struct MeshOutputFiles {
-  std::unique_ptr<OutputFile> simplices;
-  std::unique_ptr<OutputFile> vtu;  // null without a .vtu path
+  struct File {
+    MeshFormat format;
+    std::unique_ptr<OutputFile> file;
+  };
+  std::vector<File> files;
+  VtuOptions vtu;  // how .vtu files are written
 };
 
-// [in] vtu_path: empty for none. Errors as OutputFile::Create.
-absl::StatusOr<MeshOutputFiles> CreateMeshOutputFiles(const std::string& simplices_path,
-                                                      const std::string& vtu_path);
+// [in] out: the --out path, in the format its extension names; vtu_path:
+// empty, or a --vtu path (a .vtu besides out); dim: the mesh's (.vtu holds
+// 2 and 3); ascii: .vtu as ASCII rather than zlib-compressed binary.
+// INVALID_ARGUMENT for an unknown extension, a .vtu of another dim, or both
+// flags naming one file; otherwise OutputFile::Create's errors.
+absl::StatusOr<MeshOutputFiles> CreateMeshOutputFiles(const std::string& out,
+                                                      const std::string& vtu_path, int dim,
+                                                      bool ascii = false);
 
-// Writes mesh to every file of files and commits them. Errors: WriteVtu's,
-// or OutputFile::Commit's.
-absl::Status WriteMeshOutputFiles(const SimplexMesh& mesh, MeshOutputFiles& files);
+// Writes mesh to every file (with point_values, one per vertex, as the
+// .vtu point data "value" when not null) and commits them. Errors: the
+// writers', or OutputFile::Commit's.
+absl::Status WriteMeshOutputFiles(const SimplexMesh& mesh, MeshOutputFiles& files,
+                                  const std::vector<float>* point_values = nullptr);
 
 }  // namespace diamesh::cli
 

@@ -27,19 +27,12 @@ const char* FamilyName(MeshFamily f) {
 
 int RunDecode(const DecodeFlags& o) {
   using Clock = std::chrono::steady_clock;
-  if (!o.vtu.empty() && o.vtu == o.out) {
-    return ReportError(absl::InvalidArgumentError(
-        absl::StrCat("--vtu and --out name the same file '", o.out, "'")));
-  }
+  if (absl::Status st = CheckMeshOutputPaths(o.out, o.vtu); !st.ok()) return ReportError(st);
   absl::StatusOr<DiamondFile> file = ReadDiamondsFile(o.in);
   if (!file.ok()) return ReportError(file.status());
   const DiamondRecords& records = file->records;
   const int d = records.dim;
-  if (!o.vtu.empty() && d != 2 && d != 3) {
-    return ReportError(absl::InvalidArgumentError(absl::StrCat(
-        "--vtu needs dim 2 or 3, but '", o.in, "' has dim ", d)));
-  }
-  absl::StatusOr<MeshOutputFiles> outputs = CreateMeshOutputFiles(o.out, o.vtu);
+  absl::StatusOr<MeshOutputFiles> outputs = CreateMeshOutputFiles(o.out, o.vtu, d, o.ascii);
   if (!outputs.ok()) return ReportError(outputs.status());
   // The records give the exact count before any simplex is made.
   const CountEstimate n{static_cast<uint64_t>(CountSimplices(records, 0, records.size())),
@@ -80,11 +73,13 @@ int RunDecode(const DecodeFlags& o) {
 Command AddDecodeCommand(CLI::App& app) {
   auto o = std::make_shared<DecodeFlags>();
   CLI::App* sub = app.add_subcommand(
-      "decode", "Expand a .diamonds encoding into a .simplices mesh (and .vtu)");
+      "decode", "Expand a .diamonds encoding into a .simplices or .vtu mesh");
   sub->add_option("--in", o->in, "input .diamonds file")->required();
-  sub->add_option("--out", o->out, "output .simplices file")->required();
+  sub->add_option("--out", o->out, "output mesh, by its extension: M.simplices or M.vtu")
+      ->required();
   sub->add_option("--vtu", o->vtu,
                   "also write a VTK .vtu file with diamond_class cell data (dim 2 or 3)");
+  sub->add_flag("--ascii", o->ascii, ".vtu files as ASCII, not zlib-compressed binary");
   sub->add_flag("--json", o->json, "print the figures as one JSON object");
   sub->add_option("--max-cells", o->max_cells,
                   MaxCellsHelp("simplices", SimplexBytes(3), "that is in 3D, as triangulate"));

@@ -51,6 +51,7 @@ struct TriangulateFlags {
   std::string in;
   std::string out;
   std::string vtu;
+  bool ascii = false;
   bool no_balance = false;
   bool json = false;
   uint64_t max_cells = 0;
@@ -58,10 +59,7 @@ struct TriangulateFlags {
 
 int RunTriangulate(const TriangulateFlags& o) {
   using Clock = std::chrono::steady_clock;
-  if (!o.vtu.empty() && o.vtu == o.out) {
-    return ReportError(absl::InvalidArgumentError(
-        absl::StrCat("--vtu and --out name the same file '", o.out, "'")));
-  }
+  if (absl::Status st = CheckMeshOutputPaths(o.out, o.vtu); !st.ok()) return ReportError(st);
   if (IsDiamondsPath(o.in)) {
     if (o.no_balance) {
       fmt::print(stderr,
@@ -69,19 +67,15 @@ int RunTriangulate(const TriangulateFlags& o) {
                  "decoding it; --no-balance is ignored\n",
                  o.in);
     }
-    return RunDecode({o.in, o.out, o.vtu, o.json, o.max_cells});
+    return RunDecode({o.in, o.out, o.vtu, o.ascii, o.json, o.max_cells});
   }
   std::vector<int64_t> lines;
   absl::StatusOr<CubeMesh> in = ReadCubesFile(o.in, o.no_balance ? &lines : nullptr);
   if (!in.ok()) return ReportError(in.status());
   const int d = in->dim;
   const size_t cubes_in = in->cubes.size();
-  if (!o.vtu.empty() && d != 2 && d != 3) {
-    return ReportError(absl::InvalidArgumentError(absl::StrCat(
-        "--vtu needs dim 2 or 3, but '", o.in, "' has dim ", d)));
-  }
   // Create the outputs first: a bad output path fails before the work.
-  absl::StatusOr<MeshOutputFiles> outputs = CreateMeshOutputFiles(o.out, o.vtu);
+  absl::StatusOr<MeshOutputFiles> outputs = CreateMeshOutputFiles(o.out, o.vtu, d, o.ascii);
   if (!outputs.ok()) return ReportError(outputs.status());
   if (absl::Status st = CheckTriangulationInputFits(*in, o.no_balance, o.max_cells, o.in);
       !st.ok()) {
@@ -187,8 +181,11 @@ Command AddTriangulateCommand(CLI::App& app) {
       "Edge-balance a .cubes mesh and write its bisection triangulation (Algorithm 2)");
   sub->add_option("--in", o->in, "input .cubes file (a .diamonds file is decoded)")
       ->required();
-  sub->add_option("--out", o->out, "output .simplices file")->required();
-  sub->add_option("--vtu", o->vtu, "also write a VTK .vtu file (dim 2 or 3)");
+  sub->add_option("--out", o->out, "output mesh, by its extension: M.simplices or M.vtu")
+      ->required();
+  sub->add_option("--vtu", o->vtu,
+                  "also write a VTK .vtu file, with level and diamond_class cell data (dim 2 or 3)");
+  sub->add_flag("--ascii", o->ascii, ".vtu files as ASCII, not zlib-compressed binary");
   sub->add_flag("--no-balance", o->no_balance,
                 "do not balance: an input that is not edge-balanced is an error");
   sub->add_flag("--json", o->json, "print the figures as one JSON object");

@@ -36,14 +36,13 @@ struct ExtractFlags {
   std::string source = "diamond";
   uint32_t chunk = 0;
   bool values = false;
+  bool ascii = false;
 };
 
 int RunExtract(const ExtractFlags& o) {
-  const bool vtu = o.out.ends_with(".vtu");
-  if (!vtu && !o.out.ends_with(".simplices")) {
-    return ReportLocalError(absl::InvalidArgumentError(
-        absl::StrCat("--out '", o.out, "': expected a .simplices or .vtu file")));
-  }
+  absl::StatusOr<MeshFormat> format = MeshFormatOf("--out", o.out);
+  if (!format.ok()) return ReportLocalError(format.status());
+  const bool vtu = *format == MeshFormat::kVtu;
   if (!(o.lod_error >= 0)) {
     return ReportLocalError(absl::InvalidArgumentError(
         absl::StrCat("--lod-error ", o.lod_error, " is negative")));
@@ -65,10 +64,9 @@ int RunExtract(const ExtractFlags& o) {
   if (!c.ok()) return ReportLocalError(c.status());
   absl::StatusOr<v1::Mesh> mesh = c->GetMesh(o.name);
   if (!mesh.ok()) return ReportRpcError(mesh.status());
-  if (vtu && mesh->dim() != 2 && mesh->dim() != 3) {
-    return ReportLocalError(absl::InvalidArgumentError(absl::StrCat(
-        "--out '", o.out, "': .vtu holds dim 2 or 3; the mesh has dim ", mesh->dim())));
-  }
+  // Created before the work: a bad path or a .vtu of dim > 3 fails first.
+  absl::StatusOr<MeshOutputFiles> outputs = CreateMeshOutputFiles(o.out, "", mesh->dim(), o.ascii);
+  if (!outputs.ok()) return ReportLocalError(outputs.status());
   // The whole current mesh: GetMesh's counts size the arrays once.
   client::ExtractSizeHint hint;
   if (o.box.empty() && o.lod_error == 0 && o.version == 0) {
@@ -84,15 +82,10 @@ int RunExtract(const ExtractFlags& o) {
     m.dim = mesh->dim();
     m.grid = mesh->grid();
   }
-  absl::StatusOr<std::unique_ptr<OutputFile>> out = OutputFile::Create(o.out);
-  if (!out.ok()) return ReportLocalError(out.status());
-  if (vtu) {
-    if (absl::Status st = WriteVtu(m, (*out)->stream()); !st.ok()) return ReportLocalError(st);
-  } else {
-    WriteSimplices(m, (*out)->stream());
-  }
+  // Values: a .vtu's point data "value"; beside a .simplices, OUT.values.
+  const bool have_values = !got->vertex_values.empty();
   std::unique_ptr<OutputFile> values_out;
-  if (o.values) {
+  if (o.values && !vtu) {
     absl::StatusOr<std::unique_ptr<OutputFile>> vf = OutputFile::Create(o.out + ".values");
     if (!vf.ok()) return ReportLocalError(vf.status());
     values_out = std::move(*vf);
@@ -100,13 +93,19 @@ int RunExtract(const ExtractFlags& o) {
     for (float v : got->vertex_values) fmt::format_to(std::back_inserter(text), "{}\n", v);
     values_out->stream() << text;
   }
-  if (absl::Status st = (*out)->Commit(); !st.ok()) return ReportLocalError(st);
+  if (absl::Status st = WriteMeshOutputFiles(m, *outputs,
+                                             vtu && have_values ? &got->vertex_values : nullptr);
+      !st.ok()) {
+    return ReportLocalError(st);
+  }
   if (values_out) {
     if (absl::Status st = values_out->Commit(); !st.ok()) return ReportLocalError(st);
   }
   fmt::print("extracted {} simplices, {} vertices of {} at version {} into {}{}\n",
              m.num_simplices(), m.num_vertices(), o.name, got->version, o.out,
-             values_out ? absl::StrCat(" (values in ", o.out, ".values)") : "");
+             values_out   ? absl::StrCat(" (values in ", o.out, ".values)")
+             : vtu && have_values ? " (values as its point data \"value\")"
+                                  : "");
   if (o.values && got->vertex_values.empty() && m.num_simplices() > 0) {
     fmt::print(stderr, "diamesh: note: the server sent no values (the mesh has no field)\n");
   }
@@ -130,7 +129,10 @@ Command AddExtractCommand(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::IsMember({"diamond", "explicit"}));
   sub->add_option("--chunk", o->chunk, "simplices per message (0: the server's 65536)");
-  sub->add_flag("--values", o->values, "also write the vertex values to OUT.values");
+  sub->add_flag("--values", o->values,
+                "also the vertex values: a .vtu's point data \"value\", or OUT.values beside a "
+                ".simplices");
+  sub->add_flag("--ascii", o->ascii, "a .vtu as ASCII, not zlib-compressed binary");
   AddServerFlags(sub, o->server);
   return {sub, [o] { return RunExtract(*o); }};
 }

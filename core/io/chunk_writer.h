@@ -40,6 +40,13 @@ class ChunkWriter {
         std::to_chars(buf_.data() + n_, buf_.data() + buf_.size(), v).ptr -
         buf_.data());
   }
+  // Shortest text that reads back to the same value.
+  template <typename F>
+  void AppendFloat(F v) {
+    Reserve(32);
+    n_ = static_cast<size_t>(
+        std::to_chars(buf_.data() + n_, buf_.data() + buf_.size(), v).ptr - buf_.data());
+  }
   void AppendBytes(const void* data, size_t size) {
     if (size > kSlack) {
       Flush();

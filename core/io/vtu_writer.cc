@@ -1,8 +1,13 @@
 #include "core/io/vtu_writer.h"
 
+#include <zlib.h>
+
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
+#include <functional>
 #include <limits>
 #include <string>
 #include <vector>
@@ -16,8 +21,11 @@ namespace {
 
 constexpr uint8_t kVtkTriangle = 5;
 constexpr uint8_t kVtkTetra = 10;
-constexpr uint8_t kVtkPixel = 8;
-constexpr uint8_t kVtkVoxel = 11;
+constexpr uint8_t kVtkQuad = 9;
+constexpr uint8_t kVtkHexahedron = 12;
+
+// The bytes of one compressed block before compression (VTK's default).
+constexpr uint64_t kBlockBytes = 1 << 16;
 
 struct CellArray {
   const char* name;
@@ -30,105 +38,225 @@ constexpr const char* kPointValueName = "value";
 // The point of grid coordinates c on a grid of level `grid`.
 inline double GridToUnit(uint32_t c, int grid) { return std::ldexp(double(c), -grid); }
 
-// Writes one UnstructuredGrid piece with every array appended raw.
-// point(i, xyz): fills the 3 coordinates of point i.
+enum class Scalar { kFloat64, kFloat32, kInt32, kInt64, kUInt8 };
+
+size_t SizeOf(Scalar t) {
+  switch (t) {
+    case Scalar::kFloat64:
+    case Scalar::kInt64:
+      return 8;
+    case Scalar::kFloat32:
+    case Scalar::kInt32:
+      return 4;
+    case Scalar::kUInt8:
+      return 1;
+  }
+  return 1;
+}
+
+const char* NameOf(Scalar t) {
+  switch (t) {
+    case Scalar::kFloat64: return "Float64";
+    case Scalar::kFloat32: return "Float32";
+    case Scalar::kInt32: return "Int32";
+    case Scalar::kInt64: return "Int64";
+    case Scalar::kUInt8: return "UInt8";
+  }
+  return "";
+}
+
+// One data array: `values` scalars of `type`, made on demand, a block at a
+// time, by fill(first, n, out) (scalars first .. first + n - 1, as bytes).
+struct Array {
+  std::string name;
+  Scalar type;
+  int components;
+  uint64_t values;
+  std::function<void(uint64_t, uint64_t, uint8_t*)> fill;
+  uint64_t bytes() const { return values * SizeOf(type); }
+};
+
+// The zlib blocks of one array (kZlib), made before the XML header, which
+// gives every array's offset.
+struct Compressed {
+  std::vector<uint64_t> header;  // blocks, block size, last size, sizes
+  std::string data;
+  uint64_t bytes() const { return header.size() * sizeof(uint64_t) + data.size(); }
+};
+
+Compressed Compress(const Array& a) {
+  Compressed c;
+  const uint64_t total = a.bytes();
+  const uint64_t blocks = (total + kBlockBytes - 1) / kBlockBytes;
+  c.header = {blocks, kBlockBytes, total % kBlockBytes};
+  const size_t per = SizeOf(a.type);
+  std::vector<uint8_t> raw(kBlockBytes);
+  std::vector<uint8_t> out(compressBound(kBlockBytes));
+  for (uint64_t b = 0; b < blocks; ++b) {
+    const uint64_t first = b * kBlockBytes, size = std::min(kBlockBytes, total - first);
+    a.fill(first / per, size / per, raw.data());
+    uLongf n = static_cast<uLongf>(out.size());
+    // Level 1: a third of the raw size on meshes, at several times the
+    // speed of the default level.
+    compress2(out.data(), &n, raw.data(), static_cast<uLong>(size), 1);
+    c.header.push_back(n);
+    c.data.append(reinterpret_cast<const char*>(out.data()), n);
+  }
+  return c;
+}
+
+// The values of one array as text, a block at a time.
+void WriteAscii(const Array& a, ChunkWriter& w) {
+  const size_t per = SizeOf(a.type);
+  const uint64_t chunk = kBlockBytes / 8;
+  std::vector<uint8_t> raw(chunk * per);
+  for (uint64_t first = 0; first < a.values; first += chunk) {
+    const uint64_t n = std::min(chunk, a.values - first);
+    a.fill(first, n, raw.data());
+    for (uint64_t i = 0; i < n; ++i) {
+      const uint8_t* p = raw.data() + i * per;
+      switch (a.type) {
+        case Scalar::kFloat64: { double v; std::memcpy(&v, p, 8); w.AppendFloat(v); break; }
+        case Scalar::kFloat32: { float v; std::memcpy(&v, p, 4); w.AppendFloat(v); break; }
+        case Scalar::kInt32: { int32_t v; std::memcpy(&v, p, 4); w.AppendInt(v); break; }
+        case Scalar::kInt64: { int64_t v; std::memcpy(&v, p, 8); w.AppendInt(v); break; }
+        case Scalar::kUInt8: w.AppendUint(*p); break;
+      }
+      w.AppendChar((first + i + 1) % 12 == 0 ? '\n' : ' ');
+    }
+  }
+}
+
+// Writes one UnstructuredGrid piece of np points and nc cells of vpc
+// points each. point(i, xyz): fills the 3 coordinates of point i.
 // conn(cell, j): the index of the j-th point of a cell, j < vpc.
 template <typename Index, typename PointFn, typename ConnFn>
 void WriteGridAs(std::ostream& os, size_t np, size_t nc, int vpc, uint8_t type,
                  PointFn point, ConnFn conn, const std::vector<CellArray>& cells,
-                 const std::vector<float>* point_values) {
-  const char* index_type = sizeof(Index) == 4 ? "Int32" : "Int64";
-  const uint64_t header = sizeof(uint64_t);
+                 const std::vector<float>* point_values, const VtuOptions& options) {
+  const Scalar index = sizeof(Index) == 4 ? Scalar::kInt32 : Scalar::kInt64;
+  // Points, the three cell arrays, cell data, point data: in this order.
+  std::vector<Array> arrays;
+  arrays.push_back({"Points", Scalar::kFloat64, 3, uint64_t{np} * 3,
+                    [&](uint64_t first, uint64_t n, uint8_t* out) {
+                      double xyz[3];
+                      for (uint64_t i = first; i < first + n; ++i) {
+                        if (i % 3 == 0 || i == first) {
+                          xyz[0] = xyz[1] = xyz[2] = 0;
+                          point(i / 3, xyz);
+                        }
+                        std::memcpy(out + (i - first) * 8, &xyz[i % 3], 8);
+                      }
+                    }});
+  arrays.push_back({"connectivity", index, 1, uint64_t{nc} * vpc,
+                    [&](uint64_t first, uint64_t n, uint8_t* out) {
+                      for (uint64_t i = first; i < first + n; ++i) {
+                        const Index v = static_cast<Index>(conn(i / vpc, static_cast<int>(i % vpc)));
+                        std::memcpy(out + (i - first) * sizeof(Index), &v, sizeof(Index));
+                      }
+                    }});
+  arrays.push_back({"offsets", index, 1, uint64_t{nc},
+                    [&](uint64_t first, uint64_t n, uint8_t* out) {
+                      for (uint64_t i = first; i < first + n; ++i) {
+                        const Index v = static_cast<Index>((i + 1) * vpc);
+                        std::memcpy(out + (i - first) * sizeof(Index), &v, sizeof(Index));
+                      }
+                    }});
+  arrays.push_back({"types", Scalar::kUInt8, 1, uint64_t{nc},
+                    [&](uint64_t, uint64_t n, uint8_t* out) { std::memset(out, type, n); }});
+  for (const CellArray& c : cells) {
+    arrays.push_back({c.name, Scalar::kUInt8, 1, uint64_t{nc},
+                      [&c](uint64_t first, uint64_t n, uint8_t* out) {
+                        std::memcpy(out, c.data->data() + first, n);
+                      }});
+  }
+  if (point_values) {
+    arrays.push_back({kPointValueName, Scalar::kFloat32, 1, uint64_t{np},
+                      [&](uint64_t first, uint64_t n, uint8_t* out) {
+                        std::memcpy(out, point_values->data() + first, n * sizeof(float));
+                      }});
+  }
+  const bool zlib = options.encoding == VtuOptions::Encoding::kZlib;
+  const bool ascii = options.encoding == VtuOptions::Encoding::kAscii;
+  std::vector<Compressed> compressed;
+  if (zlib) {
+    for (const Array& a : arrays) compressed.push_back(Compress(a));
+  }
+  std::vector<uint64_t> offsets;
   uint64_t offset = 0;
-  auto next = [&](uint64_t bytes) {
-    const uint64_t here = offset;
-    offset += header + bytes;
-    return here;
-  };
-  const uint64_t points_at = next(uint64_t{np} * 3 * sizeof(double));
-  const uint64_t conn_at = next(uint64_t{nc} * vpc * sizeof(Index));
-  const uint64_t offsets_at = next(uint64_t{nc} * sizeof(Index));
-  const uint64_t types_at = next(uint64_t{nc});
-  std::vector<uint64_t> cells_at;
-  for (size_t a = 0; a < cells.size(); ++a) cells_at.push_back(next(uint64_t{nc}));
-  const uint64_t values_at = point_values ? next(uint64_t{np} * sizeof(float)) : 0;
+  for (size_t i = 0; i < arrays.size(); ++i) {
+    offsets.push_back(offset);
+    offset += zlib ? compressed[i].bytes() : sizeof(uint64_t) + arrays[i].bytes();
+  }
 
-  std::string xml = absl::StrCat(
+  ChunkWriter w(os);
+  w.Append(absl::StrCat(
       "<?xml version=\"1.0\"?>\n"
       "<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"",
       std::endian::native == std::endian::little ? "LittleEndian" : "BigEndian",
-      "\" header_type=\"UInt64\">\n"
+      "\" header_type=\"UInt64\"", zlib ? " compressor=\"vtkZLibDataCompressor\"" : "", ">\n"
       "  <UnstructuredGrid>\n"
-      "    <Piece NumberOfPoints=\"", np, "\" NumberOfCells=\"", nc, "\">\n"
-      "      <Points>\n"
-      "        <DataArray type=\"Float64\" Name=\"Points\" NumberOfComponents=\"3\" "
-      "format=\"appended\" offset=\"", points_at, "\"/>\n"
-      "      </Points>\n"
-      "      <Cells>\n"
-      "        <DataArray type=\"", index_type,
-      "\" Name=\"connectivity\" format=\"appended\" offset=\"", conn_at, "\"/>\n"
-      "        <DataArray type=\"", index_type,
-      "\" Name=\"offsets\" format=\"appended\" offset=\"", offsets_at, "\"/>\n"
-      "        <DataArray type=\"UInt8\" Name=\"types\" format=\"appended\" offset=\"",
-      types_at, "\"/>\n"
-      "      </Cells>\n");
-  if (!cells.empty()) {
-    absl::StrAppend(&xml, "      <CellData Scalars=\"", cells[0].name, "\">\n");
-    for (size_t a = 0; a < cells.size(); ++a) {
-      absl::StrAppend(&xml, "        <DataArray type=\"UInt8\" Name=\"", cells[a].name,
-                      "\" format=\"appended\" offset=\"", cells_at[a], "\"/>\n");
+      "    <Piece NumberOfPoints=\"", np, "\" NumberOfCells=\"", nc, "\">\n"));
+  auto array_xml = [&](size_t i) {
+    const Array& a = arrays[i];
+    w.Append(absl::StrCat("        <DataArray type=\"", NameOf(a.type), "\" Name=\"", a.name, "\"",
+                          a.components > 1 ? absl::StrCat(" NumberOfComponents=\"", a.components, "\"") : "",
+                          " format=\"", ascii ? "ascii\">\n" : "appended\" offset=\"",
+                          ascii ? "" : absl::StrCat(offsets[i], "\"/>\n")));
+    if (ascii) {
+      WriteAscii(a, w);
+      w.Append("\n        </DataArray>\n");
     }
-    absl::StrAppend(&xml, "      </CellData>\n");
+  };
+  w.Append("      <Points>\n");
+  array_xml(0);
+  w.Append("      </Points>\n      <Cells>\n");
+  for (size_t i = 1; i <= 3; ++i) array_xml(i);
+  w.Append("      </Cells>\n");
+  if (!cells.empty()) {
+    w.Append(absl::StrCat("      <CellData Scalars=\"", cells[0].name, "\">\n"));
+    for (size_t i = 0; i < cells.size(); ++i) array_xml(4 + i);
+    w.Append("      </CellData>\n");
   }
   if (point_values) {
-    absl::StrAppend(&xml, "      <PointData Scalars=\"", kPointValueName, "\">\n",
-                    "        <DataArray type=\"Float32\" Name=\"", kPointValueName,
-                    "\" format=\"appended\" offset=\"", values_at, "\"/>\n",
-                    "      </PointData>\n");
+    w.Append(absl::StrCat("      <PointData Scalars=\"", kPointValueName, "\">\n"));
+    array_xml(arrays.size() - 1);
+    w.Append("      </PointData>\n");
   }
-  absl::StrAppend(&xml,
-                  "    </Piece>\n"
-                  "  </UnstructuredGrid>\n"
-                  "  <AppendedData encoding=\"raw\">\n"
-                  "   _");
-  ChunkWriter w(os);
-  w.Append(xml);
-
-  w.AppendRaw(uint64_t{np} * 3 * sizeof(double));
-  for (size_t i = 0; i < np; ++i) {
-    double xyz[3] = {0, 0, 0};
-    point(i, xyz);
-    w.AppendBytes(xyz, sizeof(xyz));
+  w.Append("    </Piece>\n  </UnstructuredGrid>\n");
+  if (!ascii) {
+    w.Append("  <AppendedData encoding=\"raw\">\n   _");
+    std::vector<uint8_t> raw(kBlockBytes);
+    for (size_t i = 0; i < arrays.size(); ++i) {
+      if (zlib) {
+        w.AppendBytes(compressed[i].header.data(), compressed[i].header.size() * sizeof(uint64_t));
+        w.AppendBytes(compressed[i].data.data(), compressed[i].data.size());
+        continue;
+      }
+      const Array& a = arrays[i];
+      w.AppendRaw(a.bytes());
+      const size_t per = SizeOf(a.type);
+      for (uint64_t first = 0; first < a.values; first += kBlockBytes / per) {
+        const uint64_t n = std::min<uint64_t>(kBlockBytes / per, a.values - first);
+        a.fill(first, n, raw.data());
+        w.AppendBytes(raw.data(), n * per);
+      }
+    }
+    w.Append("\n  </AppendedData>\n");
   }
-  w.AppendRaw(uint64_t{nc} * vpc * sizeof(Index));
-  for (size_t c = 0; c < nc; ++c) {
-    for (int j = 0; j < vpc; ++j) w.AppendRaw(static_cast<Index>(conn(c, j)));
-  }
-  w.AppendRaw(uint64_t{nc} * sizeof(Index));
-  for (size_t c = 0; c < nc; ++c) w.AppendRaw(static_cast<Index>((c + 1) * vpc));
-  w.AppendRaw(uint64_t{nc});
-  for (size_t c = 0; c < nc; ++c) w.AppendRaw(type);
-  for (const CellArray& a : cells) {
-    w.AppendRaw(uint64_t{nc});
-    w.AppendBytes(a.data->data(), nc);
-  }
-  if (point_values) {
-    w.AppendRaw(uint64_t{np} * sizeof(float));
-    w.AppendBytes(point_values->data(), np * sizeof(float));
-  }
-  w.Append("\n  </AppendedData>\n</VTKFile>\n");
+  w.Append("</VTKFile>\n");
   w.Flush();
 }
 
 template <typename PointFn, typename ConnFn>
 absl::Status WriteGrid(std::ostream& os, size_t np, size_t nc, int vpc, uint8_t type,
                        PointFn point, ConnFn conn, const std::vector<CellArray>& cells,
-                       const std::vector<float>* point_values = nullptr) {
+                       const std::vector<float>* point_values, const VtuOptions& options) {
   constexpr uint64_t kInt32Max = std::numeric_limits<int32_t>::max();
   if (np <= kInt32Max && uint64_t{nc} * vpc <= kInt32Max) {
-    WriteGridAs<int32_t>(os, np, nc, vpc, type, point, conn, cells, point_values);
+    WriteGridAs<int32_t>(os, np, nc, vpc, type, point, conn, cells, point_values, options);
   } else {
-    WriteGridAs<int64_t>(os, np, nc, vpc, type, point, conn, cells, point_values);
+    WriteGridAs<int64_t>(os, np, nc, vpc, type, point, conn, cells, point_values, options);
   }
   if (!os) return absl::DataLossError("writing the .vtu output failed");
   return absl::OkStatus();
@@ -137,7 +265,7 @@ absl::Status WriteGrid(std::ostream& os, size_t np, size_t nc, int vpc, uint8_t 
 }  // namespace
 
 absl::Status WriteVtu(const SimplexMesh& mesh, std::ostream& os,
-                      const std::vector<float>* point_values) {
+                      const std::vector<float>* point_values, const VtuOptions& options) {
   const int d = mesh.dim;
   if (d != 2 && d != 3) {
     return absl::InvalidArgumentError(absl::StrCat(
@@ -171,15 +299,16 @@ absl::Status WriteVtu(const SimplexMesh& mesh, std::ostream& os,
   };
   auto conn = [&](size_t t, int j) { return mesh.simplices[t * (d + 1) + j]; };
   return WriteGrid(os, mesh.num_vertices(), nc, d + 1,
-                   d == 2 ? kVtkTriangle : kVtkTetra, point, conn, cells, point_values);
+                   d == 2 ? kVtkTriangle : kVtkTetra, point, conn, cells, point_values, options);
 }
 
 absl::Status WriteCubesVtu(const CubeMesh& mesh, std::ostream& os,
-                           const std::function<double(const double*)>& point_value) {
+                           const std::function<double(const double*)>& point_value,
+                           const VtuOptions& options) {
   const int d = mesh.dim;
   if (d != 2 && d != 3) {
     return absl::InvalidArgumentError(absl::StrCat(
-        "VTU output supports dim 2 (pixels) and 3 (voxels), not dim ", d));
+        "VTU output supports dim 2 (quads) and 3 (hexahedra), not dim ", d));
   }
   const int grid = MaxLevelOf(mesh);
   const int corners = 1 << d;
@@ -201,7 +330,10 @@ absl::Status WriteCubesVtu(const CubeMesh& mesh, std::ostream& os,
     const Point p = UnpackPoint(d, points[v]);
     for (int k = 0; k < d; ++k) xyz[k] = GridToUnit(p[k], grid);
   };
-  auto cell_point = [&](size_t c, int j) { return conn[c * corners + j]; };
+  // VTK's quad and hexahedron go round each face; CubeCorner's j counts
+  // the axes in binary (bit k set: the far side along axis k).
+  static constexpr int kAround[8] = {0, 1, 3, 2, 4, 5, 7, 6};
+  auto cell_point = [&](size_t c, int j) { return conn[c * corners + kAround[j]]; };
   std::vector<float> values;
   if (point_value) {
     values.reserve(points.size());
@@ -212,8 +344,8 @@ absl::Status WriteCubesVtu(const CubeMesh& mesh, std::ostream& os,
     }
   }
   return WriteGrid(os, points.size(), mesh.cubes.size(), corners,
-                   d == 2 ? kVtkPixel : kVtkVoxel, point, cell_point,
-                   {CellArray{"level", &level}}, point_value ? &values : nullptr);
+                   d == 2 ? kVtkQuad : kVtkHexahedron, point, cell_point,
+                   {CellArray{"level", &level}}, point_value ? &values : nullptr, options);
 }
 
 }  // namespace diamesh

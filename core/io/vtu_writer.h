@@ -1,10 +1,16 @@
-// VTK XML UnstructuredGrid (.vtu) output for viewing meshes in ParaView.
+// VTK XML UnstructuredGrid (.vtu) output, as ParaView (VTK), meshio and
+// other VTK readers read it.
 //
-// Files are version 1.0, header_type UInt64, with every array in one
-// appended raw binary block (<AppendedData encoding="raw">, host byte
-// order, declared in byte_order). Points are Float64 triples (z = 0 in 2D):
-// the grid point c is written as c / 2^K. Connectivity and offsets are Int32
-// when they fit, Int64 otherwise; types are UInt8.
+// Files are version 1.0, header_type UInt64, host byte order (declared in
+// byte_order). By default every array is appended, compressed as VTK's
+// vtkZLibDataCompressor writes it: a header of UInt64 (number of blocks,
+// block size, size of the last block or 0 if it is full, then each block's
+// compressed size) followed by the blocks, each compressed with zlib on its
+// own. VtuOptions also give appended raw arrays (a UInt64 byte count, then
+// the bytes) or ASCII arrays inline (for reading by eye). Points are Float64
+// triples (z = 0 in 2D): the grid point c is written as c / 2^K.
+// Connectivity and offsets are Int32 when they fit, Int64 otherwise; types
+// are UInt8.
 #ifndef DIAMESH_CORE_IO_VTU_WRITER_H_
 #define DIAMESH_CORE_IO_VTU_WRITER_H_
 
@@ -18,6 +24,15 @@
 
 namespace diamesh {
 
+struct VtuOptions {
+  enum class Encoding {
+    kZlib,   // appended, zlib-compressed blocks (the default)
+    kRaw,    // appended, uncompressed
+    kAscii,  // inline text
+  };
+  Encoding encoding = Encoding::kZlib;
+};
+
 // [in] mesh: dim 2 (cells VTK_TRIANGLE = 5) or 3 (VTK_TETRA = 10); vertex
 // indices in range. Cell data arrays "level" and "diamond_class" (UInt8) are
 // written when mesh.level / mesh.diamond_class are non-empty.
@@ -27,10 +42,12 @@ namespace diamesh {
 // Returns INVALID_ARGUMENT for another dim or inconsistent arrays (nothing
 // written), DATA_LOSS when the stream fails.
 absl::Status WriteVtu(const SimplexMesh& mesh, std::ostream& os,
-                      const std::vector<float>* point_values = nullptr);
+                      const std::vector<float>* point_values = nullptr,
+                      const VtuOptions& options = {});
 
-// [in] mesh: dim 2 (cells VTK_PIXEL = 8) or 3 (VTK_VOXEL = 11), cubes in
-// range. Shared corners are written once, on the grid of level
+// [in] mesh: dim 2 (cells VTK_QUAD = 9) or 3 (VTK_HEXAHEDRON = 12: the
+// linear cells every reader knows, where VTK_PIXEL and VTK_VOXEL are not;
+// meshio drops those), cubes in range. Shared corners are written once, on the grid of level
 // MaxLevelOf(mesh). Cell data "level" (UInt8).
 // [in] point_value: when set, called with each corner's 3 coordinates in
 // [0,1] (z = 0 in 2D); the results are the point data array "value"
@@ -39,7 +56,8 @@ absl::Status WriteVtu(const SimplexMesh& mesh, std::ostream& os,
 // Returns INVALID_ARGUMENT for another dim (nothing written), DATA_LOSS when
 // the stream fails.
 absl::Status WriteCubesVtu(const CubeMesh& mesh, std::ostream& os,
-                           const std::function<double(const double*)>& point_value = {});
+                           const std::function<double(const double*)>& point_value = {},
+                           const VtuOptions& options = {});
 
 }  // namespace diamesh
 

@@ -278,8 +278,39 @@ TEST_F(CliTest, DimOutsideTheSupportedRange) {
 
 TEST_F(CliTest, VtuNeedsDimTwoOrThree) {
   ASSERT_EQ(Run("generate --dim 4 --kind uniform --level 1 --out in.cubes").status, 0);
-  ExpectBadInput("triangulate --in in.cubes --out o.simplices --vtu o.vtu", {"--vtu needs dim 2 or 3", "in.cubes", "dim 4"});
+  ExpectBadInput("triangulate --in in.cubes --out o.simplices --vtu o.vtu",
+                 {"--vtu 'o.vtu': .vtu holds dim 2 or 3; the mesh has dim 4"});
   EXPECT_FALSE(fs::exists(P("o.simplices")));
+  ExpectBadInput("triangulate --in in.cubes --out o.vtu",
+                 {"--out 'o.vtu': .vtu holds dim 2 or 3; the mesh has dim 4"});
+  EXPECT_FALSE(fs::exists(P("o.vtu")));
+}
+
+// The format of a mesh output is its extension's, for every command; an
+// unknown one is refused before any work, naming the known ones.
+TEST_F(CliTest, MeshOutputsByExtension) {
+  ASSERT_EQ(Run("generate --dim 3 --kind point --level 3 --out in.cubes").status, 0);
+  for (const char* cmd : {"triangulate --in in.cubes", "decode --in in.diamonds"}) {
+    ExpectBadInput(std::string(cmd) + " --out t.vtk",
+                   {"--out 't.vtk': unknown extension", ".simplices", ".vtu"});
+    ExpectBadInput(std::string(cmd) + " --out t.simplices --vtu t.txt",
+                   {"--vtu 't.txt': expected a .vtu file"});
+  }
+  EXPECT_FALSE(fs::exists(P("t.vtk")));
+  Result r = Run("triangulate --in in.cubes --out t.vtu");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const std::string vtu = Slurp(P("t.vtu"));
+  EXPECT_TRUE(vtu.starts_with("<?xml")) << vtu.substr(0, 40);
+  EXPECT_THAT(vtu, HasSubstr("compressor=\"vtkZLibDataCompressor\""));
+  EXPECT_THAT(vtu, HasSubstr("Name=\"level\""));
+  EXPECT_THAT(vtu, HasSubstr("Name=\"diamond_class\""));
+  r = Run("triangulate --in in.cubes --out a.vtu --ascii");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_THAT(Slurp(P("a.vtu")), HasSubstr("format=\"ascii\""));
+  ASSERT_EQ(Run("encode --in in.cubes --out in.diamonds").status, 0);
+  r = Run("decode --in in.diamonds --out d.vtu");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_THAT(Slurp(P("d.vtu")), HasSubstr("Name=\"diamond_class\""));
 }
 
 TEST_F(CliTest, MissingOrUnreadableFiles) {
@@ -535,7 +566,7 @@ TEST_F(CliTest, MalformedDiamondsFiles) {
   ASSERT_EQ(Run("generate --dim 4 --kind uniform --level 1 --out u.cubes").status, 0);
   ASSERT_EQ(Run("encode --in u.cubes --out u.diamonds").status, 0);
   ExpectBadInput("decode --in u.diamonds --out o.simplices --vtu o.vtu",
-                 {"--vtu needs dim 2 or 3", "dim 4"});
+                 {".vtu holds dim 2 or 3", "dim 4"});
   EXPECT_FALSE(fs::exists(P("o.simplices")));
 }
 

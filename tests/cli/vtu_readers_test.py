@@ -1,9 +1,13 @@
 """The .vtu files diamesh writes, read back by their consumers' own readers.
 
-VTK's XML reader (what ParaView uses) and meshio read each file. Through
+VTK's XML reader (what ParaView uses) and meshio read each file, in each
+encoding (zlib-compressed binary, the default, and --ascii). Through
 VTK's vtkIntegrateAttributes (ParaView's Integrate Variables) the total
 volume of a 3D mesh must be 1, which it is only when no tetrahedron is
-inverted; every cell's signed volume (area in 2D) must be positive.
+inverted; every cell's signed volume (area in 2D) must be positive. The
+cell data (level, diamond_class; point data value for table1's meshes)
+must reach both readers, and table1's cube mesh C must be hexahedra (or
+quads) that meshio keeps.
 
   vtu_readers_test.py DIAMESH_BINARY WORK_DIR
 
@@ -39,13 +43,24 @@ def signed_measures(points, cells):
     return np.linalg.det(edges) / (2.0 if d == 2 else 6.0)
 
 
-def check_vtk(path, dim):
+def read_vtk(path):
     reader = vtk.vtkXMLUnstructuredGridReader()
     reader.SetFileName(path)
     reader.Update()
-    grid = reader.GetOutput()
+    return reader.GetOutput()
+
+
+def check_vtk(path, dim, cell_arrays=("level", "diamond_class"), point_arrays=()):
+    grid = read_vtk(path)
     n = grid.GetNumberOfCells()
     assert n > 0, f"{path}: VTK read no cells"
+    for name in cell_arrays:
+        a = grid.GetCellData().GetArray(name)
+        assert a is not None and a.GetNumberOfTuples() == n, f"{path}: no cell data {name}"
+    for name in point_arrays:
+        a = grid.GetPointData().GetArray(name)
+        assert a is not None and a.GetNumberOfTuples() == grid.GetNumberOfPoints(), \
+            f"{path}: no point data {name}"
     types = {grid.GetCellType(i) for i in range(n)}
     want = vtk.VTK_TETRA if dim == 3 else vtk.VTK_TRIANGLE
     assert types == {want}, f"{path}: cell types {types}, expected {want}"
@@ -65,7 +80,7 @@ def check_vtk(path, dim):
     return n
 
 
-def check_meshio(path, dim, expected_cells):
+def check_meshio(path, dim, expected_cells, cell_arrays=("level", "diamond_class")):
     if meshio is None:
         print(f"meshio not installed: {path} checked with VTK only")
         return
@@ -75,6 +90,9 @@ def check_meshio(path, dim, expected_cells):
     assert blocks, f"{path}: meshio found no {kind} cells"
     cells = np.concatenate(blocks)
     assert len(cells) == expected_cells, f"{path}: meshio read {len(cells)} cells"
+    for name in cell_arrays:
+        assert name in m.cell_data, f"{path}: meshio sees no cell data {name}"
+        assert sum(len(b) for b in m.cell_data[name]) == expected_cells
     measures = signed_measures(np.asarray(m.points, dtype=np.float64), cells)
     assert np.all(measures > 0), f"{path}: meshio sees inverted cells"
     assert abs(float(np.sum(measures)) - 1.0) < 1e-9
@@ -90,14 +108,55 @@ def main():
             "--seed", "3", "--out", base + ".cubes")
         run(diamesh, "triangulate", "--in", base + ".cubes", "--out", base + ".simplices",
             "--vtu", base + ".vtu")
+        # The format by the extension of --out; ASCII on request.
+        run(diamesh, "triangulate", "--in", base + ".cubes", "--out", base + "-out.vtu")
+        run(diamesh, "triangulate", "--in", base + ".cubes", "--out", base + "-ascii.vtu",
+            "--ascii")
         run(diamesh, "encode", "--in", base + ".cubes", "--out", base + ".diamonds")
         run(diamesh, "decode", "--in", base + ".diamonds", "--out", base + "-decoded.simplices",
             "--vtu", base + "-decoded.vtu")
-        for path in (base + ".vtu", base + "-decoded.vtu"):
-            n = check_vtk(path, dim)
-            check_meshio(path, dim, n)
+        sizes = {}
+        for path in (base + ".vtu", base + "-out.vtu", base + "-ascii.vtu",
+                     base + "-decoded.vtu"):
+            arrays = ("diamond_class",) if "decoded" in path else ("level", "diamond_class")
+            n = check_vtk(path, dim, arrays)
+            check_meshio(path, dim, n, arrays)
+            sizes[path] = (n, os.path.getsize(path))
             checked += 1
             print(f"ok: {path}: {n} cells, all positive, total volume 1")
+        assert sizes[base + ".vtu"] == sizes[base + "-out.vtu"]
+        assert sizes[base + ".vtu"][1] < sizes[base + "-ascii.vtu"][1]
+        with open(base + "-out.vtu", "rb") as f:
+            assert b'compressor="vtkZLibDataCompressor"' in f.read(2000)
+    # table1's meshes: C as hexahedra (meshio keeps them; it drops voxels),
+    # the others as tetrahedra, each with its point data "value".
+    prefix = os.path.join(work, "t1")
+    run(diamesh, "table1", "--synthetic", "sphere", "--level", "4", "--error", "0.05",
+        "--relative", "--vtu-prefix", prefix)
+    grid = read_vtk(prefix + "_C.vtu")
+    n = grid.GetNumberOfCells()
+    assert n > 0 and {grid.GetCellType(i) for i in range(n)} == {vtk.VTK_HEXAHEDRON}
+    assert grid.GetPointData().GetArray("value") is not None
+    cells = vtk_to_numpy(grid.GetCells().GetConnectivityArray()).reshape(n, 8)
+    points = vtk_to_numpy(grid.GetPoints().GetData()).astype(np.float64)
+    # Going round the bottom face, then the top one: the hexahedron's
+    # volume by its diagonals' box is positive for every cell.
+    lo, hi = points[cells[:, 0]], points[cells[:, 6]]
+    assert np.all(hi > lo), f"{prefix}_C.vtu: corners not in VTK_HEXAHEDRON order"
+    total = float(np.sum(np.prod(hi - lo, axis=1)))
+    assert abs(total - 1.0) < 1e-9, f"{prefix}_C.vtu: the hexahedra cover {total}, not 1"
+    if meshio is not None:
+        m = meshio.read(prefix + "_C.vtu")
+        assert sum(len(c.data) for c in m.cells if c.type == "hexahedron") == n
+        assert "value" in m.point_data
+    checked += 1
+    hexahedra = n
+    for key in ("sigma_h", "sigma_d"):
+        path = prefix + "_" + key + ".vtu"
+        n = check_vtk(path, 3, ("level",), ("value",))
+        check_meshio(path, 3, n, ("level",))
+        checked += 1
+    print(f"ok: table1's C.vtu as {hexahedra} hexahedra, and its simplicial meshes")
     print(f"{checked} passed, 0 failed")
 
 

@@ -1794,6 +1794,12 @@ TEST_F(ServiceCliTest, SubcommandsAgainstTheServer) {
   r = Run("extract --name h --out h.simplices --values");
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_TRUE(fs::exists(dir_ + "/h.simplices.values"));
+  // Into a .vtu, the values are its point data.
+  r = Run("extract --name h --out h.vtu --values");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("point data"));
+  EXPECT_THAT(Slurp(dir_ + "/h.vtu"), HasSubstr("<PointData Scalars=\"value\">"));
+  EXPECT_FALSE(fs::exists(dir_ + "/h.vtu.values"));
 
   // No server there: UNAVAILABLE, exit 3.
   const std::string cmd = "'" DIAMESH_CLI "' health --timeout 2 --server 127.0.0.1:" +

@@ -3,6 +3,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <zlib.h>
+
 #include <cmath>
 #include <cstring>
 #include <set>
@@ -19,19 +21,24 @@ namespace {
 
 using ::testing::HasSubstr;
 
-// A minimal reader for the files WriteVtu writes: the XML head and the
-// appended raw blocks (UInt64 byte count, then the bytes).
+// A minimal reader for the files WriteVtu writes, in each encoding: the
+// XML head, then appended arrays (raw: a UInt64 byte count and the bytes;
+// zlib: VTK's block header and the blocks), or ASCII values inline.
 class VtuFile {
  public:
   explicit VtuFile(std::string text) : text_(std::move(text)) {
     const std::string marker = "<AppendedData encoding=\"raw\">\n   _";
     const size_t at = text_.find(marker);
-    EXPECT_NE(at, std::string::npos);
-    head_ = text_.substr(0, at);
-    data_ = at + marker.size();
-    EXPECT_TRUE(text_.ends_with("\n  </AppendedData>\n</VTKFile>\n"));
+    ascii_ = at == std::string::npos;
+    head_ = ascii_ ? text_ : text_.substr(0, at);
+    data_ = ascii_ ? 0 : at + marker.size();
+    zlib_ = head_.find("compressor=\"vtkZLibDataCompressor\"") != std::string::npos;
+    EXPECT_TRUE(text_.ends_with(ascii_ ? "</UnstructuredGrid>\n</VTKFile>\n"
+                                       : "\n  </AppendedData>\n</VTKFile>\n"));
   }
   const std::string& head() const { return head_; }
+  bool zlib() const { return zlib_; }
+  bool ascii() const { return ascii_; }
 
   uint64_t Attribute(const std::string& name) const {
     const std::string v = Value(head_, 0, head_.size(), name);
@@ -49,22 +56,28 @@ class VtuFile {
   // The array's values, converted to T.
   template <typename T>
   std::vector<T> Array(const std::string& name) const {
-    const std::string offset = ArrayAttribute(name, "offset");
-    EXPECT_FALSE(offset.empty()) << name;
-    if (offset.empty()) return {};
-    const size_t at = data_ + std::stoull(offset);
-    uint64_t bytes = 0;
-    std::memcpy(&bytes, text_.data() + at, 8);
     const std::string type = TypeOf(name);
-    const size_t size = type == "Float64" || type == "Int64" ? 8 : type == "Int32" ? 4 : 1;
-    EXPECT_EQ(bytes % size, 0u);
-    EXPECT_LE(at + 8 + bytes, text_.size());
     std::vector<T> out;
-    for (uint64_t i = 0; i < bytes; i += size) {
-      const char* p = text_.data() + at + 8 + i;
+    if (ascii_) {
+      const size_t tag = head_.find("Name=\"" + name + "\"");
+      const size_t begin = head_.find('>', tag) + 1, end = head_.find("</DataArray>", begin);
+      std::istringstream in(head_.substr(begin, end - begin));
+      double v;
+      while (in >> v) out.push_back(static_cast<T>(v));
+      return out;
+    }
+    const std::string bytes = Bytes(name);
+    const size_t size = type == "Float64" || type == "Int64" ? 8 : type == "Int32" || type == "Float32" ? 4 : 1;
+    EXPECT_EQ(bytes.size() % size, 0u);
+    for (size_t i = 0; i + size <= bytes.size(); i += size) {
+      const char* p = bytes.data() + i;
       if (type == "Float64") {
         double v;
         std::memcpy(&v, p, 8);
+        out.push_back(static_cast<T>(v));
+      } else if (type == "Float32") {
+        float v;
+        std::memcpy(&v, p, 4);
         out.push_back(static_cast<T>(v));
       } else if (type == "Int64") {
         int64_t v;
@@ -77,6 +90,42 @@ class VtuFile {
       } else {
         out.push_back(static_cast<T>(static_cast<uint8_t>(*p)));
       }
+    }
+    return out;
+  }
+
+ private:
+  // An appended array's bytes, uncompressed.
+  std::string Bytes(const std::string& name) const {
+    const std::string offset = ArrayAttribute(name, "offset");
+    EXPECT_FALSE(offset.empty()) << name;
+    if (offset.empty()) return "";
+    size_t at = data_ + std::stoull(offset);
+    auto u64 = [&](size_t i) {
+      uint64_t v = 0;
+      EXPECT_LE(i + 8, text_.size());
+      if (i + 8 <= text_.size()) std::memcpy(&v, text_.data() + i, 8);
+      return v;
+    };
+    if (!zlib_) {
+      const uint64_t bytes = u64(at);
+      EXPECT_LE(at + 8 + bytes, text_.size());
+      return text_.substr(at + 8, bytes);
+    }
+    const uint64_t blocks = u64(at), block = u64(at + 8), last = u64(at + 16);
+    size_t p = at + 24 + 8 * blocks;
+    std::string out;
+    for (uint64_t b = 0; b < blocks; ++b) {
+      const uint64_t csize = u64(at + 24 + 8 * b);
+      const uint64_t want = b + 1 == blocks && last != 0 ? last : block;
+      std::string raw(want, '\0');
+      uLongf n = static_cast<uLongf>(want);
+      EXPECT_EQ(uncompress(reinterpret_cast<Bytef*>(raw.data()), &n,
+                           reinterpret_cast<const Bytef*>(text_.data() + p), csize),
+                Z_OK);
+      EXPECT_EQ(n, want);
+      out += raw;
+      p += csize;
     }
     return out;
   }
@@ -103,6 +152,7 @@ class VtuFile {
   std::string text_;
   std::string head_;
   size_t data_ = 0;
+  bool ascii_ = false, zlib_ = false;
 };
 
 SimplexMesh Triangulated(int d) {
@@ -113,15 +163,29 @@ SimplexMesh Triangulated(int d) {
   return *mesh;
 }
 
-class VtuDims : public ::testing::TestWithParam<int> {};
+// (dim, encoding)
+class VtuDims : public ::testing::TestWithParam<std::tuple<int, VtuOptions::Encoding>> {
+ protected:
+  int dim() const { return std::get<0>(GetParam()); }
+  VtuOptions options() const {
+    VtuOptions o;
+    o.encoding = std::get<1>(GetParam());
+    return o;
+  }
+};
 
 TEST_P(VtuDims, SimplexMeshRoundTrip) {
-  const int d = GetParam();
+  const int d = dim();
   const SimplexMesh mesh = Triangulated(d);
   ASSERT_FALSE(mesh.level.empty());
+  std::vector<float> values(mesh.num_vertices());
+  for (size_t v = 0; v < values.size(); ++v) values[v] = 0.25f * static_cast<float>(v) - 3.0f;
   std::ostringstream out;
-  ASSERT_TRUE(WriteVtu(mesh, out).ok());
+  ASSERT_TRUE(WriteVtu(mesh, out, &values, options()).ok());
   const VtuFile vtu(out.str());
+  EXPECT_EQ(vtu.zlib(), options().encoding == VtuOptions::Encoding::kZlib);
+  EXPECT_EQ(vtu.ascii(), options().encoding == VtuOptions::Encoding::kAscii);
+  EXPECT_EQ(vtu.Array<float>("value"), values);
   EXPECT_THAT(vtu.head(), HasSubstr("<VTKFile type=\"UnstructuredGrid\""));
   EXPECT_EQ(vtu.Attribute("NumberOfPoints"), mesh.num_vertices());
   EXPECT_EQ(vtu.Attribute("NumberOfCells"), mesh.num_simplices());
@@ -147,11 +211,11 @@ TEST_P(VtuDims, SimplexMeshRoundTrip) {
 }
 
 TEST_P(VtuDims, CellDataOnlyWhenPresent) {
-  SimplexMesh mesh = Triangulated(GetParam());
+  SimplexMesh mesh = Triangulated(dim());
   mesh.level.clear();
   mesh.diamond_class.clear();
   std::ostringstream out;
-  ASSERT_TRUE(WriteVtu(mesh, out).ok());
+  ASSERT_TRUE(WriteVtu(mesh, out, nullptr, options()).ok());
   const VtuFile vtu(out.str());
   EXPECT_FALSE(vtu.HasArray("level"));
   EXPECT_FALSE(vtu.HasArray("diamond_class"));
@@ -159,12 +223,12 @@ TEST_P(VtuDims, CellDataOnlyWhenPresent) {
 }
 
 TEST_P(VtuDims, CubeMesh) {
-  const int d = GetParam();
+  const int d = dim();
   absl::StatusOr<CubeMesh> gen = GenerateCubeMesh(d, GeneratorKind::kPoint, 4);
   ASSERT_TRUE(gen.ok());
   const CubeMesh cubes = Balance(*gen, Connectivity::kEdge);
   std::ostringstream out;
-  ASSERT_TRUE(WriteCubesVtu(cubes, out).ok());
+  ASSERT_TRUE(WriteCubesVtu(cubes, out, {}, options()).ok());
   const VtuFile vtu(out.str());
   const size_t n = cubes.cubes.size();
   EXPECT_EQ(vtu.Attribute("NumberOfCells"), n);
@@ -174,22 +238,40 @@ TEST_P(VtuDims, CubeMesh) {
   ASSERT_EQ(conn.size(), n * corners);
   EXPECT_EQ(points.size(), 3 * vtu.Attribute("NumberOfPoints"));
   const int grid = MaxLevelOf(cubes);
+  // VTK_QUAD and VTK_HEXAHEDRON go round each face: (0,0), (1,0), (1,1),
+  // (0,1), then the same at z = 1.
+  const int around[8] = {0, 1, 3, 2, 4, 5, 7, 6};
   for (size_t c = 0; c < n; ++c) {
     for (int j = 0; j < corners; ++j) {
-      const Point p = CubeCorner(d, grid, cubes.cubes[c], j);
+      const Point p = CubeCorner(d, grid, cubes.cubes[c], around[j]);
       for (int k = 0; k < d; ++k) {
         ASSERT_EQ(points[3 * conn[c * corners + j] + k], std::ldexp(p[k], -grid));
       }
     }
   }
   const std::vector<int> types = vtu.Array<int>("types");
-  EXPECT_EQ(std::set<int>(types.begin(), types.end()), std::set<int>{d == 2 ? 8 : 11});
+  EXPECT_EQ(std::set<int>(types.begin(), types.end()), std::set<int>{d == 2 ? 9 : 12});
   const std::vector<int> level = vtu.Array<int>("level");
   ASSERT_EQ(level.size(), n);
   for (size_t c = 0; c < n; ++c) EXPECT_EQ(level[c], cubes.cubes[c].level);
 }
 
-INSTANTIATE_TEST_SUITE_P(D, VtuDims, ::testing::Values(2, 3));
+INSTANTIATE_TEST_SUITE_P(D, VtuDims,
+                         ::testing::Combine(::testing::Values(2, 3),
+                                            ::testing::Values(VtuOptions::Encoding::kZlib,
+                                                              VtuOptions::Encoding::kRaw,
+                                                              VtuOptions::Encoding::kAscii)));
+
+// Compressed, a mesh's file is a fraction of the raw one.
+TEST(VtuWriter, ZlibIsSmallerThanRaw) {
+  const SimplexMesh mesh = Triangulated(3);
+  std::ostringstream zlib, raw;
+  VtuOptions o;
+  ASSERT_TRUE(WriteVtu(mesh, zlib).ok());
+  o.encoding = VtuOptions::Encoding::kRaw;
+  ASSERT_TRUE(WriteVtu(mesh, raw, nullptr, o).ok());
+  EXPECT_LT(zlib.str().size() * 2, raw.str().size()) << zlib.str().size() << " " << raw.str().size();
+}
 
 TEST(VtuWriter, OtherDimsAreInvalid) {
   for (int d : {4, 5}) {

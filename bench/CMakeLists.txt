@@ -96,7 +96,7 @@ add_executable(cube_store_bench cube_store_bench.cc)
 target_include_directories(cube_store_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(cube_store_bench PRIVATE diamesh_store diamesh_core)
 
-# --- memory_bench: steady RSS with many big meshes under --cache_bytes ------
+# --- memory_bench: steady RSS with many big meshes under --cache-bytes ------
 add_executable(memory_bench memory_bench.cc)
 target_include_directories(memory_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(memory_bench PRIVATE diamesh_client diamesh_core)

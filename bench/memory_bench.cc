@@ -5,7 +5,7 @@
 //
 // It starts the diameshd next to itself on a free 127.0.0.1 port with a
 // fresh data directory (--sync=false: this measures memory, not syncs;
-// --quiet; --max_cells=10^9; --cache_bytes=C MiB, default 256) and:
+// --quiet; --max-cells=10^9; --cache-bytes=C MiB, default 256) and:
 //   1. uploads M (default 10) 3D CUBES meshes (storage DIAMOND, max_level
 //      10), each the sphere octree of level 9 around a sphere of radius
 //      0.255 (10,085,376 tetrahedra; --quick: M = 3, level 6, radius 0.375,
@@ -18,11 +18,11 @@
 //      one refine_point (its first change: it loads the structures, which
 //      evicts others past the budget); each timed. Once diameshd is idle,
 //      its VmRSS (goal: at most 3 B per stored tetrahedron plus C);
-//   3. baseline, the same run: restarted with --cache_bytes=1 TiB, so that
+//   3. baseline, the same run: restarted with --cache-bytes=1 TiB, so that
 //      nothing is evicted (every mesh held, as a server without a budget
 //      holds them), the same requests on fresh points; its VmRSS per
 //      stored tetrahedron, and the ratio of the two.
-// VmRSS counts RocksDB's block cache (a quarter of --cache_bytes) and
+// VmRSS counts RocksDB's block cache (a quarter of --cache-bytes) and
 // memtables too. The data directory is removed at the end (--keep keeps it).
 #include <unistd.h>
 
@@ -138,10 +138,10 @@ int main(int argc, char** argv) {
   const std::string base = testing::MakeTempDir("memory_bench");
   if (base.empty()) Die("mkdtemp failed");
   const std::string data = base + "/data", log = base + "/diameshd.log";
-  const std::vector<std::string> common = {"--sync=false", "--quiet", "--max_cells=1000000000"};
+  const std::vector<std::string> common = {"--sync=false", "--quiet", "--max-cells=1000000000"};
   std::vector<std::string> budget_flags = common, baseline_flags = common;
-  budget_flags.push_back(absl::StrCat("--cache_bytes=", cache));
-  baseline_flags.push_back(absl::StrCat("--cache_bytes=", uint64_t{1} << 40));
+  budget_flags.push_back(absl::StrCat("--cache-bytes=", cache));
+  baseline_flags.push_back(absl::StrCat("--cache-bytes=", uint64_t{1} << 40));
   std::printf("memory_bench: %d 3D CUBES meshes (sphere octree level %d, radius %.3f, max_level %d, "
               "storage DIAMOND); data in %s\n",
               meshes, level, radius, level + 1, data.c_str());
@@ -175,10 +175,10 @@ int main(int argc, char** argv) {
 
   std::mt19937_64 rng(20261220);
   const PhaseFigures budget = RunPhase(server, data, log, budget_flags, names, level + 1, rng);
-  PrintPhase(absl::StrCat("Budget: --cache_bytes=", cache, " (", cache_mib, " MiB)").c_str(), budget,
+  PrintPhase(absl::StrCat("Budget: --cache-bytes=", cache, " (", cache_mib, " MiB)").c_str(), budget,
              stored);
   const PhaseFigures baseline = RunPhase(server, data, log, baseline_flags, names, level + 1, rng);
-  PrintPhase("Baseline: --cache_bytes=1 TiB (nothing evicted)", baseline, stored);
+  PrintPhase("Baseline: --cache-bytes=1 TiB (nothing evicted)", baseline, stored);
   bench::StopServer(*server);
   server.reset();
 

@@ -7,7 +7,7 @@
 //                        [--keep]
 //
 // It starts the diameshd next to itself on a free 127.0.0.1 port with a
-// fresh data directory (--sync=true, the default; --quiet; --max_cells
+// fresh data directory (--sync=true, the default; --quiet; --max-cells
 // raised to 10^9 so that the largest mesh fits) and:
 //   1. creates three 3D CUBES meshes (storage DIAMOND, max_level L+1 so
 //      that every leaf can split) by UploadCubes of sphere octrees:
@@ -302,10 +302,10 @@ int main(int argc, char** argv) {
   // --server-log: diameshd logs every RPC and Refine request (its time
   // and delta), to find what a slow request did; kept with --keep.
   const bool server_log = bench::HasFlag(argc, argv, "--server-log");
-  std::vector<std::string> flags = {sync_flag, "--max_cells=1000000000"};
+  std::vector<std::string> flags = {sync_flag, "--max-cells=1000000000"};
   if (!server_log) flags.push_back("--quiet");
   std::printf("refine_latency_bench: data in %s, server log %s; diameshd %s%s "
-              "--max_cells=1000000000; load average %s\n",
+              "--max-cells=1000000000; load average %s\n",
               data.c_str(), log.c_str(), sync_flag, server_log ? "" : " --quiet",
               LoadAverage().c_str());
   std::printf("  %d timed requests per mesh, operation and phase, one in flight, in %d rounds; "

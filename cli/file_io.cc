@@ -1,5 +1,9 @@
 #include "cli/file_io.h"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -171,15 +175,42 @@ absl::StatusOr<std::unique_ptr<OutputFile>> OutputFile::Create(const std::string
     return absl::InvalidArgumentError(
         absl::StrCat("cannot write '", path, "': it is a directory"));
   }
+  auto refuse = [&](int err, std::string_view why = "") {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "cannot write '", path, "': ", err ? std::strerror(err) : "cannot create the file",
+        std::string(why)));
+  };
+  // The file itself decides first: the temporary beside it could fail for
+  // another reason (on /proc, "no such file" for a file that exists).
+  struct stat st {};
+  const bool exists = ::stat(path.c_str(), &st) == 0;
+  if (exists) {
+    // Opened for writing without truncating: what writing it would meet.
+    const int fd = ::open(path.c_str(), O_WRONLY | O_CLOEXEC | O_NONBLOCK);
+    if (fd < 0) {
+      const int err = errno;
+      return refuse(err, err == EACCES ? " (the file is read-only; it is kept)" : "");
+    }
+    ::close(fd);
+  }
   std::unique_ptr<OutputFile> f(new OutputFile(path));
   errno = 0;
   f->out_.open(f->tmp_, std::ios::binary | std::ios::trunc);
   if (!f->out_) {
     const int err = errno;
+    const std::filesystem::path dir = std::filesystem::path(path).parent_path();
+    const std::string d = dir.empty() ? "." : dir.string();
+    if (::access(d.c_str(), W_OK) != 0) return refuse(errno, absl::StrCat(" (in '", d, "')"));
+    if (!exists) return refuse(err);
+    // The file is there and writable, but nothing can be made beside it
+    // (a file of /proc, say): the output goes to a temporary first.
     return absl::InvalidArgumentError(
-        absl::StrCat("cannot write '", path, "': ",
-                     err ? std::strerror(err) : "cannot create the file"));
+        absl::StrCat("cannot write '", path, "': its temporary '", f->tmp_, "' cannot be created (",
+                     err ? std::strerror(err) : "unknown error",
+                     "); outputs are written beside their file, then renamed onto it"));
   }
+  // The new file keeps the mode of the one it replaces.
+  if (exists) ::chmod(f->tmp_.c_str(), st.st_mode & 07777);
   return f;
 }
 

@@ -54,11 +54,11 @@ WORKDIR /data
 VOLUME /data
 EXPOSE 50051
 # Plaintext health check on loopback: change it if you move the port or
-# turn TLS on. grpc.health.v1 needs no token, even with --auth_token_file.
+# turn TLS on. grpc.health.v1 needs no token, even with --auth-token-file.
 HEALTHCHECK --interval=10s --timeout=5s --start-period=10s --retries=3 \
   CMD ["/usr/local/bin/diamesh", "health", "--server", "127.0.0.1:50051", "--timeout", "3"]
 # diameshd handles SIGTERM itself (drains calls for 2 s, closes the DB).
 STOPSIGNAL SIGTERM
 ENTRYPOINT ["/usr/local/bin/diameshd"]
-# Flags after the image name replace these; keep --listen and --data_dir.
-CMD ["--listen=0.0.0.0:50051", "--data_dir=/data"]
+# Flags after the image name replace these; keep --listen and --data-dir.
+CMD ["--listen=0.0.0.0:50051", "--data-dir=/data"]

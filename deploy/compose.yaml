@@ -20,7 +20,7 @@ x-image: &image
 services:
   diameshd:
     <<: *image
-    command: ["--listen=0.0.0.0:50051", "--data_dir=/data"]
+    command: ["--listen=0.0.0.0:50051", "--data-dir=/data"]
     volumes:
       - diamesh-data:/data
     # Loopback only: no token is set here (see deploy/k8s for one).

@@ -262,7 +262,7 @@ restart_on_volume() {
   # As deploy/k8s runs it: a read-only root (diameshd writes only under
   # /data) and the token as a read-only file.
   start_server --read-only -v "$work/token:/etc/diamesh/auth/token:ro" "$image" \
-    --listen=0.0.0.0:50051 --data_dir=/data --auth_token_file=/etc/diamesh/auth/token
+    --listen=0.0.0.0:50051 --data-dir=/data --auth-token-file=/etc/diamesh/auth/token
   podman logs "$server" 2>&1 | grep 'event=listening'
 }
 

@@ -13,7 +13,7 @@
 #                   10^8 tetrahedra) takes about 4 minutes of them, and
 #                   diameshd peaks at about 5 GB of RSS while it builds the
 #                   10^8 one; memory (memory_bench: 10 meshes of 10^7
-#                   tetrahedra under --cache_bytes) about 5 minutes
+#                   tetrahedra under --cache-bytes) about 5 minutes
 #   --quick         the benchmarks' smoke sizes (seconds; the figures mean
 #                   little, the goals are set for the full sizes)
 #   --instructions  also count Triangulator::Run's instructions per cube

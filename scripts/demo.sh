@@ -33,7 +33,7 @@ $bin check --mesh "$out/point4.simplices"
 port=${DIAMESH_DEMO_PORT:-50051}
 server=127.0.0.1:$port
 echo "== server: diameshd on ./data, listening on $server (log: $out/diameshd.log)"
-build/bin/diameshd --listen "$server" --data_dir ./data 2>"$out/diameshd.log" &
+build/bin/diameshd --listen "$server" --data-dir ./data 2>"$out/diameshd.log" &
 pid=$!
 stop_server() {
   if kill -0 "$pid" 2>/dev/null; then

@@ -1,6 +1,6 @@
 // Bearer-token authentication of diameshd's MeshService.
 //
-// With a token configured (--auth_token_file), every MeshService call must
+// With a token configured (--auth-token-file), every MeshService call must
 // carry the metadata `authorization: Bearer <token>`, else it fails with
 // UNAUTHENTICATED. The check runs at the start of every MeshService handler
 // (not as an AuthMetadataProcessor, which gRPC applies only to secure

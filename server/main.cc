@@ -1,23 +1,26 @@
 // diameshd: the diamesh mesh service (diamesh.v1.MeshService over gRPC, an
-// embedded RocksDB under --data_dir).
+// embedded RocksDB under --data-dir).
 //
 // Flags:
 //   --listen HOST:PORT      default 127.0.0.1:50051 (port 0: any free port;
 //                           the chosen address is logged as
 //                           "event=listening address=HOST:PORT")
-//   --data_dir DIR          default ./data
+//   --data-dir DIR          default ./data
 //   --sync=true|false       fsync the WAL before answering (default true);
 //   --no-sync               the same as --sync=false
-//   --max_message_bytes N   gRPC receive and send limit (default 64 MiB)
-//   --max_cells N           the most simplices a mesh may have (default
-//                           50,000,000); requests whose estimated result is
+//   --max-message-bytes N   gRPC receive and send limit (default 64 MiB)
+//   --max-cells N           the most simplices a mesh may have (default:
+//                           half the memory at 64 B each); requests whose
+//                           estimated result is
 //                           over it are refused with RESOURCE_EXHAUSTED
 //                           before the work (an upload of more than N/d!
 //                           cubes, a refine_box whose lower bound passes it)
-//   --tls_cert F --tls_key F  PEM files, both or neither (then plaintext)
-//   --auth_token_file F     require "authorization: Bearer <token>"
+//   --tls-cert F --tls-key F  PEM files, both or neither (then plaintext)
+//   --auth-token-file F     require "authorization: Bearer <token>"
 //   --quiet                 no per-RPC log lines
-// Bad flags or unreadable files: one line on stderr, exit status 2. A
+//   --cache-bytes N         the open meshes' memory and the block cache
+// Every flag with a hyphen also takes underscores (--data_dir), the older
+// spelling. Bad flags or unreadable files: one line on stderr, exit status 2. A
 // database that cannot be opened or a port that cannot be bound: exit 1.
 // SIGTERM / SIGINT: a dedicated thread (sigwait) shuts the server down with
 // a 2 s deadline for calls in flight, then the DB is closed; exit 0.
@@ -31,6 +34,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <thread>
@@ -90,25 +94,25 @@ int main(int argc, char** argv) {
   std::string tls_cert, tls_key, auth_token_file;
   bool quiet = false;
   app.add_option("--listen", listen, "address to listen on, HOST:PORT")->capture_default_str();
-  app.add_option("--data_dir", data_dir, "the RocksDB directory")->capture_default_str();
+  app.add_option("--data-dir,--data_dir", data_dir, "the RocksDB directory")->capture_default_str();
   app.add_option("--sync", sync, "fsync the WAL before answering (true|false)")->capture_default_str();
   app.add_flag("--no-sync", no_sync, "the same as --sync=false");
-  app.add_option("--max_message_bytes", max_message_bytes, "gRPC message size limit")
+  app.add_option("--max-message-bytes,--max_message_bytes", max_message_bytes, "gRPC message size limit")
       ->capture_default_str()
       ->check(CLI::Range(int64_t{4096}, int64_t{INT32_MAX}));
-  app.add_option("--max_cells", max_cells,
+  app.add_option("--max-cells,--max_cells", max_cells,
                  "most simplices a mesh may have (default: half of this machine's memory at 64 bytes "
                  "each); larger requests are refused before the work")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
-  app.add_option("--cache_bytes,--cache-bytes", cache_bytes,
+  app.add_option("--cache-bytes,--cache_bytes", cache_bytes,
                  "memory for the meshes held open (their structures and fields; the least recently "
                  "used are evicted past it) and RocksDB's block cache (a quarter of it)")
       ->capture_default_str()
       ->check(CLI::Range(uint64_t{1} << 20, uint64_t{1} << 50));
-  app.add_option("--tls_cert", tls_cert, "PEM certificate chain (with --tls_key)");
-  app.add_option("--tls_key", tls_key, "PEM private key (with --tls_cert)");
-  app.add_option("--auth_token_file", auth_token_file, "file holding the bearer token");
+  app.add_option("--tls-cert,--tls_cert", tls_cert, "PEM certificate chain (with --tls-key)");
+  app.add_option("--tls-key,--tls_key", tls_key, "PEM private key (with --tls-cert)");
+  app.add_option("--auth-token-file,--auth_token_file", auth_token_file, "file holding the bearer token");
   app.add_flag("--quiet", quiet, "no per-RPC log lines");
   try {
     app.parse(argc, argv);
@@ -121,19 +125,19 @@ int main(int argc, char** argv) {
   }
   if (no_sync) sync = false;
   if (tls_cert.empty() != tls_key.empty()) {
-    return Fail(2, "--tls_cert and --tls_key go together: give both or neither");
+    return Fail(2, "--tls-cert and --tls-key go together: give both or neither");
   }
   std::shared_ptr<grpc::ServerCredentials> creds = grpc::InsecureServerCredentials();
   if (!tls_cert.empty()) {
     std::string cert, key, error;
     if (!ReadFile(tls_cert, &cert, &error)) {
-      return Fail(2, absl::StrCat("cannot read --tls_cert ", tls_cert, ": ", error));
+      return Fail(2, absl::StrCat("cannot read --tls-cert ", tls_cert, ": ", error));
     }
     if (!ReadFile(tls_key, &key, &error)) {
-      return Fail(2, absl::StrCat("cannot read --tls_key ", tls_key, ": ", error));
+      return Fail(2, absl::StrCat("cannot read --tls-key ", tls_key, ": ", error));
     }
     if (cert.find("-----BEGIN") == std::string::npos || key.find("-----BEGIN") == std::string::npos) {
-      return Fail(2, "--tls_cert and --tls_key must be PEM files");
+      return Fail(2, "--tls-cert and --tls-key must be PEM files");
     }
     grpc::SslServerCredentialsOptions ssl;
     ssl.pem_key_cert_pairs.push_back({key, cert});
@@ -142,13 +146,17 @@ int main(int argc, char** argv) {
   std::string token;
   if (!auth_token_file.empty()) {
     absl::StatusOr<std::string> t = diamesh::server::ReadTokenFile(auth_token_file);
-    if (!t.ok()) return Fail(2, absl::StrCat("--auth_token_file: ", std::string(t.status().message())));
+    if (!t.ok()) return Fail(2, absl::StrCat("--auth-token-file: ", std::string(t.status().message())));
     token = *t;
   }
 
   diamesh::server::RequestLog log(true);
   MeshStore::Options store_options;
   store_options.block_cache_bytes = cache_bytes / 4;
+  // A data directory this start creates is removed again if it cannot
+  // serve (the port taken, say): a failed start leaves nothing behind.
+  std::error_code exists_error;
+  const bool created_dir = !std::filesystem::exists(data_dir, exists_error);
   absl::StatusOr<std::unique_ptr<MeshStore>> store = MeshStore::Open(data_dir, store_options);
   if (!store.ok()) return Fail(1, std::string(store.status().message()));
   MeshServiceImpl::Options options;
@@ -175,7 +183,16 @@ int main(int argc, char** argv) {
   // grpc.reflection.v1 too: the plugin above serves only v1alpha.
   builder.SetOption(diamesh::server::ReflectionV1Option());
   std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
-  if (!server || port == 0) return Fail(1, absl::StrCat("cannot listen on ", listen, " (bad address, or the port is in use)"));
+  if (!server || port == 0) {
+    service->reset();
+    (*store)->Close().IgnoreError();
+    store->reset();
+    if (created_dir) {
+      std::error_code ec;
+      std::filesystem::remove_all(data_dir, ec);
+    }
+    return Fail(1, absl::StrCat("cannot listen on ", listen, " (bad address, or the port is in use)"));
+  }
   grpc::HealthCheckServiceInterface* health = server->GetHealthCheckService();
   if (health) {
     health->SetServingStatus("", true);

@@ -141,7 +141,7 @@ absl::Status CheckCellLimit(std::string_view what, const CountEstimate& estimate
   return absl::ResourceExhaustedError(absl::StrCat(
       std::string(what), " would make ", estimate.kind == CountEstimate::kAtLeast ? "at least " : "",
       estimate.count == UINT64_MAX ? std::string("more than 2^64") : absl::StrCat(estimate.count),
-      " ", std::string(unit), ", over the server's limit of ", limit, " (--max_cells)"));
+      " ", std::string(unit), ", over the server's limit of ", limit, " (--max-cells)"));
 }
 
 absl::Status ValidateMeshName(const std::string& name, const char* field) {

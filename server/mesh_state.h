@@ -86,7 +86,7 @@ inline constexpr size_t kKeptVersions = 16;
 
 // OK unless the estimate is exact or a lower bound and over the limit; then
 // RESOURCE_EXHAUSTED, one line naming both: "WHAT would make [at least] N
-// UNIT, over the server's limit of L (--max_cells)". An upper bound
+// UNIT, over the server's limit of L (--max-cells)". An upper bound
 // (kAtMost) is never refused here: a loose bound must not turn away what
 // fits; the caller runs the step and checks the exact count after it.
 absl::Status CheckCellLimit(std::string_view what, const CountEstimate& estimate,

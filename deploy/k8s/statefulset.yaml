@@ -37,13 +37,13 @@ spec:
                 name: diamesh-config
           args:
             - --listen=$(DIAMESHD_LISTEN)
-            - --data_dir=/data
+            - --data-dir=/data
             - --sync=$(DIAMESHD_SYNC)
-            - --max_message_bytes=$(DIAMESHD_MAX_MESSAGE_BYTES)
-            - --max_cells=$(DIAMESHD_MAX_CELLS)
+            - --max-message-bytes=$(DIAMESHD_MAX_MESSAGE_BYTES)
+            - --max-cells=$(DIAMESHD_MAX_CELLS)
             # An empty or missing token file stops diameshd (exit 2): no
             # accidental unauthenticated server.
-            - --auth_token_file=/etc/diamesh/auth/token
+            - --auth-token-file=/etc/diamesh/auth/token
           ports:
             - name: grpc
               containerPort: 50051
@@ -69,7 +69,7 @@ spec:
             timeoutSeconds: 5
             failureThreshold: 6
           # Starting points: memory grows with the meshes held (up to
-          # --max_cells simplices each), so raise the limit for large ones.
+          # --max-cells simplices each), so raise the limit for large ones.
           resources:
             requests:
               cpu: 500m

@@ -1,6 +1,7 @@
 // Runs the built diamesh binary (DIAMESH_CLI) on temporary files.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
 #include <sys/wait.h>
 
 #include <algorithm>
@@ -284,6 +285,38 @@ TEST_F(CliTest, VtuNeedsDimTwoOrThree) {
   ExpectBadInput("triangulate --in in.cubes --out o.vtu",
                  {"--out 'o.vtu': .vtu holds dim 2 or 3; the mesh has dim 4"});
   EXPECT_FALSE(fs::exists(P("o.vtu")));
+}
+
+// An output that exists keeps its mode, or is refused with its real
+// reason and kept; one that cannot be written names why.
+TEST_F(CliTest, OutputsKeepTheirModeOrSayWhyNot) {
+  ASSERT_EQ(Run("generate --dim 2 --kind point --level 3 --out in.cubes").status, 0);
+  Write("ro.simplices", "old\n");
+  fs::permissions(P("ro.simplices"), fs::perms::owner_read | fs::perms::group_read |
+                                          fs::perms::others_read);
+  const Result r = Run("triangulate --in in.cubes --out ro.simplices");
+  if (getuid() == 0) {
+    // root may write a read-only file: it is replaced, and stays read-only.
+    EXPECT_EQ(r.status, 0) << r.err;
+    EXPECT_NE(Slurp(P("ro.simplices")), "old\n");
+  } else {
+    EXPECT_EQ(r.status, 2);
+    EXPECT_THAT(r.err, HasSubstr("read-only"));
+    EXPECT_EQ(Slurp(P("ro.simplices")), "old\n");
+  }
+  EXPECT_EQ(fs::status(P("ro.simplices")).permissions() & fs::perms::all,
+            fs::perms::owner_read | fs::perms::group_read | fs::perms::others_read);
+  // A file of /proc cannot be written: the reason is the file's, not that
+  // of a temporary beside it.
+  const Result proc = Run("triangulate --in in.cubes --out /proc/version.simplices");
+  EXPECT_EQ(proc.status, 2);
+  ExpectBadInput("generate --dim 2 --kind point --level 3 --out /proc/version",
+                 {"cannot write '/proc/version': "});
+  const Result p2 = Run("generate --dim 2 --kind point --level 3 --out /proc/version");
+  EXPECT_THAT(p2.err, ::testing::AnyOf(HasSubstr("Permission denied"),
+                                       HasSubstr("its temporary '/proc/version.tmp' cannot be created")));
+  ExpectBadInput("triangulate --in in.cubes --out /nonexistent-dir/t.simplices",
+                 {"cannot write '/nonexistent-dir/t.simplices': No such file or directory"});
 }
 
 // The format of a mesh output is its extension's, for every command; an

@@ -70,7 +70,7 @@ class ServerProcess {
   ServerProcess& operator=(const ServerProcess&) = delete;
   ~ServerProcess() { Kill(SIGKILL); }
 
-  // Starts diameshd --listen=127.0.0.1:PORT --data_dir=DATA_DIR EXTRA...
+  // Starts diameshd --listen=127.0.0.1:PORT --data-dir=DATA_DIR EXTRA...
   // (port 0: a free one) and waits (bounded: serve_timeout, 10 s unless
   // set) until its health check says SERVING. token: sent with the health
   // checks.
@@ -85,7 +85,7 @@ class ServerProcess {
       port_ = port ? port : FreePort();
       if (port_ <= 0) return absl::InternalError("no free port");
       std::vector<std::string> args = {binary_, absl::StrCat("--listen=127.0.0.1:", port_),
-                                       absl::StrCat("--data_dir=", data_dir)};
+                                       absl::StrCat("--data-dir=", data_dir)};
       args.insert(args.end(), extra.begin(), extra.end());
       std::vector<char*> argv;
       for (std::string& a : args) argv.push_back(a.data());
@@ -218,7 +218,7 @@ class ServerProcess {
     return static_cast<double>(ut + st) / static_cast<double>(sysconf(_SC_CLK_TCK));
   }
 
-  // PEM root certificates for a server started with --tls_cert: the
+  // PEM root certificates for a server started with --tls-cert: the
   // health checks and Client() then use TLS.
   void set_tls_ca(std::string path) { tls_ca_ = std::move(path); }
 

@@ -941,7 +941,7 @@ TEST_F(ServiceTest, RefineBoxOverTheLimitIsRefusedFromItsLowerBound) {
   // A box of one level-L cell's half-width around a cell corner meets 2^d
   // cells: CUBES refuses 8 d! = 48 simplices or more against a limit of 47,
   // however small the box's volume.
-  StartServer({"--max_cells=47"});
+  StartServer({"--max-cells=47"});  // the hyphen form; the others use the underscore alias
   ASSERT_OK(StatusOf(Create("tiny", d, N, v1::MESH_KIND_CUBES)));
   ASSERT_OK_AND_ASSIGN(Snapshot tiny, Take("tiny"));
   ASSERT_OK_AND_ASSIGN(std::vector<v1::RefineResponse> corner,
@@ -986,7 +986,7 @@ TEST_F(ServiceTest, RefineBoxFarOverTheLimitIsRefusedQuickly) {
                 HasSubstr(absl::StrCat("would make at least ", 6 * (uint64_t{1} << (d * level)),
                                        " simplices, over the server's limit of ")));
     // The default limit follows this machine's memory.
-    EXPECT_THAT(std::string(st.message()), HasSubstr("(--max_cells)"));
+    EXPECT_THAT(std::string(st.message()), HasSubstr("(--max-cells)"));
     EXPECT_LT(seconds, 5.0);
     ExpectUnchanged(before, "refine_box far over the limit");
   }
@@ -1640,6 +1640,24 @@ TEST_F(ServiceTest, TlsWithTheServersCertificate) {
 }
 
 // ------------------------------------------------------------ lifecycle
+
+// A port already taken: one line says so, exit 1, and the data directory
+// the start would have made is not left behind.
+TEST_F(ServiceTest, PortTakenSaysSoAndLeavesNoDataDirectory) {
+  const std::string data = dir_ + "/never-made", err = dir_ + "/taken.err";
+  const std::string cmd = absl::StrCat("'" DIAMESHD "' --listen=127.0.0.1:", server_.port(),
+                                       " --data-dir=", data, " --quiet 2>'", err, "'");
+  const int rc = std::system(cmd.c_str());
+  EXPECT_EQ(WEXITSTATUS(rc), 1);
+  std::stringstream text_in;
+  text_in << std::ifstream(err).rdbuf();
+  const std::string text = text_in.str();
+  EXPECT_THAT(text, HasSubstr("cannot listen on 127.0.0.1:"));
+  EXPECT_THAT(text, HasSubstr("the port is in use"));
+  EXPECT_FALSE(fs::exists(data));
+  // The server that holds the port is unharmed.
+  EXPECT_OK(c().ListMeshes().status());
+}
 
 TEST_F(ServiceTest, SigtermShutsDownCleanlyAndTheDataPersists) {
   ASSERT_OK_AND_ASSIGN(v1::Mesh m, Create("m", 3, 4, v1::MESH_KIND_DIAMONDS, v1::STORAGE_FORM_BOTH));

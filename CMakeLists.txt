@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(diamesh LANGUAGES CXX)
+project(diamesh VERSION 0.9.0 LANGUAGES CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -38,6 +38,21 @@ find_package(RocksDB CONFIG REQUIRED)
 # The modules, bottom up: each folder is one target (or one per subfolder)
 # that links, and includes, only the modules below it.
 include(cmake/diamesh_module.cmake)
+# --version of both binaries: the version above and the tree's git describe.
+find_package(Git QUIET)
+set(DIAMESH_GIT_DESCRIBE "not a git checkout")
+if(GIT_FOUND)
+  execute_process(COMMAND ${GIT_EXECUTABLE} describe --always --dirty
+                  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+                  OUTPUT_VARIABLE describe OUTPUT_STRIP_TRAILING_WHITESPACE
+                  RESULT_VARIABLE describe_rc ERROR_QUIET)
+  if(describe_rc EQUAL 0)
+    set(DIAMESH_GIT_DESCRIBE "${describe}")
+  endif()
+endif()
+configure_file(cmake/diamesh_version.h.in ${PROJECT_BINARY_DIR}/generated/diamesh_version.h @ONLY)
+add_library(diamesh_version INTERFACE)
+target_include_directories(diamesh_version INTERFACE ${PROJECT_BINARY_DIR}/generated)
 add_subdirectory(core)
 add_subdirectory(experiment)  # the paper's Table 1, on core alone
 add_subdirectory(proto)

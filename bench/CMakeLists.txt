@@ -103,3 +103,34 @@ target_link_libraries(memory_bench PRIVATE diamesh_client diamesh_core)
 add_dependencies(memory_bench diameshd)
 add_test(NAME bench_smoke_memory_bench COMMAND memory_bench --quick)
 set_tests_properties(bench_smoke_memory_bench PROPERTIES TIMEOUT 120 LABELS bench)
+
+# --- --help: every benchmark prints its header comment ----------------------
+# The leading // comment of NAME.cc (what it measures and its flags) becomes
+# bench_usage/NAME_usage.h, read by bench::ExitOnHelp.
+foreach(b balance_bench triangulate_bench encoding_bench pipeline_bench service_bench
+          extract_bench refine_latency_bench cube_store_bench memory_bench)
+  if(NOT TARGET ${b})
+    continue()
+  endif()
+  set(src ${CMAKE_CURRENT_SOURCE_DIR}/${b}.cc)
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${src})
+  file(STRINGS ${src} lines)
+  set(usage "")
+  foreach(line IN LISTS lines)
+    if(NOT line MATCHES "^//")
+      break()
+    endif()
+    string(REGEX REPLACE "^// ?" "" line "${line}")
+    string(APPEND usage "${line}\n")
+  endforeach()
+  file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/bench_usage/${b}_usage.h.tmp
+       "// Generated from ${b}.cc's header comment (bench/CMakeLists.txt).\n"
+       "inline constexpr char kUsage[] = R\"usage(${usage})usage\";\n")
+  configure_file(${CMAKE_CURRENT_BINARY_DIR}/bench_usage/${b}_usage.h.tmp
+                 ${CMAKE_CURRENT_BINARY_DIR}/bench_usage/${b}_usage.h COPYONLY)
+  target_include_directories(${b} PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/bench_usage)
+  target_compile_definitions(${b} PRIVATE DIAMESH_BENCH_USAGE="${b}_usage.h")
+  # Seconds at most: --help must not start the benchmark.
+  add_test(NAME bench_help.${b} COMMAND ${b} --help)
+  set_tests_properties(bench_help.${b} PROPERTIES TIMEOUT 10 PASS_REGULAR_EXPRESSION "${b}")
+endforeach()

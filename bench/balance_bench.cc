@@ -36,6 +36,7 @@
 #include <p8est_extended.h>
 #include <sc.h>
 #endif
+#include DIAMESH_BENCH_USAGE  // kUsage: this file's header comment
 
 namespace diamesh::bench {
 namespace {
@@ -225,6 +226,7 @@ int Main(int argc, char** argv) {
 }  // namespace diamesh::bench
 
 int main(int argc, char** argv) {
+  diamesh::bench::ExitOnHelp(argc, argv, kUsage);
 #ifdef DIAMESH_HAVE_P4EST
   // A singleton MPI process; Open MPI refuses root without these.
   setenv("OMPI_ALLOW_RUN_AS_ROOT", "1", 0);

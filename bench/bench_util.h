@@ -245,6 +245,15 @@ inline bool HasFlag(int argc, char** argv, std::string_view flag) {
   return false;
 }
 
+// --help or -h: prints usage (the benchmark's header comment) and exits 0,
+// before any work.
+inline void ExitOnHelp(int argc, char** argv, const char* usage) {
+  if (HasFlag(argc, argv, "--help") || HasFlag(argc, argv, "-h")) {
+    std::fputs(usage, stdout);
+    std::exit(0);
+  }
+}
+
 // The value of "--name N" as an integer in [lo, hi], or `fallback` when the
 // flag is absent; exits with a message when it is malformed.
 inline int IntFlag(int argc, char** argv, std::string_view flag, int fallback, int lo, int hi) {

@@ -48,6 +48,7 @@
 #include "store/mesh_reader.h"
 #include "store/mesh_store.h"
 #include "store/storage_keys.h"
+#include DIAMESH_BENCH_USAGE  // kUsage: this file's header comment
 
 using namespace diamesh;
 using namespace diamesh::server;
@@ -251,6 +252,7 @@ void DataDir(const std::string& dir, const Run& run, bool as_is) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  diamesh::bench::ExitOnHelp(argc, argv, kUsage);
   int sphere = -1, d = 3, only_p = 0, splits = 0;
   std::string data;
   Run run;

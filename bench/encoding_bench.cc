@@ -18,11 +18,13 @@
 #include <string>
 #include <vector>
 
+#include "bench/bench_util.h"
 #include "core/bisection/triangulate.h"
 #include "core/cubes/balance.h"
 #include "core/cubes/cube_mesh_generators.h"
 #include "core/encoding/diamond_encoding.h"
 #include "core/encoding/diamond_file.h"
+#include DIAMESH_BENCH_USAGE  // kUsage: this file's header comment
 
 using namespace diamesh;
 
@@ -160,6 +162,7 @@ void Run(int d, int level, bool quick) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  diamesh::bench::ExitOnHelp(argc, argv, kUsage);
   const bool quick = argc > 1 && std::strcmp(argv[1], "--quick") == 0;
   Run(2, quick ? 8 : 15, quick);
   Run(3, quick ? 5 : 8, quick);

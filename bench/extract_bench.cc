@@ -34,6 +34,7 @@
 #include "client/mesh_client.h"
 #include "core/cubes/cube_mesh_generators.h"
 #include "tests/server/server_process.h"
+#include DIAMESH_BENCH_USAGE  // kUsage: this file's header comment
 
 using namespace diamesh;
 namespace v1 = diamesh::v1;
@@ -110,6 +111,7 @@ void PrintRatios(const std::vector<Row>& rows, bool hinted) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  diamesh::bench::ExitOnHelp(argc, argv, kUsage);
   const bool quick = bench::HasFlag(argc, argv, "--quick");
   const int reps = bench::IntFlag(argc, argv, "--reps", quick ? 1 : 3, 1, 100);
   const int top = bench::IntFlag(argc, argv, "--max-level", quick ? 4 : 7, 3, 8);

@@ -41,6 +41,7 @@
 #include "client/mesh_client.h"
 #include "core/cubes/cube_mesh_generators.h"
 #include "core/grid/cube_mesh.h"
+#include DIAMESH_BENCH_USAGE  // kUsage: this file's header comment
 
 using namespace diamesh;
 using bench::Clock;
@@ -127,6 +128,7 @@ void PrintPhase(const char* what, const PhaseFigures& f, uint64_t stored) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  diamesh::bench::ExitOnHelp(argc, argv, kUsage);
   const bool quick = bench::HasFlag(argc, argv, "--quick");
   const bool keep = bench::HasFlag(argc, argv, "--keep");
   const int meshes = bench::IntFlag(argc, argv, "--meshes", quick ? 3 : 10, 1, 1000);

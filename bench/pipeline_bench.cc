@@ -56,6 +56,7 @@
 #include "core/field/volume_reader.h"
 #include "core/surface/isosurface.h"
 #include "experiment/table1_pipeline.h"
+#include DIAMESH_BENCH_USAGE  // kUsage: this file's header comment
 
 using namespace diamesh;
 using diamesh::bench::Clock;
@@ -357,6 +358,7 @@ void PrintTable(const char* title, const std::vector<Row>& rows, StageTimes time
 }  // namespace
 
 int main(int argc, char** argv) {
+  diamesh::bench::ExitOnHelp(argc, argv, kUsage);
   const bool quick = bench::HasFlag(argc, argv, "--quick");
   // Keep freed memory in the heap (no mmap, no trim), so that a repeated
   // stage reuses its pages: the warm figures then measure the algorithms,

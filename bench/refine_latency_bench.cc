@@ -81,6 +81,7 @@
 #include "core/cubes/balance.h"
 #include "core/cubes/cube_mesh_generators.h"
 #include "core/grid/cube_mesh.h"
+#include DIAMESH_BENCH_USAGE  // kUsage: this file's header comment
 
 using namespace diamesh;
 using bench::Clock;
@@ -284,6 +285,7 @@ double FlagDouble(int argc, char** argv, const char* name, double fallback) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  diamesh::bench::ExitOnHelp(argc, argv, kUsage);
   const bool quick = bench::HasFlag(argc, argv, "--quick");
   const bool keep = bench::HasFlag(argc, argv, "--keep");
   const double max_size = FlagDouble(argc, argv, "--max-size", 1e8);

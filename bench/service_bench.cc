@@ -67,6 +67,7 @@
 #include "core/bisection/diamond.h"
 #include "core/cubes/cube_mesh_generators.h"
 #include "core/encoding/diamond_encoding.h"
+#include DIAMESH_BENCH_USAGE  // kUsage: this file's header comment
 
 using namespace diamesh;
 using diamesh::bench::Clock;
@@ -234,6 +235,7 @@ int IntFlag(int argc, char** argv, const char* name, int def) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  diamesh::bench::ExitOnHelp(argc, argv, kUsage);
   const bool quick = bench::HasFlag(argc, argv, "--quick");
   const bool keep = bench::HasFlag(argc, argv, "--keep");
   const int level = IntFlag(argc, argv, "--level", quick ? 4 : 7);

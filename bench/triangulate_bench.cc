@@ -49,6 +49,7 @@
 #include <CGAL/Delaunay_triangulation_3.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #endif
+#include DIAMESH_BENCH_USAGE  // kUsage: this file's header comment
 
 namespace diamesh::bench {
 namespace {
@@ -314,4 +315,7 @@ int Main(int argc, char** argv) {
 }  // namespace
 }  // namespace diamesh::bench
 
-int main(int argc, char** argv) { return diamesh::bench::Main(argc, argv); }
+int main(int argc, char** argv) {
+  diamesh::bench::ExitOnHelp(argc, argv, kUsage);
+  return diamesh::bench::Main(argc, argv);
+}

@@ -33,4 +33,4 @@ diamesh_module(diamesh_cli_remote FILES
 
 diamesh_module(diamesh EXECUTABLE FILES main.cc
   DEPS diamesh_cli_offline diamesh_cli_remote
-  LIBS fmt::fmt)
+  LIBS fmt::fmt diamesh_version)

@@ -11,6 +11,7 @@
 #include "CLI/CLI.hpp"
 #include "cli/commands.h"
 #include "cli/remote/server_commands.h"
+#include "diamesh_version.h"
 #include "fmt/core.h"
 
 namespace diamesh::cli {
@@ -30,6 +31,8 @@ int Main(int argc, char** argv) {
   CLI::App app{"Bisection triangulations of nested hypercubic meshes "
                "(Weiss & De Floriani, IMR 2010).",
                "diamesh"};
+  app.set_version_flag("--version",
+                       std::string("diamesh ") + DIAMESH_VERSION + " (" + DIAMESH_GIT_DESCRIBE + ")");
   app.require_subcommand(1);
   const std::vector<Command> commands = {
       AddGenerateCommand(app), AddBalanceCommand(app), AddTriangulateCommand(app),
@@ -55,6 +58,9 @@ int Main(int argc, char** argv) {
   }
   try {
     app.parse(argc, argv);
+  } catch (const CLI::CallForVersion& e) {
+    fmt::print("{}\n", e.what());
+    return 0;
   } catch (const CLI::ParseError& e) {
     // --help and friends exit 0 with their text on stdout.
     if (e.get_exit_code() == 0) return app.exit(e);

@@ -12,4 +12,4 @@ diamesh_module(diamesh_server FILES
 
 diamesh_module(diameshd EXECUTABLE FILES main.cc
   DEPS diamesh_server
-  LIBS gRPC::grpc++_reflection CLI11::CLI11)
+  LIBS gRPC::grpc++_reflection CLI11::CLI11 diamesh_version)

@@ -42,6 +42,7 @@
 #include "CLI/CLI.hpp"
 #include "absl/strings/str_cat.h"
 #include "core/util/machine_memory.h"
+#include "diamesh_version.h"
 #include "server/auth.h"
 #include "server/mesh_service.h"
 #include "server/reflection_v1.h"
@@ -93,6 +94,8 @@ int main(int argc, char** argv) {
   uint64_t cache_bytes = memory / 4;
   std::string tls_cert, tls_key, auth_token_file;
   bool quiet = false;
+  app.set_version_flag("--version",
+                       std::string("diameshd ") + DIAMESH_VERSION + " (" + DIAMESH_GIT_DESCRIBE + ")");
   app.add_option("--listen", listen, "address to listen on, HOST:PORT")->capture_default_str();
   app.add_option("--data-dir,--data_dir", data_dir, "the RocksDB directory")->capture_default_str();
   app.add_option("--sync", sync, "fsync the WAL before answering (true|false)")->capture_default_str();
@@ -120,6 +123,9 @@ int main(int argc, char** argv) {
     return app.exit(e);
   } catch (const CLI::CallForAllHelp& e) {
     return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    std::printf("%s\n", e.what());
+    return 0;
   } catch (const CLI::ParseError& e) {
     return Fail(2, absl::StrCat(e.what(), " (see --help)"));
   }

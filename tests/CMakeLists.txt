@@ -29,8 +29,10 @@ endforeach()
 add_executable(cli_test cli/cli_test.cc)
 target_link_libraries(cli_test PRIVATE GTest::gtest_main GTest::gmock)
 target_compile_definitions(cli_test PRIVATE DIAMESH_CLI="$<TARGET_FILE:diamesh>"
+  DIAMESHD_BINARY="$<TARGET_FILE:diameshd>" DIAMESH_PROJECT_VERSION="${PROJECT_VERSION}"
+  DIAMESH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   DIAMESH_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data")
-add_dependencies(cli_test diamesh)
+add_dependencies(cli_test diamesh diameshd)
 gtest_discover_tests(cli_test TEST_PREFIX "cli_test." DISCOVERY_TIMEOUT 60)
 diamesh_test(core/hierarchy/diamond_hierarchy_test)
 diamesh_test(core/encoding/diamond_file_test)

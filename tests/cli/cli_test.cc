@@ -287,6 +287,22 @@ TEST_F(CliTest, VtuNeedsDimTwoOrThree) {
   EXPECT_FALSE(fs::exists(P("o.vtu")));
 }
 
+// Both binaries name the project's version (CMakeLists.txt) and the tree's
+// commit, on stdout, exit 0.
+TEST_F(CliTest, VersionNamesTheProjectVersion) {
+  Result r = Run("--version");
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_THAT(r.out, ::testing::StartsWith("diamesh " DIAMESH_PROJECT_VERSION " ("));
+  EXPECT_TRUE(r.out.ends_with(")\n")) << r.out;
+  const std::string cmd = "'" DIAMESHD_BINARY "' --version >'" + P("d.out") + "'";
+  const int rc = std::system(cmd.c_str());
+  EXPECT_EQ(WEXITSTATUS(rc), 0);
+  EXPECT_THAT(Slurp(P("d.out")), ::testing::StartsWith("diameshd " DIAMESH_PROJECT_VERSION " ("));
+  // CITATION.cff repeats the version: it must be project()'s.
+  EXPECT_THAT(Slurp(DIAMESH_SOURCE_DIR "/CITATION.cff"),
+              HasSubstr("\nversion: " DIAMESH_PROJECT_VERSION "\n"));
+}
+
 // An output that exists keeps its mode, or is refused with its real
 // reason and kept; one that cannot be written names why.
 TEST_F(CliTest, OutputsKeepTheirModeOrSayWhyNot) {

@@ -61,13 +61,19 @@ target_link_libraries(encoding_bench PRIVATE diamesh_core ${DIAMESH_ZSTD_LIBRARY
 add_test(NAME bench_smoke_encoding_bench COMMAND encoding_bench --quick)
 set_tests_properties(bench_smoke_encoding_bench PROPERTIES TIMEOUT 120 LABELS bench)
 
+# A benchmark that runs the diameshd next to it (so built after it), with a
+# --quick smoke test under the label bench. ARGN: more libraries.
+function(diamesh_server_bench name)
+  add_executable(${name} ${name}.cc)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
+  target_link_libraries(${name} PRIVATE diamesh_client diamesh_core ${ARGN})
+  add_dependencies(${name} diameshd)
+  add_test(NAME bench_smoke_${name} COMMAND ${name} --quick)
+  set_tests_properties(bench_smoke_${name} PROPERTIES TIMEOUT 120 LABELS bench)
+endfunction()
+
 # --- service_bench: diameshd on loopback (bytes on disk, Extract, Refine) ----
-add_executable(service_bench service_bench.cc)
-target_include_directories(service_bench PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(service_bench PRIVATE diamesh_client diamesh_core absl::flat_hash_set)
-add_dependencies(service_bench diameshd)  # it runs the diameshd next to it
-add_test(NAME bench_smoke_service_bench COMMAND service_bench --quick)
-set_tests_properties(bench_smoke_service_bench PROPERTIES TIMEOUT 120 LABELS bench)
+diamesh_server_bench(service_bench absl::flat_hash_set)
 
 # --- pipeline_bench: the stages of Section 6 on synthetic volumes ------------
 add_executable(pipeline_bench pipeline_bench.cc)
@@ -76,20 +82,10 @@ add_test(NAME bench_smoke_pipeline_bench COMMAND pipeline_bench --quick)
 set_tests_properties(bench_smoke_pipeline_bench PROPERTIES TIMEOUT 120 LABELS bench)
 
 # --- extract_bench: ExtractToMesh's client cost per simplex, 1e5 to 1e7 -------
-add_executable(extract_bench extract_bench.cc)
-target_include_directories(extract_bench PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(extract_bench PRIVATE diamesh_client diamesh_core)
-add_dependencies(extract_bench diameshd)
-add_test(NAME bench_smoke_extract_bench COMMAND extract_bench --quick)
-set_tests_properties(bench_smoke_extract_bench PROPERTIES TIMEOUT 120 LABELS bench)
+diamesh_server_bench(extract_bench)
 
 # --- refine_latency_bench: single refines on 10^6 to 10^8 tetrahedra --------
-add_executable(refine_latency_bench refine_latency_bench.cc)
-target_include_directories(refine_latency_bench PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(refine_latency_bench PRIVATE diamesh_client diamesh_core absl::flat_hash_set)
-add_dependencies(refine_latency_bench diameshd)
-add_test(NAME bench_smoke_refine_latency_bench COMMAND refine_latency_bench --quick)
-set_tests_properties(bench_smoke_refine_latency_bench PROPERTIES TIMEOUT 120 LABELS bench)
+diamesh_server_bench(refine_latency_bench absl::flat_hash_set)
 
 # --- cube_store_bench: cube page formats and compression, bytes after compaction
 add_executable(cube_store_bench cube_store_bench.cc)
@@ -97,12 +93,7 @@ target_include_directories(cube_store_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(cube_store_bench PRIVATE diamesh_store diamesh_core)
 
 # --- memory_bench: steady RSS with many big meshes under --cache-bytes ------
-add_executable(memory_bench memory_bench.cc)
-target_include_directories(memory_bench PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(memory_bench PRIVATE diamesh_client diamesh_core)
-add_dependencies(memory_bench diameshd)
-add_test(NAME bench_smoke_memory_bench COMMAND memory_bench --quick)
-set_tests_properties(bench_smoke_memory_bench PROPERTIES TIMEOUT 120 LABELS bench)
+diamesh_server_bench(memory_bench)
 
 # --- --help: every benchmark prints its header comment ----------------------
 # The leading // comment of NAME.cc (what it measures and its flags) becomes

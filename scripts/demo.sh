@@ -9,7 +9,10 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/install-deps.sh
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DDIAMESH_BENCHMARKS=OFF
-cmake --build build -j "$(nproc)"
+# Only the two binaries the demo runs, not the tests: on two cores the first
+# build takes about 5 minutes, a rebuild seconds.
+echo "== building diamesh and diameshd (the first build takes a few minutes)"
+cmake --build build -j "$(nproc)" --target diamesh diameshd
 out=demo-out
 mkdir -p "$out"
 bin=build/bin/diamesh

@@ -329,10 +329,12 @@ void MeshState::Publish(std::shared_ptr<const rocksdb::Snapshot> snapshot) {
   published_ = current_;
   pub_broken_ = broken_;
   pub_deleted_ = deleted_;
-  // Every change but SetField keeps the field: a reader may have loaded it
-  // for the latest version already.
-  if (!field_ && current_.has_field_samples() && !versions_.empty()) field_ = versions_.back().field;
   if (snapshot) {
+    // Every change but SetField keeps the field: a reader may have loaded
+    // it for the latest version already.
+    if (!field_ && current_.has_field_samples() && !versions_.empty()) {
+      field_ = versions_.back().field;
+    }
     // Older versions whose field is not the current one read it from their
     // snapshot from now on, so that at most one field stays in memory.
     for (KeptVersion& kv : versions_) {

@@ -45,10 +45,10 @@ dm create --name demo-moving --dim 4 --max-level 5 --kind diamonds --storage bot
 dm refine --name demo-moving --error 0.02 --relative
 
 echo "== extract, and check every extracted mesh"
-dm extract --name demo-octree --out "$OUT/octree.vtu"
+dm extract --name demo-octree --out "$OUT/octree.vtu" --values  # the field as point data
 dm extract --name demo-octree --out "$OUT/octree.simplices"
 "$DIAMESH" check --mesh "$OUT/octree.simplices"
-dm extract --name demo-diamonds --out "$OUT/diamonds.vtu"
+dm extract --name demo-diamonds --out "$OUT/diamonds.vtu" --values
 dm extract --name demo-diamonds --out "$OUT/diamonds.simplices" --source explicit
 "$DIAMESH" check --mesh "$OUT/diamonds.simplices"
 dm extract --name demo-moving --out "$OUT/moving.simplices"

@@ -210,7 +210,7 @@ absl::StatusOr<std::unique_ptr<OutputFile>> OutputFile::Create(const std::string
                      "); outputs are written beside their file, then renamed onto it"));
   }
   // The new file keeps the mode of the one it replaces.
-  if (exists) ::chmod(f->tmp_.c_str(), st.st_mode & 07777);
+  if (exists) ::chmod(f->tmp_.c_str(), st.st_mode & 0777);
   return f;
 }
 

@@ -480,7 +480,9 @@ absl::Status ReadExtraction(const MeshClient& client, const v1::ExtractRequest& 
       grid = g;
       // Vertex ids are 32-bit: no hint beyond that is believed.
       sink.Start(d, g, std::min<uint64_t>(hint.simplices, kMaxCorners / (d + 1)));
-      if (req.with_values()) corner_values->reserve(hint.simplices * (d + 1));
+      if (req.with_values() && corner_values) {
+        corner_values->reserve(std::min<uint64_t>(hint.simplices, kMaxCorners / (d + 1)) * (d + 1));
+      }
     } else if (dim != d || grid != g) {
       return malformed("dim ", d, " grid ", g, " after dim ", dim, " grid ", grid);
     }
@@ -492,7 +494,9 @@ absl::Status ReadExtraction(const MeshClient& client, const v1::ExtractRequest& 
     }
     if (absl::Status st = DecodeRecordBlock(b, &block); !st.ok()) return malformed(st.message());
     if (absl::Status st = start(block.dim, block.grid); !st.ok()) return st;
-    if (absl::Status st = sink.AddRecords(block); !st.ok()) return malformed(st.message());
+    if (absl::Status st = sink.AddRecords(block); !st.ok()) {
+      return absl::IsInvalidArgument(st) ? malformed(st.message()) : st;
+    }
     return counted(b.simplices());
   };
   auto on_chunk = [&](const v1::ExtractResponse& r) -> absl::Status {
@@ -525,6 +529,7 @@ absl::Status ReadExtraction(const MeshClient& client, const v1::ExtractRequest& 
     if (s.values_size() != 0 && s.values_size() != static_cast<int>(n * (d + 1))) {
       return malformed(s.values_size(), " values for ", n, " simplices");
     }
+    if (s.values_size() != 0 && !corner_values) return malformed("values that were not asked for");
     if (n > 0 && values_mode && *values_mode != (s.values_size() != 0)) {
       return malformed("chunks with and without values");
     }
@@ -601,6 +606,12 @@ class ExpandingSink : public CornerSink {
     out_->packed.reserve(hint_simplices * (d + 1));
   }
   absl::Status AddRecords(const DiamondRecords& block) override {
+    // The limit before the array grows (a block states its count).
+    const uint64_t n = static_cast<uint64_t>(CountSimplices(block, 0, block.size()));
+    if (out_->packed.size() + n * (block.dim + 1) > kMaxCorners) {
+      return absl::ResourceExhaustedError(
+          absl::StrCat("the extraction has more than 2^32 simplex corners, the client's limit"));
+    }
     return ExpandRecordsInto(block, out_->packed);
   }
   void Add(uint64_t key) override { out_->packed.push_back(key); }

@@ -332,8 +332,9 @@ void MeshState::Publish(std::shared_ptr<const rocksdb::Snapshot> snapshot) {
   if (snapshot) {
     // Every change but SetField keeps the field: a reader may have loaded
     // it for the latest version already.
-    if (!field_ && current_.has_field_samples() && !versions_.empty()) {
+    if (!field_ && current_.has_field_samples() && !versions_.empty() && versions_.back().field) {
       field_ = versions_.back().field;
+      field_range_ = field_->range();
     }
     // Older versions whose field is not the current one read it from their
     // snapshot from now on, so that at most one field stays in memory.

@@ -84,7 +84,8 @@ struct Compressed {
   uint64_t bytes() const { return header.size() * sizeof(uint64_t) + data.size(); }
 };
 
-Compressed Compress(const Array& a) {
+// ok: false if zlib failed (then the file is not written).
+Compressed Compress(const Array& a, bool* ok) {
   Compressed c;
   const uint64_t total = a.bytes();
   const uint64_t blocks = (total + kBlockBytes - 1) / kBlockBytes;
@@ -98,7 +99,7 @@ Compressed Compress(const Array& a) {
     uLongf n = static_cast<uLongf>(out.size());
     // Level 1: a third of the raw size on meshes, at several times the
     // speed of the default level.
-    compress2(out.data(), &n, raw.data(), static_cast<uLong>(size), 1);
+    if (compress2(out.data(), &n, raw.data(), static_cast<uLong>(size), 1) != Z_OK) *ok = false;
     c.header.push_back(n);
     c.data.append(reinterpret_cast<const char*>(out.data()), n);
   }
@@ -180,7 +181,12 @@ void WriteGridAs(std::ostream& os, size_t np, size_t nc, int vpc, uint8_t type,
   const bool ascii = options.encoding == VtuOptions::Encoding::kAscii;
   std::vector<Compressed> compressed;
   if (zlib) {
-    for (const Array& a : arrays) compressed.push_back(Compress(a));
+    bool ok = true;
+    for (const Array& a : arrays) compressed.push_back(Compress(a, &ok));
+    if (!ok) {
+      os.setstate(std::ios::badbit);  // WriteGrid reports DATA_LOSS
+      return;
+    }
   }
   std::vector<uint64_t> offsets;
   uint64_t offset = 0;

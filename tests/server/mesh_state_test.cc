@@ -918,6 +918,39 @@ TEST(MeshState, EvictionIsInvisible) {
   }
 }
 
+// A field a reader loaded is the writer's too, with its range: after an
+// upload (which loads no field), refine_to_error relative to the range
+// refines as on a mesh no reader touched.
+TEST(MeshState, FieldLoadedByAReaderKeepsItsRange) {
+  const int d = 3, N = 4;
+  TempStore touched, untouched;
+  std::vector<v1::RefineResponse> answers;
+  for (TempStore* ts : {&touched, &untouched}) {
+    v1::Mesh desc;
+    {
+      auto made = MeshState::Create(ts->get(), 1, MakeCreate("r", d, N, v1::MESH_KIND_CUBES,
+                                                             v1::STORAGE_FORM_DIAMOND, "sphere"),
+                                    {});
+      ASSERT_TRUE(made.ok());
+      desc = *(*made)->Descriptor();
+    }
+    auto m = MeshState::Load(ts->get(), 1, desc, {});
+    ASSERT_TRUE(m.ok());
+    if (ts == &touched) ASSERT_TRUE((*m)->Read(0).ok());  // caches the field
+    absl::StatusOr<CubeMesh> cubes = GenerateCubeMesh(d, GeneratorKind::kSphere, 3, 1);
+    ASSERT_TRUE(cubes.ok());
+    ASSERT_TRUE((*m)->ReplaceCubes(*cubes).ok());
+    v1::RefineRequest req;
+    req.mutable_refine_to_error()->set_epsilon(0.1);
+    req.mutable_refine_to_error()->set_relative(true);
+    v1::RefineResponse resp;
+    ASSERT_TRUE(RefineInto(**m, req, nullptr, &resp).ok());
+    answers.push_back(resp);
+  }
+  EXPECT_EQ(answers[0].counts().simplices(), answers[1].counts().simplices());
+  EXPECT_EQ(answers[0].SerializeAsString(), answers[1].SerializeAsString());
+}
+
 // A writer holds the mesh: Evict does nothing then.
 TEST(MeshState, EvictWaitsForNoWriter) {
   TempStore ts;

@@ -9,6 +9,7 @@
 #include "absl/strings/ascii.h"
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_replace.h"
 #include "absl/strings/str_split.h"
 #include "cli/remote/server_commands.h"
 #include "fmt/core.h"
@@ -16,8 +17,35 @@
 namespace diamesh::cli {
 namespace {
 
-int PrintStatus(const absl::Status& status, int exit_code) {
+// gRPC's words for a server that is not there ("failed to connect to all
+// addresses; last error: UNKNOWN: ipv4:127.0.0.1:50999: Failed to connect
+// to remote host: Connection refused"), said as what they mean; other
+// messages as they are.
+std::string InWords(const absl::Status& status) {
   std::string message(status.message());
+  if (status.code() != absl::StatusCode::kUnavailable ||
+      message.find("failed to connect to all addresses") == std::string::npos) {
+    return message;
+  }
+  std::string address = "the server", reason;
+  for (const char* family : {"ipv4:", "ipv6:", "unix:"}) {
+    const size_t at = message.find(family);
+    if (at == std::string::npos) continue;
+    const size_t begin = at + std::strlen(family);
+    const size_t end = message.find(": ", begin);
+    address = message.substr(begin, end == std::string::npos ? std::string::npos : end - begin);
+    // gRPC escapes an IPv6 address's brackets.
+    address = absl::StrReplaceAll(address, {{"%5B", "["}, {"%5D", "]"}});
+    break;
+  }
+  const size_t last = message.rfind(": ");
+  if (last != std::string::npos) reason = absl::AsciiStrToLower(message.substr(last + 2));
+  return absl::StrCat("cannot reach diameshd at ", address,
+                      reason.empty() ? "" : absl::StrCat(" (", reason, ")"), ": is it running?");
+}
+
+int PrintStatus(const absl::Status& status, int exit_code) {
+  std::string message = InWords(status);
   for (char& c : message) {
     if (c == '\n') c = ' ';
   }

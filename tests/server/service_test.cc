@@ -1824,7 +1824,13 @@ TEST_F(ServiceCliTest, SubcommandsAgainstTheServer) {
                           std::to_string(FreePort()) + " >/dev/null 2>'" + dir_ + "/stderr'";
   const int rc = std::system(cmd.c_str());
   EXPECT_EQ(WEXITSTATUS(rc), 3);
-  EXPECT_THAT(Slurp(dir_ + "/stderr"),
+  const std::string unreachable = Slurp(dir_ + "/stderr");
+  if (unreachable.find("UNAVAILABLE") != std::string::npos) {
+    // In words: the address, why, and what to check.
+    EXPECT_THAT(unreachable, HasSubstr("cannot reach diameshd at 127.0.0.1:"));
+    EXPECT_THAT(unreachable, HasSubstr("(connection refused): is it running?"));
+  }
+  EXPECT_THAT(unreachable,
               ::testing::AnyOf(HasSubstr("diamesh: UNAVAILABLE: "),
                                HasSubstr("diamesh: DEADLINE_EXCEEDED: ")));
 }

@@ -608,7 +608,6 @@ absl::Status MeshState::ReadRecords(const std::vector<uint64_t>& keys,
                                     std::vector<RecordChange>* changes, RecordPages* pages) const {
   changes->clear();
   changes->reserve(keys.size());
-  const int mb = MaskBytes(d_);
   for (uint64_t key : keys) {
     RecordChange rc{key};
     if (stores_diamonds()) {
@@ -623,7 +622,7 @@ absl::Status MeshState::ReadRecords(const std::vector<uint64_t>& keys,
       const std::vector<uint64_t>& k = it->second.keys;
       const auto at = std::lower_bound(k.begin(), k.end(), key);
       if (at != k.end() && *at == key) {
-        std::memcpy(rc.old_mask.data(), it->second.masks.data() + (at - k.begin()) * mb, mb);
+        rc.old_mask = MaskFromBytes(d_, it->second.mask(static_cast<size_t>(at - k.begin())));
         rc.had = true;
       }
     } else if (auto r = explicit_records_.find(key); r != explicit_records_.end()) {

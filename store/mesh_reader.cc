@@ -339,16 +339,17 @@ absl::Status LoadRecords(const MeshStore& store, const rocksdb::Snapshot* snap, 
                       return st;
                     }
                     for (size_t i = 0; i < keys.size(); ++i) {
-                      Mask m{};
-                      std::memcpy(m.data(), masks.data() + i * mb, mb);
-                      records->emplace_hint(records->end(), keys[i], m);
+                      records->emplace_hint(records->end(), keys[i],
+                                            MaskFromBytes(d, masks.data() + i * mb));
                     }
                     return absl::OkStatus();
                   });
 }
 
 absl::Status ReadRecordPage(const MeshStore& store, const rocksdb::Snapshot* snap, uint32_t id,
-                            int d, int grid, uint64_t page, RecordPage* out) {
+                            int d, int grid, uint64_t page, DiamondRecords* out) {
+  out->dim = d;
+  out->grid = grid;
   out->keys.clear();
   out->masks.clear();
   rocksdb::ReadOptions ro;

@@ -150,15 +150,11 @@ absl::Status LoadRecords(const MeshStore& store, const rocksdb::Snapshot* snap, 
 // EXPLICIT-only meshes); checks every value and the resulting masks.
 absl::Status LoadRecordsFromExplicit(const MeshStore& store, const rocksdb::Snapshot* snap,
                                      uint32_t id, int d, int grid, RecordMap* records);
-// The records of one diamond page, in key order.
-struct RecordPage {
-  std::vector<uint64_t> keys;
-  std::vector<uint8_t> masks;  // MaskBytes(d) per key
-};
-// The page `page` (a DiamondPageOf value) as stored at snap (null: the
-// latest); empty when absent. DATA_LOSS on a malformed page.
+// The records of the page `page` (a DiamondPageOf value) as stored at snap
+// (null: the latest), in key order; none when absent. DATA_LOSS on a
+// malformed page.
 absl::Status ReadRecordPage(const MeshStore& store, const rocksdb::Snapshot* snap, uint32_t id,
-                            int d, int grid, uint64_t page, RecordPage* out);
+                            int d, int grid, uint64_t page, DiamondRecords* out);
 // Records of the whole mesh, or of the centres in box when given.
 absl::Status LoadRecordsInBox(const MeshStore& store, const rocksdb::Snapshot* snap,
                               uint32_t id, int d, int grid, const std::optional<GridBox>& box,

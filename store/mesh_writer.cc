@@ -1,7 +1,5 @@
 #include "store/mesh_writer.h"
 
-#include <cstring>
-
 #include "store/storage_keys.h"
 
 namespace diamesh::server {
@@ -58,18 +56,15 @@ void PutRecordPages(const MeshStore& store, rocksdb::WriteBatch& batch, uint32_t
 void PutRecordPageChanges(const MeshStore& store, rocksdb::WriteBatch& batch, uint32_t id, int d,
                           const RecordPages& old_pages, std::span<const RecordChange> changes) {
   PageBuilder page(store, batch, id, d);
-  const size_t mb = MaskBytes(d);
-  static const RecordPage kEmpty;
+  static const DiamondRecords kEmpty;
   for (size_t i = 0; i < changes.size();) {
     const uint64_t first = DiamondPageOf(d, changes[i].key);
     const uint64_t last = first | ((uint64_t{1} << DiamondPageShift(d)) - 1);
     const auto found = old_pages.find(first);
-    const RecordPage& old = found == old_pages.end() ? kEmpty : found->second;
+    const DiamondRecords& old = found == old_pages.end() ? kEmpty : found->second;
     size_t r = 0;
     auto add_old = [&] {
-      Mask m{};
-      std::memcpy(m.data(), old.masks.data() + r * mb, mb);
-      page.Add(old.keys[r], m);
+      page.Add(old.keys[r], MaskFromBytes(d, old.mask(r)));
       ++r;
     };
     for (; i < changes.size() && changes[i].key <= last; ++i) {

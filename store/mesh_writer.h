@@ -38,7 +38,7 @@ void PutRecordPages(const MeshStore& store, rocksdb::WriteBatch& batch, uint32_t
 // Rewrites the pages that changes touch. [in] old_pages: every page a
 // change touches (DiamondPageOf its key) as it is before the change (empty
 // if absent); changes: sorted by key, each key once.
-using RecordPages = absl::flat_hash_map<uint64_t, RecordPage>;
+using RecordPages = absl::flat_hash_map<uint64_t, DiamondRecords>;
 void PutRecordPageChanges(const MeshStore& store, rocksdb::WriteBatch& batch, uint32_t id, int d,
                           const RecordPages& old_pages, std::span<const RecordChange> changes);
 

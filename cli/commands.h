@@ -39,19 +39,20 @@ Command AddTable1Command(CLI::App& app);  // table1_command.cc
 // in itself if it is edge-balanced. [in] lines: in's line numbers (as
 // ReadCubesFile), used with no_balance to name the offending cubes' lines;
 // [in] path names the input. Error: "PATH:LINE: the mesh is not
-// edge-balanced, as --no-balance requires: ...".
+// edge-balanced, as --no-balance requires: ...". Balancing stops, with
+// RESOURCE_EXHAUSTED, once its result is over the memory default at
+// kBalanceBytesPerCube.
 absl::StatusOr<CubeMesh> EdgeBalancedCubes(CubeMesh in, const std::vector<int64_t>& lines,
                                            const std::string& path, bool no_balance);
 
 // Refusals of triangulate and encode before their work, against the limit
 // on simplices (--max-cells, or the memory default at SimplexBytes(d)):
 // InputFits before balancing (the input's d! simplices per cube are a lower
-// bound; balancing's cubes, an upper bound, against the memory default at
-// kBalanceBytesPerCube); BalancedFits before triangulating (Theorem 5.1's
-// bound, and when that is over, the exact closed form). RESOURCE_EXHAUSTED
-// naming the estimate, the limit and `path`.
-absl::Status CheckTriangulationInputFits(const CubeMesh& in, bool no_balance,
-                                         uint64_t max_cells, const std::string& path);
+// bound); BalancedFits before triangulating (Theorem 5.1's bound, and when
+// that is over, the exact closed form). RESOURCE_EXHAUSTED naming the
+// estimate, the limit and `path`.
+absl::Status CheckTriangulationInputFits(const CubeMesh& in, uint64_t max_cells,
+                                         const std::string& path);
 absl::Status CheckTriangulationFits(const CubeMesh& balanced, uint64_t max_cells,
                                     const std::string& path);
 

@@ -271,28 +271,27 @@ absl::StatusOr<MeshState::CubesBuild> MeshState::BuildCubes(int d, int N, const 
   if (absl::Status st = ValidateCubeMesh(cubes); !st.ok()) {
     return absl::InvalidArgumentError(absl::StrCat("cubes: ", std::string(st.message())));
   }
-  // An upper bound that fits spares the exact counts; one that does not
-  // refuses nothing (it may be loose): the counts after balancing decide.
-  const bool may_not_fit =
-      SimplexCountBound(d, BalancedCubesBound(cubes)) > limits.max_cells;
-  const CubeMesh balanced = Balance(cubes, Connectivity::kEdge);
-  if (may_not_fit) {
-    const uint64_t n = balanced.cubes.size();
+  // Every balanced cube has d! simplices or more: the balancer stops, before
+  // it builds the result, once that is over the limit. Theorem 5.1's bound
+  // that fits spares the exact count.
+  CubeMesh balanced;
+  const CountEstimate made =
+      Balancer().Run(cubes, Connectivity::kEdge, balanced, limits.max_cells / fact);
+  const uint64_t n = made.count;
+  if (absl::Status st = CheckCellLimit(
+          absl::StrCat("the edge-balanced mesh of ", made.kind == CountEstimate::kExact ? "" : "at least ",
+                       n, " cubes (d! = ", fact, " simplices or more each)"),
+          {SaturatingMul(n, fact), CountEstimate::kAtLeast}, "simplices", limits.max_cells);
+      !st.ok()) {
+    return st;
+  }
+  if (SimplexCountBound(d, n) > limits.max_cells) {
+    const int64_t exact = ClosedFormSimplexCount(balanced);
     if (absl::Status st = CheckCellLimit(
-            absl::StrCat("the edge-balanced mesh of ", n, " cubes (d! = ", fact,
-                         " simplices or more each)"),
-            {SaturatingMul(n, fact), CountEstimate::kAtLeast}, "simplices", limits.max_cells);
+            absl::StrCat("triangulating the edge-balanced mesh of ", n, " cubes"),
+            {static_cast<uint64_t>(exact), CountEstimate::kExact}, "simplices", limits.max_cells);
         !st.ok()) {
       return st;
-    }
-    if (SimplexCountBound(d, n) > limits.max_cells) {
-      const int64_t exact = ClosedFormSimplexCount(balanced);
-      if (absl::Status st = CheckCellLimit(
-              absl::StrCat("triangulating the edge-balanced mesh of ", n, " cubes"),
-              {static_cast<uint64_t>(exact), CountEstimate::kExact}, "simplices", limits.max_cells);
-          !st.ok()) {
-        return st;
-      }
     }
   }
   CubesBuild out;

@@ -177,10 +177,10 @@ class MeshState {
   // CUBES only: replaces the mesh by these cubes (validated, edge-balanced,
   // triangulated), as one new version. Limits, each checked before the step
   // it guards (RESOURCE_EXHAUSTED giving the estimate and the limit; nothing
-  // changed): the input's cubes times d! (a lower bound, Theorem 5.1); an
-  // upper bound from BalancedCubesBound, only to skip the next checks when
-  // it fits; after balancing, the balanced cubes times d!, then the exact
-  // ClosedFormSimplexCount before triangulating.
+  // changed): the input's cubes times d! (a lower bound, Theorem 5.1); the
+  // balanced cubes times d!, counted by the balancer before it builds them;
+  // then the exact ClosedFormSimplexCount before triangulating, when
+  // Theorem 5.1's upper bound is over.
   absl::StatusOr<diamesh::v1::Mesh> ReplaceCubes(const CubeMesh& cubes);
   // Stores the field samples ([in] a field on the (2^N+1)^d grid) as one new
   // version; the field spec becomes `uploaded`.

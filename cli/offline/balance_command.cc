@@ -1,4 +1,6 @@
 // diamesh balance --in IN.cubes --out OUT.cubes [--connect edge|face|vertex]
+//                 [--json]
+#include <chrono>
 #include <memory>
 #include <string>
 
@@ -7,7 +9,6 @@
 #include "cli/file_io.h"
 #include "cli/resource_limits.h"
 #include "core/cubes/balance.h"
-#include "core/cubes/size_estimate.h"
 #include "core/io/cubes_format.h"
 #include "fmt/core.h"
 
@@ -19,6 +20,7 @@ struct BalanceOptions {
   std::string out;
   std::string connect = "edge";
   uint64_t max_cells = 0;
+  bool json = false;
 };
 
 int RunBalance(const BalanceOptions& o) {
@@ -27,26 +29,44 @@ int RunBalance(const BalanceOptions& o) {
     return ReportError(absl::InvalidArgumentError(
         "--connect must be one of edge, face, vertex"));
   }
+  using Clock = std::chrono::steady_clock;
+  const Clock::time_point start = Clock::now();
   absl::StatusOr<CubeMesh> in = ReadCubesFile(o.in);
   if (!in.ok()) return ReportError(in.status());
-  // An upper bound (every connectivity); the closer one when it is over.
+  absl::StatusOr<std::unique_ptr<OutputFile>> out = OutputFile::Create(o.out);
+  if (!out.ok()) return ReportError(out.status());
+  const Clock::time_point read = Clock::now();
+  // The balancer stops once the result is over the limit, before the
+  // output is built.
   const CellLimit limit = ResolveCellLimit(o.max_cells, kBalanceBytesPerCube);
-  CountEstimate estimate{BalancedCubesBound(*in), CountEstimate::kAtMost};
-  if (estimate.count > limit.cells) estimate.count = BalancedCubesCloserBound(*in);
+  CubeMesh balanced;
+  const CountEstimate made = Balancer().Run(*in, *connect, balanced, limit.cells);
   if (absl::Status st = CheckCellLimit(absl::StrCat("balancing '", o.in, "' (",
                                                     in->cubes.size(), " cubes, dim ",
                                                     in->dim, ")"),
-                                       estimate, "cubes", limit);
+                                       made, "cubes", limit);
       !st.ok()) {
     return ReportError(st);
   }
-  const CubeMesh balanced = Balance(*in, *connect);
-  absl::StatusOr<std::unique_ptr<OutputFile>> out = OutputFile::Create(o.out);
-  if (!out.ok()) return ReportError(out.status());
+  const Clock::time_point done = Clock::now();
   WriteCubes(balanced, (*out)->stream());
   if (absl::Status st = (*out)->Commit(); !st.ok()) return ReportError(st);
+  const Clock::time_point written = Clock::now();
+  auto seconds = [](Clock::time_point a, Clock::time_point b) {
+    return std::chrono::duration<double>(b - a).count();
+  };
+  if (o.json) {
+    fmt::print(
+        "{{\"dim\": {}, \"connect\": \"{}\", \"cubes_in\": {}, \"cubes\": {}, "
+        "\"seconds\": {:.6f}, \"read_seconds\": {:.6f}, \"write_seconds\": {:.6f}}}\n",
+        in->dim, o.connect, in->cubes.size(), balanced.cubes.size(), seconds(read, done),
+        seconds(start, read), seconds(done, written));
+    return kExitOk;
+  }
   fmt::print("cubes in:  {}\ncubes out: {} ({}-balanced)\n", in->cubes.size(),
              balanced.cubes.size(), o.connect);
+  fmt::print("time:      {:.3f} s (read {:.3f} s, write {:.3f} s)\n", seconds(read, done),
+             seconds(start, read), seconds(done, written));
   return kExitOk;
 }
 
@@ -61,10 +81,10 @@ Command AddBalanceCommand(CLI::App& app) {
   sub->add_option("--connect", o->connect, "neighbour kind: edge, face or vertex")
       ->check(CLI::IsMember({"edge", "face", "vertex"}))
       ->capture_default_str();
+  sub->add_flag("--json", o->json, "print the figures as one JSON object");
   sub->add_option("--max-cells", o->max_cells,
                   MaxCellsHelp("cubes", kBalanceBytesPerCube,
-                               "judged on an upper bound: at most 3^d times the input's "
-                               "split cubes per level"));
+                               "the balancer counts the result before it builds it"));
   return {sub, [o] { return RunBalance(*o); }};
 }
 

@@ -98,7 +98,7 @@ int RunEncode(const EncodeFlags& o) {
   absl::StatusOr<std::unique_ptr<OutputFile>> out = OutputFile::Create(o.out);
   if (!out.ok()) return ReportError(out.status());
 
-  if (absl::Status st = CheckTriangulationInputFits(*in, o.no_balance, o.max_cells, o.in);
+  if (absl::Status st = CheckTriangulationInputFits(*in, o.max_cells, o.in);
       !st.ok()) {
     return ReportError(st);
   }

@@ -77,7 +77,7 @@ int RunTriangulate(const TriangulateFlags& o) {
   // Create the outputs first: a bad output path fails before the work.
   absl::StatusOr<MeshOutputFiles> outputs = CreateMeshOutputFiles(o.out, o.vtu, d, o.ascii);
   if (!outputs.ok()) return ReportError(outputs.status());
-  if (absl::Status st = CheckTriangulationInputFits(*in, o.no_balance, o.max_cells, o.in);
+  if (absl::Status st = CheckTriangulationInputFits(*in, o.max_cells, o.in);
       !st.ok()) {
     return ReportError(st);
   }
@@ -129,24 +129,14 @@ int RunTriangulate(const TriangulateFlags& o) {
 
 }  // namespace
 
-absl::Status CheckTriangulationInputFits(const CubeMesh& in, bool no_balance,
-                                         uint64_t max_cells, const std::string& path) {
+absl::Status CheckTriangulationInputFits(const CubeMesh& in, uint64_t max_cells,
+                                         const std::string& path) {
   const int d = in.dim;
-  const CellLimit simplices = ResolveCellLimit(max_cells, SimplexBytes(d));
   const CountEstimate least{SaturatingMul(in.cubes.size(), Factorial(d)),
                             CountEstimate::kAtLeast};
-  if (absl::Status st = CheckCellLimit(absl::StrCat("triangulating '", path, "' (",
-                                                    in.cubes.size(), " cubes, dim ", d, ")"),
-                                       least, "simplices", simplices);
-      !st.ok() || no_balance) {
-    return st;
-  }
-  const CellLimit cubes = ResolveCellLimit(0, kBalanceBytesPerCube);
-  CountEstimate balanced{BalancedCubesBound(in), CountEstimate::kAtMost};
-  if (balanced.count > cubes.cells) balanced.count = BalancedCubesCloserBound(in);
-  return CheckCellLimit(absl::StrCat("edge-balancing '", path, "' (", in.cubes.size(),
-                                     " cubes, dim ", d, ")"),
-                        balanced, "cubes", cubes);
+  return CheckCellLimit(
+      absl::StrCat("triangulating '", path, "' (", in.cubes.size(), " cubes, dim ", d, ")"),
+      least, "simplices", ResolveCellLimit(max_cells, SimplexBytes(d)));
 }
 
 absl::Status CheckTriangulationFits(const CubeMesh& balanced, uint64_t max_cells,
@@ -164,7 +154,21 @@ absl::Status CheckTriangulationFits(const CubeMesh& balanced, uint64_t max_cells
 
 absl::StatusOr<CubeMesh> EdgeBalancedCubes(CubeMesh in, const std::vector<int64_t>& lines,
                                            const std::string& path, bool no_balance) {
-  if (!no_balance) return Balance(in, Connectivity::kEdge);
+  if (!no_balance) {
+    // The balancer stops once the result is over the memory limit, before
+    // the output is built.
+    const CellLimit limit = ResolveCellLimit(0, kBalanceBytesPerCube);
+    CubeMesh out;
+    const CountEstimate made = Balancer().Run(in, Connectivity::kEdge, out, limit.cells);
+    if (absl::Status st = CheckCellLimit(absl::StrCat("edge-balancing '", path, "' (",
+                                                      in.cubes.size(), " cubes, dim ", in.dim,
+                                                      ")"),
+                                         made, "cubes", limit);
+        !st.ok()) {
+      return st;
+    }
+    return out;
+  }
   if (std::optional<std::string> bad = FindUnbalancedPair(in, Connectivity::kEdge)) {
     const int64_t line = lines.size() == in.cubes.size() ? AddCubeLines(in, lines, *bad) : 0;
     return absl::InvalidArgumentError(absl::StrCat(

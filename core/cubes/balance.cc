@@ -160,7 +160,8 @@ CubeMesh Balance(const CubeMesh& mesh, Connectivity connect) {
   return out;
 }
 
-void Balancer::Run(const CubeMesh& mesh, Connectivity connect, CubeMesh& out) {
+CountEstimate Balancer::Run(const CubeMesh& mesh, Connectivity connect, CubeMesh& out,
+                           uint64_t max_cubes) {
   const int d = mesh.dim;
   const int max_level = MaxLevelOf(mesh);
   const int max_axes = MaxOffsetAxes(d, connect);
@@ -179,7 +180,11 @@ void Balancer::Run(const CubeMesh& mesh, Connectivity connect, CubeMesh& out) {
   // Level by level from the finest: each split node splits its parent and
   // its coarser neighbours. Those arrive mostly near each other, so a
   // cache of recent codes drops most repeats before the radix sort merges
-  // the rest.
+  // the rest. Each split node replaces one leaf by 2^d.
+  out.dim = d;
+  out.cubes.clear();
+  const uint64_t per_split = (uint64_t{1} << d) - 1;
+  uint64_t leaves = 1;
   for (int l = max_level - 1; l >= 0; --l) {
     Level& here = split[l];
     // The finest level holds only leaf parents: sorted already when the
@@ -187,6 +192,8 @@ void Balancer::Run(const CubeMesh& mesh, Connectivity connect, CubeMesh& out) {
     if (l < max_level - 1 || !std::is_sorted(here.begin(), here.end(), std::less_equal<>())) {
       SortUnique(d * l, here, scratch_, spare_);
     }
+    leaves = SaturatingAdd(leaves, SaturatingMul(here.size(), per_split));
+    if (leaves > max_cubes) return {leaves, CountEstimate::kAtLeast};
     if (l == 0) break;
     Level& coarser = split[l - 1];
     const AxisMasks masks(d, l - 1);
@@ -203,11 +210,6 @@ void Balancer::Run(const CubeMesh& mesh, Connectivity connect, CubeMesh& out) {
       ForEachCoarseNeighbour(d, max_axes, masks, p, add);
     }
   }
-  // Each split node replaces one leaf by 2^d.
-  size_t leaves = 1;
-  for (const Level& v : split) leaves += v.size() * ((size_t{1} << d) - 1);
-  out.dim = d;
-  out.cubes.clear();
   ReserveOnHugePages(out.cubes, leaves);
   if (split[0].empty()) {
     out.cubes.push_back(Cube{0, Point{}});
@@ -216,6 +218,7 @@ void Balancer::Run(const CubeMesh& mesh, Connectivity connect, CubeMesh& out) {
     cursor[0] = 1;
     EmitLeaves(d, split, cursor, 0, 0, Point{}, out.cubes);
   }
+  return {out.cubes.size(), CountEstimate::kExact};
 }
 
 std::optional<std::string> FindUnbalancedPair(const CubeMesh& mesh,

@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "core/cubes/size_estimate.h"
 #include "core/grid/cube_mesh.h"
 #include "core/util/huge_page_vector.h"
 #include "core/util/recent_keys.h"
@@ -43,9 +44,15 @@ CubeMesh Balance(const CubeMesh& mesh, Connectivity connect);
 // thread-safe; use one per thread.
 class Balancer {
  public:
-  // As Balance. [in] mesh: not `out`. [out] out: replaced, its capacity
-  // reused.
-  void Run(const CubeMesh& mesh, Connectivity connect, CubeMesh& out);
+  // As Balance, stopped as soon as the result is known to hold more than
+  // max_cubes cubes. Returns out's size (kExact), or, when stopped, a count
+  // above max_cubes that the result has at least (kAtLeast) with `out`
+  // left empty. Either way the working sets hold one code per split node
+  // counted, 8 / (2^d - 1) bytes per cube: a limit is checked without
+  // building what it refuses. [in] mesh: not `out`. [out] out: replaced,
+  // its capacity reused.
+  CountEstimate Run(const CubeMesh& mesh, Connectivity connect, CubeMesh& out,
+                    uint64_t max_cubes = UINT64_MAX);
 
  private:
   std::vector<std::vector<uint64_t>> split_;  // per level, the split nodes

@@ -7,7 +7,6 @@
 #include <limits>
 #include <vector>
 
-#include "absl/container/flat_hash_set.h"
 
 namespace diamesh {
 namespace {
@@ -114,78 +113,6 @@ uint64_t CountGeneratedCubes(int d, GeneratorKind kind, int level, uint64_t seed
     for (unsigned j = 0; j <= more; ++j) stack.push_back(ChildCube(d, c, j));
   }
   return count;
-}
-
-namespace {
-
-// The split nodes of the mesh's tree per level (Morton codes, sorted),
-// levels 0 .. MaxLevelOf(mesh) - 1.
-std::vector<std::vector<uint64_t>> SplitNodes(const CubeMesh& mesh) {
-  const int d = mesh.dim;
-  const int top = MaxLevelOf(mesh);
-  std::vector<std::vector<uint64_t>> by_level(top + 1), split(top);
-  for (const Cube& c : mesh.cubes) by_level[c.level].push_back(MortonEncode(d, c.level, c.pos));
-  for (int j = top - 1; j >= 0; --j) {
-    std::vector<uint64_t>& s = split[j];
-    for (uint64_t code : by_level[j + 1]) s.push_back(code >> d);
-    if (j + 1 < top) {
-      for (uint64_t code : split[j + 1]) s.push_back(code >> d);
-    }
-    std::sort(s.begin(), s.end());
-    s.erase(std::unique(s.begin(), s.end()), s.end());
-  }
-  return split;
-}
-
-}  // namespace
-
-uint64_t BalancedCubesBound(const CubeMesh& mesh) {
-  const int d = mesh.dim;
-  if (mesh.cubes.size() <= 1) return mesh.cubes.size();
-  const int top = MaxLevelOf(mesh);
-  std::vector<uint64_t> at(top + 1, 0);
-  for (const Cube& c : mesh.cubes) ++at[c.level];
-  uint64_t neighbourhood = 1;
-  for (int k = 0; k < d; ++k) neighbourhood *= 3;
-  // The input's split nodes of level j cover what the finer cubes cover.
-  uint64_t split_below = 0, bound = 0;
-  for (int j = top - 1; j >= 0; --j) {
-    split_below = (at[j + 1] + split_below) >> d;
-    bound = SaturatingAdd(bound, std::min(GridCells(d, j),
-                                          SaturatingMul(neighbourhood, split_below)));
-  }
-  return LeavesOf(d, bound);
-}
-
-uint64_t BalancedCubesCloserBound(const CubeMesh& mesh) {
-  const int d = mesh.dim;
-  if (mesh.cubes.size() <= 1) return mesh.cubes.size();
-  const std::vector<std::vector<uint64_t>> split = SplitNodes(mesh);
-  uint64_t offsets = 1;
-  for (int k = 0; k < d; ++k) offsets *= 3;
-  uint64_t bound = 0;
-  absl::flat_hash_set<uint64_t> near;
-  for (int j = 0; j < static_cast<int>(split.size()); ++j) {
-    near.clear();
-    const int64_t side = int64_t{1} << j;
-    for (uint64_t code : split[j]) {
-      const Point p = MortonDecode(d, j, code);
-      for (uint64_t o = 0; o < offsets; ++o) {
-        Point q = p;
-        bool inside = true;
-        uint64_t rest = o;
-        for (int k = 0; k < d && inside; ++k) {
-          const int64_t x = int64_t{p[k]} + static_cast<int64_t>(rest % 3) - 1;
-          rest /= 3;
-          inside = x >= 0 && x < side;
-          q[k] = static_cast<uint32_t>(x);
-        }
-        if (inside) near.insert(MortonEncode(d, j, q));
-      }
-    }
-    bound += near.size();
-  }
-  return LeavesOf(d, bound);
 }
 
 uint64_t SimplexCountBound(int d, uint64_t cubes) {

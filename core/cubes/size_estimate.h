@@ -46,19 +46,8 @@ uint64_t GeneratedCubesLowerBound(int d, GeneratorKind kind, int level, uint64_t
 uint64_t CountGeneratedCubes(int d, GeneratorKind kind, int level, uint64_t seed,
                              uint64_t stop_above);
 
-// An upper bound on the cubes of Balance(mesh, c) for every connectivity c,
-// from the mesh's level histogram alone, O(n). Why it holds: a level-j node
-// split in the balanced tree lies within one level-j cell (L-infinity) of a
-// split node of the input's tree at level j, so the balanced tree has at
-// most min(2^(d j), 3^d I_j) split nodes at level j, I_j being the input's,
-// and 2^d - 1 more cubes per split node. [in] mesh: valid.
-uint64_t BalancedCubesBound(const CubeMesh& mesh);
-
-// The same argument with the union of those 3^d neighbourhoods counted
-// exactly per level instead of 3^d I_j: a much closer upper bound, for
-// when BalancedCubesBound is over a limit. O(n 3^d / (2^d - 1)) time and
-// hash memory for one level's split nodes of the result. [in] mesh: valid.
-uint64_t BalancedCubesCloserBound(const CubeMesh& mesh);
+// The cubes of Balance(mesh, c) are counted by the balancer itself, before
+// it builds them (Balancer::Run with a limit, core/cubes/balance.h).
 
 // Theorem 5.1's upper bound on the simplices of the triangulation of an
 // edge-balanced mesh of `cubes` cubes (either variant): cubes 2^d d!.

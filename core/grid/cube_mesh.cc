@@ -5,6 +5,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
+#include "core/util/radix_sort.h"
 
 namespace diamesh {
 
@@ -46,6 +47,48 @@ std::optional<std::pair<size_t, std::string>> FindRangeError(
   return std::nullopt;
 }
 
+namespace {
+
+// The cubes' anchor keys at max_level, and the indices in Morton order:
+// by key, ties in input order (a valid mesh has none). Empty `order` when
+// the cubes are in that order already (Balance, RefineWhile, the
+// generators and ReadCubes write it). Linear: an is_sorted pass, or a
+// radix sort of (key, index) pairs.
+struct MortonOrder {
+  std::vector<uint64_t> key;
+  std::vector<size_t> order;
+};
+
+MortonOrder MortonOrderOf(const CubeMesh& mesh, int max_level) {
+  const int d = mesh.dim;
+  const size_t n = mesh.cubes.size();
+  MortonOrder m;
+  m.key.resize(n);
+  bool sorted = true;
+  for (size_t i = 0; i < n; ++i) {
+    m.key[i] = AnchorKey(d, max_level, mesh.cubes[i]);
+    if (i > 0 && m.key[i] < m.key[i - 1]) sorted = false;
+  }
+  if (sorted) return m;
+  m.order.reserve(n);
+  if (n < (size_t{1} << 32)) {
+    std::vector<KeyValue> items(n), scratch(n);
+    for (size_t i = 0; i < n; ++i) items[i] = {m.key[i], static_cast<uint32_t>(i)};
+    RadixSortInRuns(items.data(), scratch.data(), n, d * max_level,
+                    [&](const KeyValue* run, size_t k) {
+                      for (size_t r = 0; r < k; ++r) m.order.push_back(run[r].value);
+                    });
+  } else {
+    m.order.resize(n);
+    std::iota(m.order.begin(), m.order.end(), 0);
+    std::stable_sort(m.order.begin(), m.order.end(),
+                     [&](size_t a, size_t b) { return m.key[a] < m.key[b]; });
+  }
+  return m;
+}
+
+}  // namespace
+
 std::optional<TilingError> FindTilingError(const CubeMesh& mesh) {
   const int d = mesh.dim;
   const int max_level = MaxLevelOf(mesh);
@@ -57,28 +100,18 @@ std::optional<TilingError> FindTilingError(const CubeMesh& mesh) {
   // cubes tile the domain iff the sorted intervals are contiguous from 0 to
   // 2^(d*max_level). d*max_level <= 64, so the end may be 2^64: count in
   // 128 bits.
-  std::vector<unsigned __int128> start(n);
-  for (size_t i = 0; i < n; ++i) start[i] = AnchorKey(d, max_level, mesh.cubes[i]);
-  std::vector<size_t> order(n);
-  std::iota(order.begin(), order.end(), 0);
-  auto before = [&](size_t a, size_t b) {
-    if (start[a] != start[b]) return start[a] < start[b];
-    return mesh.cubes[a].level < mesh.cubes[b].level;
-  };
-  // Meshes mostly come in Morton order already (Balance, RefineWhile and
-  // the generators write it): then one linear check replaces the sort.
-  if (!std::is_sorted(order.begin(), order.end(), before)) {
-    std::sort(order.begin(), order.end(), before);
-  }
+  const MortonOrder morton = MortonOrderOf(mesh, max_level);
+  const std::vector<uint64_t>& start = morton.key;
+  auto at = [&](size_t r) { return morton.order.empty() ? r : morton.order[r]; };
   auto size_of = [&](size_t i) {
     return static_cast<unsigned __int128>(1)
            << (d * (max_level - mesh.cubes[i].level));
   };
   unsigned __int128 expect = 0;
   for (size_t r = 0; r < n; ++r) {
-    const size_t i = order[r];
+    const size_t i = at(r);
     if (start[i] < expect) {
-      const size_t prev = order[r - 1];
+      const size_t prev = at(r - 1);
       return TilingError{TilingError::kOverlap, i, prev,
                          absl::StrCat("cube ", CubeToString(d, mesh.cubes[i]),
                                       " overlaps cube ",
@@ -96,7 +129,7 @@ std::optional<TilingError> FindTilingError(const CubeMesh& mesh) {
   const unsigned __int128 total = static_cast<unsigned __int128>(1)
                                   << (d * max_level);
   if (expect != total) {
-    const size_t last = order[n - 1];
+    const size_t last = at(n - 1);
     return TilingError{TilingError::kGap, last, last,
                        absl::StrCat("the cubes leave a gap after cube ",
                                     CubeToString(d, mesh.cubes[last]),
@@ -121,19 +154,15 @@ absl::Status ValidateCubeMesh(const CubeMesh& mesh) {
   return absl::OkStatus();
 }
 
+std::vector<size_t> MortonPermutation(const CubeMesh& mesh) {
+  return MortonOrderOf(mesh, MaxLevelOf(mesh)).order;
+}
+
 void SortMorton(CubeMesh& mesh) {
-  const int d = mesh.dim;
-  const int max_level = MaxLevelOf(mesh);
-  std::vector<std::pair<uint64_t, int>> keys(mesh.cubes.size());
-  std::vector<size_t> order(mesh.cubes.size());
-  for (size_t i = 0; i < mesh.cubes.size(); ++i) {
-    keys[i] = {AnchorKey(d, max_level, mesh.cubes[i]), mesh.cubes[i].level};
-  }
-  std::iota(order.begin(), order.end(), 0);
-  std::sort(order.begin(), order.end(),
-            [&](size_t a, size_t b) { return keys[a] < keys[b]; });
+  const std::vector<size_t> order = MortonPermutation(mesh);
+  if (order.empty()) return;
   std::vector<Cube> sorted(mesh.cubes.size());
-  for (size_t i = 0; i < order.size(); ++i) sorted[i] = mesh.cubes[order[i]];
+  for (size_t r = 0; r < sorted.size(); ++r) sorted[r] = mesh.cubes[order[r]];
   mesh.cubes = std::move(sorted);
 }
 

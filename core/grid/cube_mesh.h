@@ -38,14 +38,20 @@ std::optional<std::pair<size_t, std::string>> FindRangeError(
     const CubeMesh& mesh);
 
 // [in] mesh with cubes in range. Returns nullopt when the cubes tile the
-// domain exactly: no overlap, no gap. O(n log n).
+// domain exactly: no overlap, no gap. O(n): linear when the cubes are in
+// Morton order, a radix sort otherwise.
 std::optional<TilingError> FindTilingError(const CubeMesh& mesh);
 
 // OK when the dimension is supported, every cube is in range, and the cubes
 // tile the domain; INVALID_ARGUMENT naming the cube otherwise.
 absl::Status ValidateCubeMesh(const CubeMesh& mesh);
 
-// Sorts the cubes into Morton (depth-first) order.
+// The indices of the cubes in Morton (depth-first) order, ties in input
+// order; empty when the cubes are in that order already. O(n): a radix sort.
+// [in] mesh with cubes in range.
+std::vector<size_t> MortonPermutation(const CubeMesh& mesh);
+
+// Sorts the cubes into Morton order (stable, O(n)).
 void SortMorton(CubeMesh& mesh);
 
 // Builds the mesh by regular refinement from the root: a cube is split while

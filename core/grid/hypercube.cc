@@ -45,14 +45,42 @@ uint64_t Compact1By2(uint64_t x) {
   return x;
 }
 
+// The inverses: x's bits spread to every second (third) bit.
+uint64_t Spread1By1(uint64_t x) {
+  x &= 0x00000000ffffffffull;
+  x = (x | (x << 16)) & 0x0000ffff0000ffffull;
+  x = (x | (x << 8)) & 0x00ff00ff00ff00ffull;
+  x = (x | (x << 4)) & 0x0f0f0f0f0f0f0f0full;
+  x = (x | (x << 2)) & 0x3333333333333333ull;
+  x = (x | (x << 1)) & 0x5555555555555555ull;
+  return x;
+}
+uint64_t Spread1By2(uint64_t x) {
+  x &= 0x00000000001fffffull;
+  x = (x | (x << 32)) & 0x001f00000000ffffull;
+  x = (x | (x << 16)) & 0x001f0000ff0000ffull;
+  x = (x | (x << 8)) & 0x100f00f00f00f00full;
+  x = (x | (x << 4)) & 0x10c30c30c30c30c3ull;
+  x = (x | (x << 2)) & 0x1249249249249249ull;
+  return x;
+}
+
 }  // namespace
 
 uint64_t MortonEncode(int d, int level, const Point& pos) {
+  const uint32_t mask = level >= 32 ? ~uint32_t{0} : (uint32_t{1} << level) - 1;
+  // Bit spreading for d = 2 and 3, the hot path of reading cubes and
+  // balancing (d * level <= 64 keeps every bit).
+  if (d == 2) return Spread1By1(pos[0] & mask) | Spread1By1(pos[1] & mask) << 1;
+  if (d == 3) {
+    return Spread1By2(pos[0] & mask) | Spread1By2(pos[1] & mask) << 1 |
+           Spread1By2(pos[2] & mask) << 2;
+  }
   // A byte of coordinate k at byte index j lands at bit 8*j*d + k.
   const auto& spread = Tables().spread[d];
   uint64_t code = 0;
   for (int k = 0; k < d; ++k) {
-    uint32_t p = pos[k] & (level >= 32 ? ~uint32_t{0} : (uint32_t{1} << level) - 1);
+    uint32_t p = pos[k] & mask;
     for (int j = 0; p != 0 && 8 * j * d + k < 64; ++j, p >>= 8) {
       code |= spread[p & 0xffu] << (8 * j * d + k);
     }

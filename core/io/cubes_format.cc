@@ -62,9 +62,9 @@ absl::StatusOr<CubeMesh> ReadCubes(std::istream& is, std::string_view source_nam
     c.level = static_cast<int>(level);
     for (int k = 0; k < d; ++k) {
       int64_t v = 0;
-      const std::string what = absl::StrCat("index on axis ", k + 1);
       if (ParseIntResult p = ParseInt64(f[k + 1], &v); p != ParseIntResult::kOk) {
-        return r.Error(DescribeBadInt(what, f[k + 1], p, false));
+        return r.Error(
+            DescribeBadInt(absl::StrCat("index on axis ", k + 1), f[k + 1], p, false));
       }
       if (v < 0 || v >= (int64_t{1} << level)) {
         return r.Error(absl::StrCat("index ", v, " on axis ", k + 1,
@@ -82,6 +82,18 @@ absl::StatusOr<CubeMesh> ReadCubes(std::istream& is, std::string_view source_nam
   }
   // A stream failure mid-way must not pass for a short mesh.
   if (r.failed()) return r.EndOfInput("");
+  // Sorted once here, so that the tiling check and the balancer after it
+  // take their linear paths; each cube keeps its line number.
+  if (const std::vector<size_t> order = MortonPermutation(mesh); !order.empty()) {
+    std::vector<Cube> cubes(order.size());
+    std::vector<int64_t> cube_lines(order.size());
+    for (size_t i = 0; i < order.size(); ++i) {
+      cubes[i] = mesh.cubes[order[i]];
+      cube_lines[i] = lines[order[i]];
+    }
+    mesh.cubes = std::move(cubes);
+    lines = std::move(cube_lines);
+  }
   if (std::optional<TilingError> e = FindTilingError(mesh)) {
     if (e->kind == TilingError::kOverlap) {
       return r.ErrorAt(lines[e->cube],

@@ -28,7 +28,8 @@ inline constexpr int kCubesVersion = 1;
 // [in] is: read to its end. [in] source_name: names the input in messages.
 // [out] line_numbers: when not null, receives the 1-based line of each cube
 // of the result (same indices as the result's cubes).
-// Returns the cubes in file order; the mesh is valid (ValidateCubeMesh).
+// Returns the cubes in Morton order (a file in another order is sorted,
+// O(n)); the mesh is valid (ValidateCubeMesh).
 // On the first problem returns INVALID_ARGUMENT with one line
 //   SOURCE:LINE: what is wrong
 // (bad header or version, missing or unsupported dim, a cube line with the

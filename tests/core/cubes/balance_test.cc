@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <optional>
+#include <random>
 #include <set>
 #include <string>
 #include <tuple>
@@ -541,6 +542,48 @@ TEST(Connectivity, NamesRoundTrip) {
   }
   EXPECT_FALSE(ParseConnectivity("corner").has_value());
   EXPECT_FALSE(ParseConnectivity("").has_value());
+}
+
+// A limit stops the balancer before it builds the output: at the exact
+// size it builds; one below, it returns a count above the limit that the
+// result has at least, and leaves the output empty.
+TEST(Balancer, StopsOnceTheResultIsOverTheLimit) {
+  for (int d = 2; d <= 4; ++d) {
+    for (uint64_t seed : {3, 8}) {
+      absl::StatusOr<CubeMesh> m = GenerateCubeMesh(d, GeneratorKind::kRandom, 12 / d + 1, seed);
+      ASSERT_TRUE(m.ok()) << m.status();
+      for (Connectivity c : {Connectivity::kFace, Connectivity::kEdge, Connectivity::kVertex}) {
+        const uint64_t n = Balance(*m, c).cubes.size();
+        ASSERT_GT(n, 1u);
+        Balancer balancer;
+        CubeMesh out;
+        CountEstimate made = balancer.Run(*m, c, out, n);
+        EXPECT_EQ(made.kind, CountEstimate::kExact);
+        EXPECT_EQ(made.count, n);
+        EXPECT_EQ(out.cubes.size(), n);
+        for (uint64_t limit : {n - 1, n / 2, uint64_t{1}}) {
+          made = balancer.Run(*m, c, out, limit);
+          EXPECT_EQ(made.kind, CountEstimate::kAtLeast) << "d=" << d << " limit=" << limit;
+          EXPECT_GT(made.count, limit);
+          EXPECT_LE(made.count, n);
+          EXPECT_TRUE(out.cubes.empty());
+        }
+      }
+    }
+  }
+}
+
+// The balanced mesh does not depend on the input's order.
+TEST(Balance, ShuffledInputGivesTheSameMesh) {
+  for (int d = 2; d <= 4; ++d) {
+    absl::StatusOr<CubeMesh> m = GenerateCubeMesh(d, GeneratorKind::kSphere, 12 / d + 1, 1);
+    ASSERT_TRUE(m.ok()) << m.status();
+    CubeMesh shuffled = *m;
+    std::mt19937_64 rng(d);
+    std::shuffle(shuffled.cubes.begin(), shuffled.cubes.end(), rng);
+    EXPECT_TRUE(Balance(shuffled, Connectivity::kEdge).cubes ==
+                Balance(*m, Connectivity::kEdge).cubes) << d;
+  }
 }
 
 }  // namespace

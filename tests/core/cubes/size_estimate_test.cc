@@ -119,32 +119,6 @@ TEST(CountGeneratedCubes, StopsPastTheLimit) {
   EXPECT_GT(CountGeneratedCubes(3, GeneratorKind::kRandom, 19, 1, limit), limit);
 }
 
-TEST(BalancedCubesBound, BoundsTheBalancedMeshForEveryConnectivity) {
-  for (int d = kMinDim; d <= kMaxDim; ++d) {
-    for (GeneratorKind kind : {GeneratorKind::kSphere, GeneratorKind::kPoint,
-                               GeneratorKind::kRandom}) {
-      for (uint64_t seed : {1, 4, 9}) {
-        const CubeMesh in = Generate(d, kind, SmallTop(d), seed);
-        const uint64_t coarse = BalancedCubesBound(in);
-        const uint64_t closer = BalancedCubesCloserBound(in);
-        EXPECT_LE(closer, coarse);
-        for (Connectivity c : {Connectivity::kFace, Connectivity::kEdge, Connectivity::kVertex}) {
-          const uint64_t actual = Balance(in, c).cubes.size();
-          EXPECT_GE(closer, actual) << "d " << d << " kind " << static_cast<int>(kind)
-                                    << " seed " << seed << " " << ConnectivityName(c);
-        }
-      }
-    }
-  }
-}
-
-TEST(BalancedCubesBound, ABalancedMeshBoundsItself) {
-  const CubeMesh uniform = Generate(3, GeneratorKind::kUniform, 3, 1);
-  EXPECT_EQ(BalancedCubesCloserBound(uniform), uniform.cubes.size());
-  const CubeMesh root = Generate(4, GeneratorKind::kUniform, 0, 1);
-  EXPECT_EQ(BalancedCubesBound(root), 1u);
-}
-
 TEST(SimplexCountBound, BoundsTheTriangulation) {
   for (int d = kMinDim; d <= 4; ++d) {
     for (uint64_t seed : {1, 2}) {

@@ -3,6 +3,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <random>
 #include <sstream>
 #include <string>
 
@@ -58,6 +60,28 @@ TEST_P(CubesRoundTrip, GeneratedBalancedMeshes) {
 }
 
 INSTANTIATE_TEST_SUITE_P(D, CubesRoundTrip, ::testing::Values(2, 3, 4, 5, 6));
+
+// A file in any order reads into Morton order, each cube with its line.
+TEST(CubesFormat, ReadsIntoMortonOrderKeepingLines) {
+  absl::StatusOr<CubeMesh> gen = GenerateCubeMesh(3, GeneratorKind::kSphere, 4, 1);
+  ASSERT_TRUE(gen.ok()) << gen.status();
+  CubeMesh shuffled = *gen;
+  std::mt19937_64 rng(5);
+  std::shuffle(shuffled.cubes.begin(), shuffled.cubes.end(), rng);
+  ASSERT_FALSE(shuffled.cubes == gen->cubes);
+  std::ostringstream out;
+  WriteCubes(shuffled, out);
+  std::vector<int64_t> lines;
+  absl::StatusOr<CubeMesh> back = Parse(out.str(), &lines);
+  ASSERT_TRUE(back.ok()) << back.status();
+  EXPECT_TRUE(back->cubes == gen->cubes);
+  ASSERT_EQ(lines.size(), back->cubes.size());
+  for (size_t i = 0; i < lines.size(); ++i) {
+    // Line 3 holds shuffled cube 0.
+    EXPECT_EQ(shuffled.cubes[lines[i] - 3], back->cubes[i]) << i;
+  }
+  EXPECT_TRUE(MortonPermutation(*back).empty());
+}
 
 TEST(CubesFormat, WritesTheDocumentedLayout) {
   CubeMesh m{2, {Cube{0, {}}}};

@@ -61,6 +61,7 @@ add_subdirectory(server)
 add_subdirectory(client)
 add_subdirectory(cli)
 diamesh_check_layers()
+include(cmake/install.cmake)
 
 enable_testing()
 add_subdirectory(tests)

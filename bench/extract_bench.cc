@@ -133,6 +133,7 @@ int main(int argc, char** argv) {
   }
   client::ClientOptions o;
   o.deadline = std::chrono::minutes(10);
+  o.stream_deadline = o.deadline;
   const client::MeshClient c = bench::ValueOrDie(client::MeshClient::Connect(server.address(), o), "connect");
 
   std::printf("extract_bench: ExtractToMesh of whole uniform 3D meshes (packed vertices), "

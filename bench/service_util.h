@@ -107,6 +107,7 @@ inline client::MeshClient Connect(const Server& s,
                                   std::chrono::milliseconds deadline = std::chrono::minutes(10)) {
   client::ClientOptions o;
   o.deadline = deadline;
+  o.stream_deadline = deadline;
   return Must(client::MeshClient::Connect(s.address(), o), "connect");
 }
 

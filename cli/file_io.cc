@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <iostream>
 #include <iterator>
 #include <optional>
 #include <string_view>
@@ -23,35 +24,61 @@
 namespace diamesh::cli {
 namespace {
 
+bool stdout_carries_data = false;
+
+// An open input: the file, or stdin for "-".
+struct Input {
+  std::ifstream file;
+  std::istream* stream = nullptr;
+  std::string name;  // for messages: the path, or "<stdin>"
+};
+
 // Opens path for reading or says why not.
-absl::Status OpenInput(const std::string& path, std::ifstream& in) {
+absl::Status OpenInput(const std::string& path, Input& in) {
+  if (path == kStdio) {
+    in.stream = &std::cin;
+    in.name = "<stdin>";
+    return absl::OkStatus();
+  }
+  in.name = path;
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec)) {
     return absl::InvalidArgumentError(
         absl::StrCat("cannot read '", path, "': it is a directory"));
   }
   errno = 0;
-  in.open(path, std::ios::binary);
-  if (!in) {
+  in.file.open(path, std::ios::binary);
+  if (!in.file) {
     const int err = errno;
     return absl::NotFoundError(absl::StrCat("cannot open '", path, "': ",
                                             err ? std::strerror(err) : "unknown error"));
   }
+  in.stream = &in.file;
   return absl::OkStatus();
 }
 
 }  // namespace
 
+std::FILE* StatusOut() { return stdout_carries_data ? stderr : stdout; }
+
+absl::Status RefuseStdio(std::string_view flag, const std::string& path) {
+  if (path != kStdio) return absl::OkStatus();
+  return absl::InvalidArgumentError(absl::StrCat(
+      std::string(flag), " '-': this flag needs a file name (stdin and stdout are for "
+                         "meshes, cubes and .diamonds)"));
+}
+
 absl::StatusOr<CubeMesh> ReadCubesFile(const std::string& path,
                                        std::vector<int64_t>* line_numbers) {
-  std::ifstream in;
+  Input in;
   if (absl::Status st = OpenInput(path, in); !st.ok()) return st;
-  return ReadCubes(in, path, line_numbers);
+  return ReadCubes(*in.stream, in.name, line_numbers);
 }
 
 bool IsDiamondsPath(const std::string& path) {
   constexpr std::string_view kMagic = "DIAMONDS";
   if (path.ends_with(".diamonds")) return true;
+  if (path == kStdio) return false;  // stdin cannot be peeked at
   std::ifstream in(path, std::ios::binary);
   char head[8] = {};
   if (!in.read(head, sizeof(head))) return false;
@@ -59,21 +86,23 @@ bool IsDiamondsPath(const std::string& path) {
 }
 
 absl::StatusOr<DiamondFile> ReadDiamondsFile(const std::string& path) {
-  std::ifstream in;
+  Input in;
   if (absl::Status st = OpenInput(path, in); !st.ok()) return st;
-  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) return absl::DataLossError(absl::StrCat(path, ": read error"));
+  std::string bytes((std::istreambuf_iterator<char>(*in.stream)),
+                    std::istreambuf_iterator<char>());
+  if (in.stream->bad()) return absl::DataLossError(absl::StrCat(in.name, ": read error"));
   // A file cut inside the magic number is truncated, not some other file.
   constexpr std::string_view kMagic = "DIAMONDS";
   if (bytes.size() < kMagic.size() && kMagic.starts_with(bytes)) {
     return absl::InvalidArgumentError(absl::StrCat(
-        path, ": truncated: ", bytes.size(), " bytes is shorter than the header"));
+        in.name, ": truncated: ", bytes.size(), " bytes is shorter than the header"));
   }
-  return ParseDiamonds(bytes, path);
+  return ParseDiamonds(bytes, in.name);
 }
 
 absl::StatusOr<ScalarField> ReadVolumeFile(const VolumeFileSpec& v, std::string* description) {
   namespace fs = std::filesystem;
+  if (absl::Status st = RefuseStdio("--volume", v.path); !st.ok()) return st;
   std::string ignored;
   if (description == nullptr) description = &ignored;
   std::error_code ec;
@@ -162,14 +191,23 @@ absl::StatusOr<ScalarField> ReadVolumeFile(const VolumeFileSpec& v, std::string*
 }
 
 absl::StatusOr<SimplexMesh> ReadSimplicesFile(const std::string& path) {
-  std::ifstream in;
+  Input in;
   if (absl::Status st = OpenInput(path, in); !st.ok()) return st;
-  return ReadSimplices(in, path);
+  return ReadSimplices(*in.stream, in.name);
 }
 
 OutputFile::OutputFile(const std::string& path) : path_(path), tmp_(path + ".tmp") {}
 
 absl::StatusOr<std::unique_ptr<OutputFile>> OutputFile::Create(const std::string& path) {
+  if (path == kStdio) {
+    if (stdout_carries_data) {
+      return absl::InvalidArgumentError("two outputs are '-': stdout carries one");
+    }
+    stdout_carries_data = true;
+    std::unique_ptr<OutputFile> f(new OutputFile(path));
+    f->to_stdout_ = true;
+    return f;
+  }
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec)) {
     return absl::InvalidArgumentError(
@@ -215,6 +253,12 @@ absl::StatusOr<std::unique_ptr<OutputFile>> OutputFile::Create(const std::string
 }
 
 absl::Status OutputFile::Commit() {
+  if (to_stdout_) {
+    std::cout.flush();
+    committed_ = true;
+    if (!std::cout) return absl::DataLossError("cannot write to stdout");
+    return absl::OkStatus();
+  }
   errno = 0;
   out_.flush();
   out_.close();
@@ -236,19 +280,20 @@ absl::Status OutputFile::Commit() {
 }
 
 OutputFile::~OutputFile() {
-  if (!committed_) {
+  if (!committed_ && !to_stdout_) {
     out_.close();
     std::remove(tmp_.c_str());
   }
 }
 
 absl::StatusOr<MeshFormat> MeshFormatOf(std::string_view flag, const std::string& path) {
-  if (path.ends_with(".simplices")) return MeshFormat::kSimplices;
+  if (path.ends_with(".simplices") || path == kStdio) return MeshFormat::kSimplices;
   if (path.ends_with(".vtu")) return MeshFormat::kVtu;
   return absl::InvalidArgumentError(
       absl::StrCat(std::string(flag), " '", path,
                    "': unknown extension; a mesh is written as .simplices "
-                   "(diamesh's text format) or .vtu (VTK, for ParaView and meshio)"));
+                   "(diamesh's text format) or .vtu (VTK, for ParaView and meshio), or '-' "
+                   "for .simplices on stdout"));
 }
 
 absl::Status CheckMeshOutputPaths(const std::string& out, const std::string& vtu_path) {
@@ -257,7 +302,7 @@ absl::Status CheckMeshOutputPaths(const std::string& out, const std::string& vtu
         absl::StrCat("--vtu and --out name the same file '", out, "'"));
   }
   if (absl::StatusOr<MeshFormat> f = MeshFormatOf("--out", out); !f.ok()) return f.status();
-  if (!vtu_path.empty() && !vtu_path.ends_with(".vtu")) {
+  if (!vtu_path.empty() && !vtu_path.ends_with(".vtu") && vtu_path != kStdio) {
     return absl::InvalidArgumentError(absl::StrCat("--vtu '", vtu_path, "': expected a .vtu file"));
   }
   return absl::OkStatus();

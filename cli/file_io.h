@@ -3,7 +3,9 @@
 #define DIAMESH_CLI_FILE_IO_H_
 
 #include <cstdint>
+#include <cstdio>
 #include <fstream>
+#include <iostream>
 #include <memory>
 #include <string>
 #include <string_view>
@@ -18,6 +20,20 @@
 #include "core/io/vtu_writer.h"
 
 namespace diamesh::cli {
+
+// "-" as a file flag: stdin for an input, stdout for an output. Inputs read
+// as their flag's one format (--in of balance and triangulate: .cubes;
+// --in of decode: .diamonds; --mesh: .simplices); an output mesh is
+// .simplices (--vtu -: .vtu). Messages call stdin "<stdin>".
+inline constexpr std::string_view kStdio = "-";
+
+// Where a command's status lines go: stdout, or stderr once an output is
+// "-" (stdout then carries the data).
+std::FILE* StatusOut();
+
+// INVALID_ARGUMENT "FLAG '-': this flag needs a file name" for "-" (flags
+// whose file cannot be a stream: table1's prefixes, volumes, tokens).
+absl::Status RefuseStdio(std::string_view flag, const std::string& path);
 
 // [in] path: a .cubes file. [out] line_numbers: as ReadCubes.
 // Errors: "cannot open 'PATH': reason", or ReadCubes's "PATH:LINE: ...".
@@ -56,7 +72,8 @@ absl::StatusOr<ScalarField> ReadVolumeFile(const VolumeFileSpec& spec,
 
 // An output file written as PATH.tmp and renamed over PATH by Commit(), so
 // that a failed run leaves no half-written PATH. The temporary is removed
-// when the object goes away uncommitted.
+// when the object goes away uncommitted. "-" is stdout (at most one output
+// per process); Commit() flushes it.
 class OutputFile {
  public:
   // [in] path: the final path. Errors: "cannot write 'PATH': reason".
@@ -64,7 +81,7 @@ class OutputFile {
   ~OutputFile();
 
   const std::string& path() const { return path_; }
-  std::ostream& stream() { return out_; }
+  std::ostream& stream() { return to_stdout_ ? std::cout : out_; }
   // Flushes and closes the temporary, checks that every write succeeded and
   // renames it to path(). Errors: "cannot write 'PATH': reason".
   absl::Status Commit();
@@ -75,6 +92,7 @@ class OutputFile {
   std::string tmp_;
   std::ofstream out_;
   bool committed_ = false;
+  bool to_stdout_ = false;
 };
 
 // The formats a mesh is written in, chosen by the file's extension: one

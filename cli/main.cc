@@ -33,6 +33,7 @@ int Main(int argc, char** argv) {
                "diamesh"};
   app.set_version_flag("--version",
                        std::string("diamesh ") + DIAMESH_VERSION + " (" + DIAMESH_GIT_DESCRIBE + ")");
+  app.set_help_all_flag("--help-all", "Print this help with every subcommand's flags and exit");
   app.require_subcommand(1);
   const std::vector<Command> commands = {
       AddGenerateCommand(app), AddBalanceCommand(app), AddTriangulateCommand(app),
@@ -42,15 +43,20 @@ int Main(int argc, char** argv) {
       AddCreateCommand(app), AddUploadCommand(app), AddRefineCommand(app),
       AddExtractCommand(app), AddStatsCommand(app), AddListCommand(app),
       AddDeleteCommand(app), AddHealthCommand(app)};
+  // diamesh help [COMMAND]: the same text as --help.
+  std::string help_topic;
+  CLI::App* help = app.add_subcommand("help", "Print this help, or a subcommand's: help [COMMAND]");
+  help->add_option("command", help_topic, "the subcommand");
   // CLI11 would call an unknown subcommand a missing one: say what it is.
   if (argc > 1 && argv[1][0] != '-') {
     bool known = false;
     for (const Command& c : commands) known = known || c.app->check_name(argv[1]);
+    known = known || help->check_name(argv[1]);
     if (!known) {
       fmt::print(stderr,
                  "diamesh: unknown subcommand '{}': expected generate, balance, "
                  "triangulate, check, encode, decode, hierarchy, table1, create, upload, "
-                 "refine, extract, stats, list, delete or health (see 'diamesh "
+                 "refine, extract, stats, list, delete, health or help (see 'diamesh "
                  "--help')\n",
                  argv[1]);
       return kExitBadInput;
@@ -65,6 +71,22 @@ int Main(int argc, char** argv) {
     // --help and friends exit 0 with their text on stdout.
     if (e.get_exit_code() == 0) return app.exit(e);
     fmt::print(stderr, "diamesh: {} (see 'diamesh --help')\n", e.what());
+    return kExitBadInput;
+  }
+  if (help->parsed()) {
+    if (help_topic.empty()) {
+      // Not app.help(): with a subcommand parsed, it describes that one.
+      fmt::print("{}", app.get_formatter()->make_help(&app, app.get_name(), CLI::AppFormatMode::Normal));
+      return kExitOk;
+    }
+    for (const Command& c : commands) {
+      if (c.app->check_name(help_topic)) {
+        fmt::print("{}", c.app->help(app.get_name()));
+        return kExitOk;
+      }
+    }
+    fmt::print(stderr, "diamesh: help: unknown subcommand '{}' (see 'diamesh --help')\n",
+               help_topic);
     return kExitBadInput;
   }
   for (const Command& c : commands) {

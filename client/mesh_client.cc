@@ -174,6 +174,11 @@ absl::StatusOr<MeshClient> MeshClient::Connect(const std::string& target,
   if (!options.tls_root_cert_file.empty()) {
     absl::StatusOr<std::string> pem = ReadWholeFile(options.tls_root_cert_file);
     if (!pem.ok()) return pem.status();
+    if (pem->find("-----BEGIN CERTIFICATE-----") == std::string::npos) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("'", options.tls_root_cert_file,
+                       "' holds no PEM certificate ('-----BEGIN CERTIFICATE-----')"));
+    }
     grpc::SslCredentialsOptions ssl;
     ssl.pem_root_certs = *pem;
     creds = grpc::SslCredentials(ssl);
@@ -203,6 +208,7 @@ absl::StatusOr<MeshClient> MeshClient::Connect(const std::string& target,
 MeshClient MeshClient::WithDeadline(std::chrono::milliseconds deadline) const {
   MeshClient c = *this;
   c.options_.deadline = deadline;
+  c.options_.stream_deadline = deadline;
   return c;
 }
 
@@ -212,11 +218,10 @@ MeshClient MeshClient::WithToken(std::optional<std::string> token) const {
   return c;
 }
 
-std::unique_ptr<grpc::ClientContext> MeshClient::NewContext() const {
+std::unique_ptr<grpc::ClientContext> MeshClient::NewContext(bool stream) const {
   auto ctx = std::make_unique<grpc::ClientContext>();
-  if (options_.deadline.count() > 0) {
-    ctx->set_deadline(std::chrono::system_clock::now() + options_.deadline);
-  }
+  const std::chrono::milliseconds deadline = stream ? options_.stream_deadline : options_.deadline;
+  if (deadline.count() > 0) ctx->set_deadline(std::chrono::system_clock::now() + deadline);
   if (options_.auth_token) ctx->AddMetadata("authorization", "Bearer " + *options_.auth_token);
   return ctx;
 }
@@ -267,7 +272,15 @@ absl::StatusOr<v1::UploadCubesResponse> MeshClient::UploadCubes(
   if (!IsSupportedDim(d)) {
     return absl::InvalidArgumentError(absl::StrCat("the cubes have dimension ", d));
   }
-  auto ctx = NewContext();
+  // The stream's messages carry no dimension: a mesh of another one would
+  // read them as a different number of cubes. Say so first.
+  absl::StatusOr<v1::Mesh> mesh = GetMesh(name);
+  if (!mesh.ok()) return mesh.status();
+  if (mesh->dim() != d) {
+    return absl::InvalidArgumentError(absl::StrCat("the cubes have dim ", d, "; mesh '", name,
+                                                   "' has dim ", mesh->dim()));
+  }
+  auto ctx = NewContext(/*stream=*/true);
   v1::UploadCubesResponse response;
   std::unique_ptr<grpc::ClientWriter<v1::UploadCubesRequest>> writer =
       stub_->UploadCubes(ctx.get(), &response);
@@ -295,7 +308,7 @@ absl::StatusOr<v1::UploadCubesResponse> MeshClient::UploadCubes(
 
 absl::StatusOr<v1::UploadCubesResponse> MeshClient::UploadCubesMessages(
     const std::vector<v1::UploadCubesRequest>& messages) const {
-  auto ctx = NewContext();
+  auto ctx = NewContext(/*stream=*/true);
   v1::UploadCubesResponse response;
   std::unique_ptr<grpc::ClientWriter<v1::UploadCubesRequest>> writer =
       stub_->UploadCubes(ctx.get(), &response);
@@ -312,7 +325,7 @@ absl::StatusOr<v1::UploadVolumeResponse> MeshClient::UploadVolume(
     const std::vector<float>& samples, v1::Padding padding, size_t samples_per_chunk,
     const ProgressFn& progress) const {
   if (samples_per_chunk == 0) samples_per_chunk = size_t{1} << 20;
-  auto ctx = NewContext();
+  auto ctx = NewContext(/*stream=*/true);
   v1::UploadVolumeResponse response;
   std::unique_ptr<grpc::ClientWriter<v1::UploadVolumeRequest>> writer =
       stub_->UploadVolume(ctx.get(), &response);
@@ -340,7 +353,7 @@ absl::StatusOr<v1::UploadVolumeResponse> MeshClient::UploadVolume(
 
 absl::StatusOr<v1::UploadVolumeResponse> MeshClient::UploadVolumeMessages(
     const std::vector<v1::UploadVolumeRequest>& messages) const {
-  auto ctx = NewContext();
+  auto ctx = NewContext(/*stream=*/true);
   v1::UploadVolumeResponse response;
   std::unique_ptr<grpc::ClientWriter<v1::UploadVolumeRequest>> writer =
       stub_->UploadVolume(ctx.get(), &response);
@@ -354,7 +367,7 @@ absl::StatusOr<v1::UploadVolumeResponse> MeshClient::UploadVolumeMessages(
 
 std::unique_ptr<RefineSession> MeshClient::Refine() const {
   std::unique_ptr<RefineSession> s(new RefineSession());
-  s->context_ = NewContext();
+  s->context_ = NewContext(/*stream=*/true);
   s->stream_ = stub_->Refine(s->context_.get());
   return s;
 }
@@ -386,7 +399,7 @@ absl::StatusOr<std::vector<v1::RefineResponse>> MeshClient::RefineAll(
 absl::StatusOr<uint64_t> MeshClient::Extract(
     const v1::ExtractRequest& request,
     const std::function<absl::Status(const v1::ExtractResponse&)>& on_chunk) const {
-  auto ctx = NewContext();
+  auto ctx = NewContext(/*stream=*/true);
   std::unique_ptr<grpc::ClientReader<v1::ExtractResponse>> reader =
       stub_->Extract(ctx.get(), request);
   v1::ExtractResponse chunk;

@@ -37,9 +37,12 @@ struct ClientOptions {
   std::string tls_root_cert_file;
   // When set, every call carries "authorization: Bearer <token>".
   std::optional<std::string> auth_token;
-  // The deadline of each call (of a whole stream for the streaming calls),
-  // counted from its start; zero: none.
+  // The deadline of each unary call (CreateMesh, GetMesh, ListMeshes,
+  // DeleteMesh, Stats, Health), counted from its start; zero: none.
   std::chrono::milliseconds deadline{0};
+  // The deadline of each whole stream (UploadCubes, UploadVolume, Refine,
+  // Extract); zero: none.
+  std::chrono::milliseconds stream_deadline{0};
   // The largest message the client accepts; <= 0: no limit.
   int max_receive_message_bytes = -1;
   // When > 0: the longest wait between reconnection attempts (and the
@@ -136,7 +139,8 @@ class MeshClient {
   static absl::StatusOr<MeshClient> Connect(const std::string& target,
                                             const ClientOptions& options = {});
 
-  // A client on the same channel with another per-call deadline.
+  // A client on the same channel with this deadline for every call, unary
+  // and streaming alike.
   MeshClient WithDeadline(std::chrono::milliseconds deadline) const;
   // A client on the same channel with another token (nullopt: none).
   MeshClient WithToken(std::optional<std::string> token) const;
@@ -148,7 +152,9 @@ class MeshClient {
   absl::Status DeleteMesh(const std::string& name) const;
 
   // Streams cubes (d+1 values each: level, then positions) in messages of
-  // at most cubes_per_chunk cubes (0: 65536), the name in the first.
+  // at most cubes_per_chunk cubes (0: 65536), the name in the first. Asks
+  // for the mesh first: INVALID_ARGUMENT "the cubes have dim 2; mesh 'm'
+  // has dim 3" when the dimensions differ.
   absl::StatusOr<v1::UploadCubesResponse> UploadCubes(const std::string& name,
                                                       const CubeMesh& cubes,
                                                       size_t cubes_per_chunk = 0,
@@ -206,7 +212,8 @@ class MeshClient {
 
  private:
   MeshClient() = default;
-  std::unique_ptr<grpc::ClientContext> NewContext() const;
+  // A context with the deadline of a unary call, or of a stream.
+  std::unique_ptr<grpc::ClientContext> NewContext(bool stream = false) const;
 
   ClientOptions options_;
   std::shared_ptr<grpc::Channel> channel_;

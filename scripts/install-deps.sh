@@ -15,7 +15,8 @@ packages=(g++ cmake ninja-build pkg-config libabsl-dev libcli11-dev libfmt-dev
 # as ParaView and meshio users do. VTK brings Open MPI's runtime, and then
 # CMake's FindMPI needs the headers too (libopenmpi-dev).
 # clang checks the server's lock annotations (thread_safety_test).
-packages+=(clang-14)
+# help2man makes the man pages from --help (cmake/install.cmake).
+packages+=(clang-14 help2man)
 if [[ "${1:-}" == "--bench" ]]; then
   packages+=(libp4est-dev libcgal-dev valgrind)
 fi

@@ -74,9 +74,8 @@ foreach(t service_test crash_recovery_test concurrency_test)
     add_dependencies(${t} diameshd)
   endif()
   add_dependencies(${t} diamesh)
-  # Labelled "service": ctest -L service runs just these. (The fixture's
-  # connection problem noted in README "Status" is fixed: it polls health on
-  # a fresh channel per attempt, since a channel that was refused before
+  # Labelled "service": ctest -L service runs just these. (The fixture
+  # polls health on a fresh channel per attempt: a channel refused before
   # the server listened waited seconds to retry.)
   gtest_discover_tests(${t} TEST_PREFIX "${t}." DISCOVERY_TIMEOUT 60
     PROPERTIES TIMEOUT 180 LABELS service)
@@ -137,3 +136,14 @@ add_test(NAME thread_safety_test
                  ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR}/server/mesh_state.cc
                  ${PROJECT_SOURCE_DIR}/server/mesh_service.cc)
 set_tests_properties(thread_safety_test PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+
+# Packaging: README.md's quick-start blocks run twice in a row as scripts,
+# and `cmake --install` into a scratch prefix.
+add_test(NAME readme_quick_start_test
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/packaging/readme_quick_start_test.sh
+                 ${PROJECT_SOURCE_DIR}/README.md ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
+                 ${CMAKE_CURRENT_BINARY_DIR}/readme_quick_start)
+set_tests_properties(readme_quick_start_test PROPERTIES TIMEOUT 300)
+add_test(NAME install_test
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/packaging/install_test.sh
+                 ${CMAKE_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/install_prefix)

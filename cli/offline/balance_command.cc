@@ -57,15 +57,15 @@ int RunBalance(const BalanceOptions& o) {
   };
   if (o.json) {
     fmt::print(
-        "{{\"dim\": {}, \"connect\": \"{}\", \"cubes_in\": {}, \"cubes\": {}, "
+        StatusOut(), "{{\"dim\": {}, \"connect\": \"{}\", \"cubes_in\": {}, \"cubes\": {}, "
         "\"seconds\": {:.6f}, \"read_seconds\": {:.6f}, \"write_seconds\": {:.6f}}}\n",
         in->dim, o.connect, in->cubes.size(), balanced.cubes.size(), seconds(read, done),
         seconds(start, read), seconds(done, written));
     return kExitOk;
   }
-  fmt::print("cubes in:  {}\ncubes out: {} ({}-balanced)\n", in->cubes.size(),
+  fmt::print(StatusOut(), "cubes in:  {}\ncubes out: {} ({}-balanced)\n", in->cubes.size(),
              balanced.cubes.size(), o.connect);
-  fmt::print("time:      {:.3f} s (read {:.3f} s, write {:.3f} s)\n", seconds(read, done),
+  fmt::print(StatusOut(), "time:      {:.3f} s (read {:.3f} s, write {:.3f} s)\n", seconds(read, done),
              seconds(start, read), seconds(done, written));
   return kExitOk;
 }

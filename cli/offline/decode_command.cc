@@ -52,21 +52,21 @@ int RunDecode(const DecodeFlags& o) {
 
   if (o.json) {
     fmt::print(
-        "{{\"dim\": {}, \"grid\": {}, \"family\": \"{}\", \"diamonds\": {}, "
+        StatusOut(), "{{\"dim\": {}, \"grid\": {}, \"family\": \"{}\", \"diamonds\": {}, "
         "\"vertices\": {}, \"simplices\": {}, \"seconds\": {:.6f}}}\n",
         d, records.grid,
         file->family == MeshFamily::kDiamondMesh ? "diamond_mesh" : "cube_triangulation",
         records.size(), mesh.num_vertices(), mesh.num_simplices(), seconds);
     return kExitOk;
   }
-  fmt::print("dim:        {}\n", d);
-  fmt::print("grid:       {}\n", records.grid);
-  fmt::print("family:     {}\n", FamilyName(file->family));
-  fmt::print("diamonds:   {} (records)\n", records.size());
-  fmt::print("vertices:   {}\n", mesh.num_vertices());
-  fmt::print("simplices:  {}\n", mesh.num_simplices());
-  fmt::print("time:       {:.3f} s (decode)\n", seconds);
-  fmt::print("wrote {}{}\n", o.out, o.vtu.empty() ? "" : absl::StrCat(" and ", o.vtu));
+  fmt::print(StatusOut(), "dim:        {}\n", d);
+  fmt::print(StatusOut(), "grid:       {}\n", records.grid);
+  fmt::print(StatusOut(), "family:     {}\n", FamilyName(file->family));
+  fmt::print(StatusOut(), "diamonds:   {} (records)\n", records.size());
+  fmt::print(StatusOut(), "vertices:   {}\n", mesh.num_vertices());
+  fmt::print(StatusOut(), "simplices:  {}\n", mesh.num_simplices());
+  fmt::print(StatusOut(), "time:       {:.3f} s (decode)\n", seconds);
+  fmt::print(StatusOut(), "wrote {}{}\n", o.out, o.vtu.empty() ? "" : absl::StrCat(" and ", o.vtu));
   return kExitOk;
 }
 

@@ -168,38 +168,38 @@ int RunEncode(const EncodeFlags& o) {
                       per_simplex(row.explicit_mesh), ratio(row)));
     }
     fmt::print(
-        "{{\"dim\": {}, \"grid\": {}, \"cubes_in\": {}, \"cubes\": {}, \"vertices\": {}, "
+        StatusOut(), "{{\"dim\": {}, \"grid\": {}, \"cubes_in\": {}, \"cubes\": {}, \"vertices\": {}, "
         "\"simplices\": {}, \"diamonds\": {}, \"simplices_per_diamond\": {:.4f}{}, "
         "\"seconds\": {:.6f}}}\n",
         d, r.grid, cubes_in, cubes->cubes.size(), mesh->num_vertices(), ns, r.size(),
         per_diamond, sizes, seconds);
     return kExitOk;
   }
-  fmt::print("dim:        {}\n", d);
-  fmt::print("cubes in:   {}\n", cubes_in);
-  fmt::print("cubes:      {}{}\n", cubes->cubes.size(),
+  fmt::print(StatusOut(), "dim:        {}\n", d);
+  fmt::print(StatusOut(), "cubes in:   {}\n", cubes_in);
+  fmt::print(StatusOut(), "cubes:      {}{}\n", cubes->cubes.size(),
              o.no_balance ? " (input already edge-balanced)" : " (after edge balancing)");
-  fmt::print("vertices:   {}\n", mesh->num_vertices());
-  fmt::print("simplices:  {}\n", ns);
-  fmt::print("diamonds:   {} (records of {} bytes: 8 key + {} mask)\n", r.size(),
+  fmt::print(StatusOut(), "vertices:   {}\n", mesh->num_vertices());
+  fmt::print(StatusOut(), "simplices:  {}\n", ns);
+  fmt::print(StatusOut(), "diamonds:   {} (records of {} bytes: 8 key + {} mask)\n", r.size(),
              8 + MaskBytes(d), MaskBytes(d));
-  fmt::print("simplices per diamond: {:.3f}\n", per_diamond);
-  fmt::print("bytes per simplex (total bytes). Explicit mesh: {} uint32 per simplex + {} "
+  fmt::print(StatusOut(), "simplices per diamond: {:.3f}\n", per_diamond);
+  fmt::print(StatusOut(), "bytes per simplex (total bytes). Explicit mesh: {} uint32 per simplex + {} "
              "per vertex, raw;\n  compressed: the .diamonds bytes against the raw explicit "
              "mesh.\n",
              d + 1, d);
-  fmt::print("  {:<11} {:>24} {:>24} {:>18}\n", "", "encoding", "explicit mesh",
+  fmt::print(StatusOut(), "  {:<11} {:>24} {:>24} {:>18}\n", "", "encoding", "explicit mesh",
              "explicit/encoding");
   for (const Row& row : rows) {
-    fmt::print("  {:<11} {:>24} {:>24} {:>17.2f}x\n", row.label,
+    fmt::print(StatusOut(), "  {:<11} {:>24} {:>24} {:>17.2f}x\n", row.label,
                fmt::format("{:.3f} ({})", per_simplex(row.encoding), row.encoding),
                fmt::format("{:.3f} ({})", per_simplex(row.explicit_mesh), row.explicit_mesh),
                ratio(row));
   }
-  fmt::print("time:       {:.3f} s (balance + triangulate {:.3f} s, encode {:.3f} s)\n",
+  fmt::print(StatusOut(), "time:       {:.3f} s (balance + triangulate {:.3f} s, encode {:.3f} s)\n",
              seconds, std::chrono::duration<double>(triangulated - start).count(),
              std::chrono::duration<double>(encoded - triangulated).count());
-  fmt::print("wrote {}\n", o.out);
+  fmt::print(StatusOut(), "wrote {}\n", o.out);
   return kExitOk;
 }
 

@@ -66,7 +66,7 @@ int RunGenerate(const GenerateOptions& o) {
   if (!out.ok()) return ReportError(out.status());
   WriteCubes(*mesh, (*out)->stream());
   if (absl::Status st = (*out)->Commit(); !st.ok()) return ReportError(st);
-  fmt::print("generated {} cubes (dim {}, kind {}, level {}, seed {}) into {}\n",
+  fmt::print(StatusOut(), "generated {} cubes (dim {}, kind {}, level {}, seed {}) into {}\n",
              mesh->cubes.size(), o.dim, o.kind, o.level, o.seed, o.out);
   return kExitOk;
 }

@@ -128,24 +128,24 @@ int RunHierarchy(const HierarchyFlags& o) {
 
   if (o.json) {
     fmt::print(
-        "{{\"dim\": {}, \"level\": {}, \"depth\": {}, \"points\": {}, \"refined\": {}, "
+        StatusOut(), "{{\"dim\": {}, \"level\": {}, \"depth\": {}, \"points\": {}, \"refined\": {}, "
         "\"diamonds\": {}, \"simplices\": {}, \"file_bytes\": {}}}\n",
         d, o.level, o.depth, points.size(), h->num_refined(), r.size(), simplices,
         bytes.size());
     return kExitOk;
   }
-  fmt::print("dim {}, grid level {} ({}^{} vertices), target depth {} (max {})\n", d,
+  fmt::print(StatusOut(), "dim {}, grid level {} ({}^{} vertices), target depth {} (max {})\n", d,
              o.level, (int64_t{1} << o.level) + 1, d, o.depth, max_depth);
   for (size_t i = 0; i < points.size(); ++i) {
-    fmt::print("point {:<24} refined {} diamonds, leaf depth {}\n",
+    fmt::print(StatusOut(), "point {:<24} refined {} diamonds, leaf depth {}\n",
                absl::StrCat("(", absl::StrJoin(points[i].begin(), points[i].begin() + d, ", "),
                             "):"),
                results[i].refined, results[i].depth);
   }
-  fmt::print("refined diamonds: {}\n", h->num_refined());
-  fmt::print("records:          {} (diamonds with simplices)\n", r.size());
-  fmt::print("simplices:        {}\n", simplices);
-  fmt::print("wrote {} ({} bytes)\n", o.out, bytes.size());
+  fmt::print(StatusOut(), "refined diamonds: {}\n", h->num_refined());
+  fmt::print(StatusOut(), "records:          {} (diamonds with simplices)\n", r.size());
+  fmt::print(StatusOut(), "simplices:        {}\n", simplices);
+  fmt::print(StatusOut(), "wrote {} ({} bytes)\n", o.out, bytes.size());
   return kExitOk;
 }
 

@@ -63,6 +63,10 @@ absl::Status CheckFlags(const Table1Flags& o) {
     return bad("give exactly one of --error E (>= 0) and --target-cubes N (>= 1)");
   }
   if (o.relative && o.error < 0) return bad("--relative needs --error");
+  for (const auto& [flag, path] : {std::pair{"--vtu-prefix", o.vtu_prefix},
+                                   std::pair{"--surface-prefix", o.surface_prefix}}) {
+    if (absl::Status st = RefuseStdio(flag, path); !st.ok()) return st;
+  }
   if (o.iso.has_value() != !o.surface_prefix.empty()) {
     return bad("--iso and --surface-prefix go together");
   }

@@ -105,25 +105,25 @@ int RunTriangulate(const TriangulateFlags& o) {
   const double seconds = std::chrono::duration<double>(done - start).count();
   if (o.json) {
     fmt::print(
-        "{{\"dim\": {}, \"cubes_in\": {}, \"cubes\": {}, \"vertices\": {}, "
+        StatusOut(), "{{\"dim\": {}, \"cubes_in\": {}, \"cubes\": {}, \"vertices\": {}, "
         "\"simplices\": {}, \"diamonds\": {}, \"theorem51_lower\": {}, "
         "\"theorem51_upper\": {}, \"seconds\": {:.6f}}}\n",
         d, cubes_in, cubes.cubes.size(), mesh->num_vertices(), mesh->num_simplices(),
         diamonds, lower, upper, seconds);
     return kExitOk;
   }
-  fmt::print("dim:        {}\n", d);
-  fmt::print("cubes in:   {}\n", cubes_in);
-  fmt::print("cubes:      {}{}\n", cubes.cubes.size(),
+  fmt::print(StatusOut(), "dim:        {}\n", d);
+  fmt::print(StatusOut(), "cubes in:   {}\n", cubes_in);
+  fmt::print(StatusOut(), "cubes:      {}{}\n", cubes.cubes.size(),
              o.no_balance ? " (input already edge-balanced)" : " (after edge balancing)");
-  fmt::print("vertices:   {}\n", mesh->num_vertices());
-  fmt::print("simplices:  {}  (Theorem 5.1: |C| d! = {} <= {} <= |C| 2^d d! = {})\n",
+  fmt::print(StatusOut(), "vertices:   {}\n", mesh->num_vertices());
+  fmt::print(StatusOut(), "simplices:  {}  (Theorem 5.1: |C| d! = {} <= {} <= |C| 2^d d! = {})\n",
              mesh->num_simplices(), lower, mesh->num_simplices(), upper);
-  fmt::print("diamonds:   {}\n", diamonds);
-  fmt::print("time:       {:.3f} s (balance {:.3f} s, triangulate {:.3f} s)\n", seconds,
+  fmt::print(StatusOut(), "diamonds:   {}\n", diamonds);
+  fmt::print(StatusOut(), "time:       {:.3f} s (balance {:.3f} s, triangulate {:.3f} s)\n", seconds,
              std::chrono::duration<double>(balanced - start).count(),
              std::chrono::duration<double>(done - balanced).count());
-  fmt::print("wrote {}{}\n", o.out, o.vtu.empty() ? "" : absl::StrCat(" and ", o.vtu));
+  fmt::print(StatusOut(), "wrote {}{}\n", o.out, o.vtu.empty() ? "" : absl::StrCat(" and ", o.vtu));
   return kExitOk;
 }
 

@@ -101,7 +101,7 @@ int RunExtract(const ExtractFlags& o) {
   if (values_out) {
     if (absl::Status st = values_out->Commit(); !st.ok()) return ReportLocalError(st);
   }
-  fmt::print("extracted {} simplices, {} vertices of {} at version {} into {}{}\n",
+  fmt::print(StatusOut(), "extracted {} simplices, {} vertices of {} at version {} into {}{}\n",
              m.num_simplices(), m.num_vertices(), o.name, got->version, o.out,
              values_out   ? absl::StrCat(" (values in ", o.out, ".values)")
              : vtu && have_values ? " (values as its point data \"value\")"

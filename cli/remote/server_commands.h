@@ -3,14 +3,18 @@
 //   --server HOST:PORT   (default 127.0.0.1:50051)
 //   --token-file FILE    a bearer token (surrounding whitespace ignored)
 //   --tls-ca FILE        PEM root certificates: use TLS (default plaintext)
-//   --timeout SECONDS    the deadline of each call (default: none)
+//   --timeout SECONDS    the deadline of every call, streams included
+//                        (default: 30 s for unary calls, none for streams)
 // Exit status: 0 success; 1 the server answered but the outcome is a
 // failure (a refine request failed, health not SERVING); 2 bad local input
 // (flags, files); 3 an RPC error. Errors print one line on stderr:
-//   diamesh: <GRPC_CODE_NAME>: <message>
+//   diamesh: <GRPC_CODE_NAME>: <message>     (an RPC error)
+//   diamesh: <message>                       (a local one)
 #ifndef DIAMESH_CLI_REMOTE_SERVER_COMMANDS_H_
 #define DIAMESH_CLI_REMOTE_SERVER_COMMANDS_H_
 
+#include <chrono>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -25,19 +29,24 @@ namespace diamesh::cli {
 
 inline constexpr int kExitRpcError = 3;
 
+inline constexpr std::chrono::seconds kDefaultUnaryTimeout{30};
+
 struct ServerFlags {
   std::string server = "127.0.0.1:50051";
   std::string token_file;
   std::string tls_ca;
-  double timeout = 0;
+  std::optional<double> timeout;  // unset: kDefaultUnaryTimeout, streams none
 };
 
 // Adds --server, --token-file, --tls-ca and --timeout to sub.
 void AddServerFlags(CLI::App* sub, ServerFlags& flags);
-// A client from the flags; errors are local (bad token file, bad timeout).
-absl::StatusOr<client::MeshClient> ConnectWithFlags(const ServerFlags& flags);
+// A client from the flags; errors are local (bad address, token file or
+// timeout). fast_reconnect: retry a refused connection within 200 ms, for a
+// client that waits for a server to come up.
+absl::StatusOr<client::MeshClient> ConnectWithFlags(const ServerFlags& flags,
+                                                   bool fast_reconnect = false);
 
-// "diamesh: CODE: message" on stderr; returns kExitBadInput.
+// "diamesh: message" on stderr; returns kExitBadInput.
 int ReportLocalError(const absl::Status& status);
 // "diamesh: CODE: message" on stderr; returns kExitRpcError.
 int ReportRpcError(const absl::Status& status);

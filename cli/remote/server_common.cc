@@ -2,6 +2,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <iterator>
@@ -11,8 +12,10 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_replace.h"
 #include "absl/strings/str_split.h"
+#include "cli/file_io.h"
 #include "cli/remote/server_commands.h"
 #include "fmt/core.h"
+#include "grpc/support/log.h"
 
 namespace diamesh::cli {
 namespace {
@@ -23,6 +26,10 @@ namespace {
 // messages as they are.
 std::string InWords(const absl::Status& status) {
   std::string message(status.message());
+  if (status.code() == absl::StatusCode::kDeadlineExceeded && message == "Deadline Exceeded") {
+    return "no answer within the deadline (--timeout): is the address a diameshd, and is it "
+           "overloaded?";
+  }
   if (status.code() != absl::StatusCode::kUnavailable ||
       message.find("failed to connect to all addresses") == std::string::npos) {
     return message;
@@ -40,20 +47,63 @@ std::string InWords(const absl::Status& status) {
   }
   const size_t last = message.rfind(": ");
   if (last != std::string::npos) reason = absl::AsciiStrToLower(message.substr(last + 2));
+  // A TLS client's handshake with a plaintext server: OpenSSL's words.
+  if (reason.find("wrong version number") != std::string::npos) {
+    return absl::StrCat("diameshd at ", address,
+                        " does not speak TLS: connect without --tls-ca, or start diameshd with "
+                        "--tls-cert and --tls-key");
+  }
+  // A plaintext client's bytes make a TLS server close the connection.
+  if (reason == "socket closed" || reason.find("connection reset") != std::string::npos) {
+    return absl::StrCat("diameshd at ", address, " closed the connection (", reason,
+                        "): if it serves TLS, connect with --tls-ca FILE");
+  }
   return absl::StrCat("cannot reach diameshd at ", address,
                       reason.empty() ? "" : absl::StrCat(" (", reason, ")"), ": is it running?");
 }
 
-int PrintStatus(const absl::Status& status, int exit_code) {
+// gRPC's own log lines (handshake failures, ...) would repeat, in its
+// words, what the one-line error says; GRPC_VERBOSITY set keeps them.
+void DropGrpcLog(gpr_log_func_args*) {}
+
+absl::string_view AbslView(std::string_view s) { return absl::string_view(s.data(), s.size()); }
+
+// One line on stderr: "diamesh: [CODE: ]message".
+int PrintStatus(const absl::Status& status, bool with_code, int exit_code) {
   std::string message = InWords(status);
   for (char& c : message) {
     if (c == '\n') c = ' ';
   }
-  fmt::print(stderr, "diamesh: {}: {}\n", absl::StatusCodeToString(status.code()), message);
+  if (with_code) {
+    fmt::print(stderr, "diamesh: {}: {}\n", absl::StatusCodeToString(status.code()), message);
+  } else {
+    fmt::print(stderr, "diamesh: {}\n", message);
+  }
   return exit_code;
 }
 
-absl::string_view AbslView(std::string_view s) { return absl::string_view(s.data(), s.size()); }
+// OK when target is HOST:PORT ([V6]:PORT) with a port in [1, 65535], or
+// a gRPC target URI with a scheme (dns:, ipv4:, ipv6:, unix:, ...).
+absl::Status CheckServerAddress(std::string_view target) {
+  for (std::string_view scheme : {"dns:", "ipv4:", "ipv6:", "unix:", "unix-abstract:", "vsock:"}) {
+    if (target.substr(0, scheme.size()) == scheme) return absl::OkStatus();
+  }
+  const size_t colon = target.rfind(':');
+  std::string_view host = colon == std::string_view::npos ? target : target.substr(0, colon);
+  const std::string_view port =
+      colon == std::string_view::npos ? std::string_view() : target.substr(colon + 1);
+  uint32_t p = 0;
+  const bool v6 = host.size() >= 2 && host.front() == '[' && host.back() == ']';
+  const bool bare_v6 = !v6 && host.find(':') != std::string_view::npos;
+  if (host.empty() || bare_v6 || !absl::SimpleAtoi(AbslView(port), &p) || p == 0 || p > 65535 ||
+      port.find_first_not_of("0123456789") != std::string_view::npos) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "--server '", AbslView(target),
+        "': expected HOST:PORT with a port in [1, 65535] (for example 127.0.0.1:50051 or "
+        "[::1]:50051), or a gRPC target such as unix:/run/diameshd.sock"));
+  }
+  return absl::OkStatus();
+}
 
 }  // namespace
 
@@ -65,18 +115,28 @@ void AddServerFlags(CLI::App* sub, ServerFlags& flags) {
   sub->add_option("--tls-ca", flags.tls_ca,
                   "PEM root certificates: connect with TLS (default: plaintext)");
   sub->add_option("--timeout", flags.timeout,
-                  "the deadline of each call in seconds (0: none)")
-      ->capture_default_str();
+                  "the deadline of every call, streams included, in seconds (0: none); "
+                  "default: 30 s for single calls, none for streams");
 }
 
-absl::StatusOr<client::MeshClient> ConnectWithFlags(const ServerFlags& flags) {
+absl::StatusOr<client::MeshClient> ConnectWithFlags(const ServerFlags& flags,
+                                                   bool fast_reconnect) {
+  if (std::getenv("GRPC_VERBOSITY") == nullptr) gpr_set_log_function(DropGrpcLog);
   client::ClientOptions options;
-  if (!std::isfinite(flags.timeout) || flags.timeout < 0) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("--timeout ", flags.timeout, " is not a number of seconds >= 0"));
+  if (absl::Status st = CheckServerAddress(flags.server); !st.ok()) return st;
+  if (absl::Status st = RefuseStdio("--token-file", flags.token_file); !st.ok()) return st;
+  if (absl::Status st = RefuseStdio("--tls-ca", flags.tls_ca); !st.ok()) return st;
+  if (!flags.timeout) {
+    options.deadline = kDefaultUnaryTimeout;
+  } else {
+    if (!std::isfinite(*flags.timeout) || *flags.timeout < 0 || *flags.timeout > 1e9) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "--timeout ", *flags.timeout, " is not a number of seconds in [0, 1e9]"));
+    }
+    options.deadline = std::chrono::milliseconds(
+        static_cast<int64_t>(std::ceil(*flags.timeout * 1000.0)));
+    options.stream_deadline = options.deadline;
   }
-  options.deadline = std::chrono::milliseconds(
-      static_cast<int64_t>(std::ceil(flags.timeout * 1000.0)));
   if (!flags.token_file.empty()) {
     errno = 0;
     std::ifstream in(flags.token_file, std::ios::binary);
@@ -94,12 +154,18 @@ absl::StatusOr<client::MeshClient> ConnectWithFlags(const ServerFlags& flags) {
     options.auth_token = token;
   }
   options.tls_root_cert_file = flags.tls_ca;
+  // gRPC's backoff after a refused connection starts at 1 s.
+  if (fast_reconnect) options.max_reconnect_backoff_ms = 200;
   return client::MeshClient::Connect(flags.server, options);
 }
 
-int ReportLocalError(const absl::Status& status) { return PrintStatus(status, kExitBadInput); }
+int ReportLocalError(const absl::Status& status) {
+  return PrintStatus(status, /*with_code=*/false, kExitBadInput);
+}
 
-int ReportRpcError(const absl::Status& status) { return PrintStatus(status, kExitRpcError); }
+int ReportRpcError(const absl::Status& status) {
+  return PrintStatus(status, /*with_code=*/true, kExitRpcError);
+}
 
 absl::StatusOr<std::vector<double>> ParseDoubleList(std::string_view text,
                                                     std::string_view flag) {

@@ -799,14 +799,17 @@ TEST_F(CliTest, TriangulateDecodeAndBalanceRefuseOverMaxCells) {
   ExpectBadInput("decode --in s.diamonds --out f.simplices --max-cells " +
                      std::to_string(simplices - 1),
                  {"decoding", "would make " + std::to_string(simplices) + " simplices"});
-  // balance judges an upper bound, never below the input's own size.
+  // The balancer counts its result before it builds it: the exact size
+  // fits, one less is refused with a count it reached, and no file is left.
   r = Run("balance --in s.cubes --out b.cubes");
   ASSERT_EQ(r.status, 0) << r.err;
-  const long long in = OutputNumber(r.out, "cubes in:");
-  ASSERT_GT(in, 1) << r.out;
-  ExpectBadInput("balance --in s.cubes --out c.cubes --max-cells " + std::to_string(in - 1),
-                 {"balancing", "would make up to", "(an upper bound)"});
-  r = Run("balance --in s.cubes --out c.cubes --max-cells " + std::to_string(100 * in));
+  const long long out = OutputNumber(r.out, "cubes out:");
+  ASSERT_GT(out, 1) << r.out;
+  ExpectBadInput("balance --in s.cubes --out c.cubes --max-cells " + std::to_string(out - 1),
+                 {"balancing 's.cubes'", "would make at least",
+                  "over the limit of " + std::to_string(out - 1) + " cubes (--max-cells)"});
+  EXPECT_FALSE(fs::exists(P("c.cubes")));
+  r = Run("balance --in s.cubes --out c.cubes --max-cells " + std::to_string(out));
   EXPECT_EQ(r.status, 0) << r.err;
   EXPECT_EQ(Slurp(P("b.cubes")), Slurp(P("c.cubes")));
 }
@@ -817,6 +820,58 @@ TEST_F(CliTest, HelpSaysWhatFits) {
   EXPECT_THAT(r.out, AllOf(HasSubstr("--max-cells"), HasSubstr("half of this machine's memory"),
                            HasSubstr("the finest uniform level that fits: d=2:")));
   EXPECT_THAT(Run("triangulate --help").out, HasSubstr("simplices"));
+}
+
+// diamesh help [COMMAND] prints what --help prints.
+TEST_F(CliTest, HelpCommand) {
+  Result r = Run("help");
+  EXPECT_EQ(r.status, 0);
+  EXPECT_EQ(r.out, Run("--help").out);
+  for (const char* sub : {"balance", "extract", "health"}) {
+    r = Run(std::string("help ") + sub);
+    EXPECT_EQ(r.status, 0) << sub;
+    EXPECT_EQ(r.out, Run(std::string(sub) + " --help").out) << sub;
+    EXPECT_THAT(r.out, HasSubstr(std::string("Usage: diamesh ") + sub));
+  }
+  ExpectBadInput("help nope", {"help: unknown subcommand 'nope'"});
+}
+
+// "-" is stdin and stdout: a pipeline gives the files' results, the data
+// alone on stdout and the status lines on stderr.
+TEST_F(CliTest, DashIsStdinAndStdout) {
+  ASSERT_EQ(Run("generate --dim 3 --kind sphere --level 4 --out s.cubes").status, 0);
+  ASSERT_EQ(Run("balance --in s.cubes --out b.cubes").status, 0);
+  ASSERT_EQ(Run("triangulate --in b.cubes --out t.simplices").status, 0);
+  ASSERT_EQ(Run("encode --in b.cubes --out e.diamonds").status, 0);
+  const std::string dir = dir_.string();
+  auto sh = [&](const std::string& line) {
+    const std::string cmd = "cd '" + dir + "' && " + line;
+    return std::system(cmd.c_str());
+  };
+  const std::string d = "'" DIAMESH_CLI "'";
+  ASSERT_EQ(sh(d + " generate --dim 3 --kind sphere --level 4 --out - 2>gen.err | " + d +
+               " balance --in - --out - 2>bal.err | " + d +
+               " triangulate --in - --out - --json 2>tri.err >p.simplices"),
+            0);
+  EXPECT_TRUE(Slurp(P("p.simplices")) == Slurp(P("t.simplices")));
+  EXPECT_THAT(Slurp(P("bal.err")), HasSubstr("cubes out:"));
+  EXPECT_THAT(Slurp(P("tri.err")), HasSubstr("\"simplices\": "));
+  ASSERT_EQ(sh(d + " encode --in - --out - <b.cubes 2>/dev/null | " + d +
+               " decode --in - --out - >q.simplices 2>dec.err"),
+            0);
+  ASSERT_EQ(Run("decode --in e.diamonds --out d.simplices").status, 0);
+  EXPECT_TRUE(Slurp(P("q.simplices")) == Slurp(P("d.simplices")));
+  ASSERT_EQ(sh(d + " check --mesh - --cubes b.cubes <t.simplices >check.out 2>&1"), 0)
+      << Slurp(P("check.out"));
+  // Read errors name <stdin>; two outputs cannot share stdout; flags whose
+  // file cannot be a stream refuse "-".
+  ASSERT_NE(sh("printf 'diamesh-cubes 1\\ndim 2\\n1 0 0\\n' | " + d +
+               " balance --in - --out x.cubes 2>bad.err"),
+            0);
+  EXPECT_THAT(Slurp(P("bad.err")), HasSubstr("<stdin>:"));
+  ExpectBadInput("triangulate --in b.cubes --out - --vtu -", {"name the same file '-'"});
+  ExpectBadInput("table1 --synthetic torus --level 3 --error 0.1 --vtu-prefix -",
+                 {"--vtu-prefix '-': this flag needs a file name"});
 }
 
 }  // namespace

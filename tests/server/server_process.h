@@ -233,6 +233,7 @@ class ServerProcess {
     client::ClientOptions o;
     o.auth_token = std::move(token);
     o.deadline = deadline;
+    o.stream_deadline = deadline;
     o.max_reconnect_backoff_ms = 200;
     o.tls_root_cert_file = tls_ca_;
     return client::MeshClient::Connect(address(), o);

@@ -4,6 +4,13 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -993,8 +1000,8 @@ TEST_F(ServiceTest, RefineBoxFarOverTheLimitIsRefusedQuickly) {
 }
 
 // UploadCubes checks, each before the step it guards: the cubes received
-// times d!, then (the balance bound being over) the balanced cubes times
-// d!, then the exact ClosedFormSimplexCount before triangulating. Each
+// times d!, then the balanced cubes times d! (counted by the balancer
+// before it builds them), then the exact ClosedFormSimplexCount before triangulating. Each
 // refusal names its estimate and the limit and changes nothing; the exact
 // count as the limit is granted.
 TEST_F(ServiceTest, UploadCubesOverTheLimitIsRefusedBeforeEachStep) {
@@ -1003,7 +1010,7 @@ TEST_F(ServiceTest, UploadCubesOverTheLimitIsRefusedBeforeEachStep) {
   const CubeMesh balanced = Balance(cubes, Connectivity::kEdge);
   const uint64_t K = cubes.cubes.size(), B = balanced.cubes.size();
   const uint64_t S = static_cast<uint64_t>(ClosedFormSimplexCount(balanced));
-  const uint64_t upper = SimplexCountBound(d, BalancedCubesBound(cubes));
+  const uint64_t upper = SimplexCountBound(d, B);
   // The premises: each limit below is past the checks before it.
   ASSERT_LT(6 * K, 6 * B);
   ASSERT_LT(6 * B, S);
@@ -1016,9 +1023,8 @@ TEST_F(ServiceTest, UploadCubesOverTheLimitIsRefusedBeforeEachStep) {
       {6 * K - 1, absl::StrCat("the upload's ", K, " cubes so far (d! = 6 simplices or more each) "
                                "would make at least ", 6 * K, " simplices, over the server's limit of ",
                                6 * K - 1)},
-      {6 * B - 1, absl::StrCat("the edge-balanced mesh of ", B, " cubes (d! = 6 simplices or more "
-                               "each) would make at least ", 6 * B, " simplices, over the server's "
-                               "limit of ", 6 * B - 1)},
+      // The balancer stops once its count is over: a count it has reached.
+      {6 * B - 1, "the edge-balanced mesh of at least "},
       {S - 1, absl::StrCat("triangulating the edge-balanced mesh of ", B, " cubes would make ", S,
                            " simplices, over the server's limit of ", S - 1)},
   };
@@ -1034,6 +1040,8 @@ TEST_F(ServiceTest, UploadCubesOverTheLimitIsRefusedBeforeEachStep) {
     const absl::Status st = StatusOf(c().UploadCubes("m", cubes));
     EXPECT_CODE(st, kResourceExhausted);
     EXPECT_THAT(std::string(st.message()), HasSubstr(cs.says));
+    EXPECT_THAT(std::string(st.message()),
+                HasSubstr(absl::StrCat("over the server's limit of ", cs.limit)));
     ExpectUnchanged(before, cs.says);
   }
   StartServer({absl::StrCat("--max_cells=", S)});
@@ -1633,10 +1641,37 @@ TEST_F(ServiceTest, TlsWithTheServersCertificate) {
   const std::string cli = "'" DIAMESH_CLI "' health --tls-ca '" + cert + "' --server " +
                           server_.address() + " >/dev/null 2>&1";
   EXPECT_EQ(std::system(cli.c_str()), 0);
-  // A missing root certificate file is a local error.
+  // A missing root certificate file is a local error; so is one that holds
+  // no certificate.
   client::ClientOptions missing_root;
   missing_root.tls_root_cert_file = dir_ + "/none.pem";
   EXPECT_CODE(MeshClient::Connect(server_.address(), missing_root), kNotFound);
+  client::ClientOptions key_as_root;
+  key_as_root.tls_root_cert_file = key;
+  EXPECT_CODE(MeshClient::Connect(server_.address(), key_as_root), kInvalidArgument);
+  // The CLI says in words which side wants TLS.
+  auto cli_err = [&](const std::string& flags, int want) {
+    const std::string err = dir_ + "/cli.err";
+    const std::string c = "'" DIAMESH_CLI "' health --timeout 30 " + flags + " --server " +
+                          server_.address() + " >/dev/null 2>'" + err + "'";
+    const int rc = std::system(c.c_str());
+    EXPECT_EQ(WEXITSTATUS(rc), want) << flags;
+    std::stringstream in;
+    in << std::ifstream(err).rdbuf();
+    const std::string text = in.str();
+    // One line: gRPC's own log lines are not shown.
+    EXPECT_EQ(std::count(text.begin(), text.end(), '\n'), 1) << text;
+    return text;
+  };
+  EXPECT_THAT(cli_err("", 3), HasSubstr("closed the connection (socket closed): if it serves "
+                                        "TLS, connect with --tls-ca FILE"));
+  EXPECT_THAT(cli_err("--tls-ca '" + key + "'", 2),
+              AllOf(::testing::StartsWith("diamesh: '"), HasSubstr("holds no PEM certificate")));
+  server_.set_tls_ca("");
+  StartServer({});
+  EXPECT_THAT(cli_err("--tls-ca '" + cert + "'", 3),
+              HasSubstr("does not speak TLS: connect without --tls-ca, or start diameshd with "
+                        "--tls-cert and --tls-key"));
 }
 
 // ------------------------------------------------------------ lifecycle
@@ -1833,6 +1868,82 @@ TEST_F(ServiceCliTest, SubcommandsAgainstTheServer) {
   EXPECT_THAT(unreachable,
               ::testing::AnyOf(HasSubstr("diamesh: UNAVAILABLE: "),
                                HasSubstr("diamesh: DEADLINE_EXCEEDED: ")));
+}
+
+// Local mistakes are said without gRPC code names, exit 2; health knows
+// unknown services and waits when asked; a listener that is not gRPC is
+// given up on at the deadline.
+TEST_F(ServiceCliTest, ClientErrorsInWords) {
+  auto run = [&](const std::string& args) {
+    const std::string cmd = "cd '" + dir_ + "' && '" DIAMESH_CLI "' " + args + " >'" + dir_ +
+                            "/stdout' 2>'" + dir_ + "/stderr' </dev/null";
+    const int rc = std::system(cmd.c_str());
+    CliResult r;
+    r.status = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+    r.out = Slurp(dir_ + "/stdout");
+    r.err = Slurp(dir_ + "/stderr");
+    return r;
+  };
+  for (const std::string bad : {"notaport", "host:0", "host:99999", "::1:5", ":50051"}) {
+    const CliResult r = run("list --server " + bad);
+    EXPECT_EQ(r.status, 2) << bad;
+    EXPECT_THAT(r.err, AllOf(::testing::StartsWith("diamesh: --server '" + bad + "': expected "
+                                                   "HOST:PORT"),
+                             ::testing::Not(HasSubstr("INVALID_ARGUMENT"))));
+  }
+  EXPECT_EQ(run("list --server [::1]:" + std::to_string(FreePort()) + " --timeout 5").status, 3);
+  CliResult r = Run("list --token-file none.token");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_THAT(r.err, AllOf(::testing::StartsWith("diamesh: cannot open 'none.token': "),
+                           ::testing::Not(HasSubstr("NOT_FOUND"))));
+  // An upload of another dimension says exactly that.
+  ASSERT_EQ(Run("create --name c3 --dim 3 --max-level 4 --kind cubes").status, 0);
+  ASSERT_OK_AND_ASSIGN(CubeMesh square, GenerateCubeMesh(2, GeneratorKind::kSphere, 3, 1));
+  {
+    std::ofstream f(dir_ + "/square.cubes");
+    WriteCubes(square, f);
+  }
+  r = Run("upload --name c3 --cubes square.cubes");
+  EXPECT_EQ(r.status, 3);
+  EXPECT_THAT(r.err, HasSubstr("the cubes have dim 2; mesh 'c3' has dim 3"));
+  r = Run("list --timeout -1");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_THAT(r.err, HasSubstr("--timeout -1 is not a number of seconds"));
+
+  r = Run("health --service diamesh.v1.MeshService");
+  EXPECT_EQ(r.status, 0) << r.err;
+  r = Run("health --service no.such.Service");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_EQ(r.out, "SERVICE_UNKNOWN\n");
+  EXPECT_THAT(r.err, HasSubstr("has no service 'no.such.Service'"));
+  // --wait against a running server answers at once; against nothing, it
+  // gives up after the wait.
+  const auto t0 = std::chrono::steady_clock::now();
+  r = Run("health --wait 20");
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(10));
+  const auto t1 = std::chrono::steady_clock::now();
+  r = run("health --wait 1 --server 127.0.0.1:" + std::to_string(FreePort()));
+  EXPECT_EQ(r.status, 3);
+  EXPECT_GE(std::chrono::steady_clock::now() - t1, std::chrono::milliseconds(900));
+  EXPECT_THAT(r.err, HasSubstr("not healthy within 1 s"));
+
+  // A TCP listener that never speaks: --timeout bounds the wait.
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  ASSERT_GE(fd, 0);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ASSERT_EQ(::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
+  ASSERT_EQ(::listen(fd, 8), 0);
+  socklen_t len = sizeof addr;
+  ASSERT_EQ(::getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len), 0);
+  const auto t2 = std::chrono::steady_clock::now();
+  r = run("list --timeout 1 --server 127.0.0.1:" + std::to_string(ntohs(addr.sin_port)));
+  ::close(fd);
+  EXPECT_EQ(r.status, 3);
+  EXPECT_LT(std::chrono::steady_clock::now() - t2, std::chrono::seconds(10));
+  EXPECT_THAT(r.err, HasSubstr("DEADLINE_EXCEEDED"));
 }
 
 }  // namespace

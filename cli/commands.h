@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "CLI/CLI.hpp"
+#include "cli/file_io.h"
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "core/grid/cube_mesh.h"
@@ -64,6 +65,7 @@ struct DecodeFlags {
   bool ascii = false;  // .vtu as ASCII
   bool json = false;
   uint64_t max_cells = 0;  // 0: the memory default
+  SliceFlags slices;
 };
 int RunDecode(const DecodeFlags& o);
 

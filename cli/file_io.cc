@@ -4,6 +4,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -286,14 +287,25 @@ OutputFile::~OutputFile() {
   }
 }
 
+void AddSliceFlags(CLI::App* sub, SliceFlags& flags) {
+  sub->add_option("--slice", flags.slices,
+                  "AXIS=VALUE (repeatable): cut the mesh exactly by the plane x_AXIS = VALUE "
+                  "(AXIS 1..d or x, y, z, t; VALUE in [0, 1]) before writing .vtu, one dim less "
+                  "per cut, so that d > 3 can be viewed");
+  sub->add_option("--series", flags.series,
+                  "AXIS=FRAMES: write --out F.pvd, a time series of FRAMES cuts x_AXIS = const "
+                  "over the mesh's extent (F_0000.vtu, ...), for ParaView");
+}
+
 absl::StatusOr<MeshFormat> MeshFormatOf(std::string_view flag, const std::string& path) {
   if (path.ends_with(".simplices") || path == kStdio) return MeshFormat::kSimplices;
   if (path.ends_with(".vtu")) return MeshFormat::kVtu;
+  if (path.ends_with(".pvd")) return MeshFormat::kPvd;
   return absl::InvalidArgumentError(
       absl::StrCat(std::string(flag), " '", path,
                    "': unknown extension; a mesh is written as .simplices "
-                   "(diamesh's text format) or .vtu (VTK, for ParaView and meshio), or '-' "
-                   "for .simplices on stdout"));
+                   "(diamesh's text format), .vtu (VTK, for ParaView and meshio) or .pvd (a "
+                   "series of .vtu slices, with --series), or '-' for .simplices on stdout"));
 }
 
 absl::Status CheckMeshOutputPaths(const std::string& out, const std::string& vtu_path) {
@@ -310,7 +322,7 @@ absl::Status CheckMeshOutputPaths(const std::string& out, const std::string& vtu
 
 absl::StatusOr<MeshOutputFiles> CreateMeshOutputFiles(const std::string& out,
                                                       const std::string& vtu_path, int dim,
-                                                      bool ascii) {
+                                                      bool ascii, const SliceFlags& slices) {
   if (absl::Status st = CheckMeshOutputPaths(out, vtu_path); !st.ok()) return st;
   struct Wanted {
     const char* flag;
@@ -321,11 +333,45 @@ absl::StatusOr<MeshOutputFiles> CreateMeshOutputFiles(const std::string& out,
   if (!vtu_path.empty()) wanted.push_back({"--vtu", vtu_path, MeshFormat::kVtu});
   MeshOutputFiles files;
   files.vtu.encoding = ascii ? VtuOptions::Encoding::kAscii : VtuOptions::Encoding::kZlib;
+  for (const std::string& text : slices.slices) {
+    absl::StatusOr<AxisCut> cut = ParseAxisCut(text, dim);
+    if (!cut.ok()) return absl::InvalidArgumentError(absl::StrCat("--", cut.status().message()));
+    files.slices.push_back(*cut);
+  }
+  if (!slices.series.empty()) {
+    const size_t eq = slices.series.find('=');
+    int64_t frames = 0;
+    absl::StatusOr<AxisCut> axis =
+        ParseAxisCut(absl::StrCat(slices.series.substr(0, eq), "=0"), dim);
+    if (eq == std::string::npos || !axis.ok() ||
+        !absl::SimpleAtoi(slices.series.substr(eq + 1), &frames) || frames < 2 ||
+        frames > 10000) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "--series '", slices.series, "': expected AXIS=FRAMES, AXIS 1..", dim,
+          " or x, y, z, t and FRAMES in [2, 10000]"));
+    }
+    files.series = *axis;
+    files.series_frames = static_cast<int>(frames);
+  }
+  const int cuts = static_cast<int>(files.slices.size()) + (files.series ? 1 : 0);
+  const int cut_dim = dim - cuts;
   for (const Wanted& w : wanted) {
-    if (w.format == MeshFormat::kVtu && dim != 2 && dim != 3) {
+    if (w.format == MeshFormat::kSimplices && cuts > 0) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          w.flag, " '", w.path, "': a slice's points are off the grid that .simplices holds: "
+          "write .vtu (or .pvd with --series)"));
+    }
+    if ((w.format == MeshFormat::kPvd) != files.series.has_value()) {
       return absl::InvalidArgumentError(
-          absl::StrCat(w.flag, " '", w.path, "': .vtu holds dim 2 or 3; the mesh has dim ", dim,
-                       " (write .simplices)"));
+          absl::StrCat(w.flag, " '", w.path, "': --series writes a .pvd, and a .pvd needs --series"));
+    }
+    if (w.format != MeshFormat::kSimplices && cut_dim != 2 && cut_dim != 3) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          w.flag, " '", w.path, "': .vtu holds dim 2 or 3; the mesh has dim ", dim,
+          cuts > 0 ? absl::StrCat(", ", cut_dim, " after ", cuts, " cuts") : "",
+          dim > 3 ? absl::StrCat(" (cut it with --slice t=VALUE or --series t=FRAMES, once per "
+                                 "dim above 3, or write .simplices)")
+                  : " (write .simplices)"));
     }
   }
   for (Wanted& w : wanted) {
@@ -336,10 +382,57 @@ absl::StatusOr<MeshOutputFiles> CreateMeshOutputFiles(const std::string& out,
   return files;
 }
 
+namespace {
+
+// The .pvd's frames: FRAMES cuts spread evenly over the mesh's extent on
+// the series axis (both ends included), each written as STEM_NNNN.vtu
+// beside the .pvd, which lists them with their values as time steps.
+absl::Status WriteSeries(const SimplexMesh& mesh, const MeshOutputFiles& files,
+                         const std::vector<float>& values, OutputFile& pvd) {
+  const int d = mesh.dim, axis = files.series->axis, n = files.series_frames;
+  uint32_t lo = UINT32_MAX, hi = 0;
+  for (size_t v = 0; v < mesh.num_vertices(); ++v) {
+    lo = std::min(lo, mesh.coords[v * d + axis]);
+    hi = std::max(hi, mesh.coords[v * d + axis]);
+  }
+  if (lo > hi) lo = hi = 0;
+  const std::filesystem::path path(pvd.path());
+  const std::string stem = path.stem().string();
+  std::vector<PvdDataSet> sets;
+  for (int i = 0; i < n; ++i) {
+    // (lo + i (hi - lo) / (n - 1)) / 2^grid, as a fraction.
+    AxisCut cut{axis, int64_t{lo} * (n - 1) + int64_t{i} * (hi - lo),
+                int64_t{n - 1} << mesh.grid};
+    std::vector<AxisCut> cuts = files.slices;
+    cuts.push_back(cut);
+    absl::StatusOr<PointMesh> slice = SliceMesh(mesh, cuts, values);
+    if (!slice.ok()) return slice.status();
+    const std::string name = absl::StrCat(stem, "_", absl::Dec(i, absl::kZeroPad4), ".vtu");
+    absl::StatusOr<std::unique_ptr<OutputFile>> frame =
+        OutputFile::Create((path.parent_path() / name).string());
+    if (!frame.ok()) return frame.status();
+    if (absl::Status st = WriteVtu(*slice, (*frame)->stream(), files.vtu); !st.ok()) return st;
+    if (absl::Status st = (*frame)->Commit(); !st.ok()) return st;
+    sets.push_back({cut.value(), name});
+  }
+  WritePvd(sets, pvd.stream());
+  return absl::OkStatus();
+}
+
+}  // namespace
+
 absl::Status WriteMeshOutputFiles(const SimplexMesh& mesh, MeshOutputFiles& files,
                                   const std::vector<float>* point_values) {
+  const std::vector<float> no_values;
+  const std::vector<float>& values = point_values ? *point_values : no_values;
   for (MeshOutputFiles::File& f : files.files) {
-    if (f.format == MeshFormat::kVtu) {
+    if (f.format == MeshFormat::kPvd) {
+      if (absl::Status st = WriteSeries(mesh, files, values, *f.file); !st.ok()) return st;
+    } else if (f.format == MeshFormat::kVtu && !files.slices.empty()) {
+      absl::StatusOr<PointMesh> slice = SliceMesh(mesh, files.slices, values);
+      if (!slice.ok()) return slice.status();
+      if (absl::Status st = WriteVtu(*slice, f.file->stream(), files.vtu); !st.ok()) return st;
+    } else if (f.format == MeshFormat::kVtu) {
       if (absl::Status st = WriteVtu(mesh, f.file->stream(), point_values, files.vtu); !st.ok()) {
         return st;
       }

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -18,6 +19,8 @@
 #include "core/grid/cube_mesh.h"
 #include "core/grid/simplex_mesh.h"
 #include "core/io/vtu_writer.h"
+#include "core/surface/axis_slice.h"
+#include "CLI/CLI.hpp"
 
 namespace diamesh::cli {
 
@@ -97,10 +100,19 @@ class OutputFile {
 
 // The formats a mesh is written in, chosen by the file's extension: one
 // rule for every command that writes a mesh.
-enum class MeshFormat { kSimplices, kVtu };
+enum class MeshFormat { kSimplices, kVtu, kPvd };
 // INVALID_ARGUMENT naming the flag and listing the known extensions when
 // path has none of them.
 absl::StatusOr<MeshFormat> MeshFormatOf(std::string_view flag, const std::string& path);
+
+// --slice AXIS=VALUE (repeatable) and --series AXIS=FRAMES: a mesh of any
+// dim written as .vtu by exact cuts (core/surface/axis_slice.h), or as a
+// .pvd time series of FRAMES cuts spread over the mesh's extent on AXIS.
+struct SliceFlags {
+  std::vector<std::string> slices;
+  std::string series;
+};
+void AddSliceFlags(CLI::App* sub, SliceFlags& flags);
 
 // The checks of CreateMeshOutputFiles that need no mesh (extensions, the
 // two flags naming one file), for a command to make before it reads input.
@@ -115,20 +127,27 @@ struct MeshOutputFiles {
   };
   std::vector<File> files;
   VtuOptions vtu;  // how .vtu files are written
+  std::vector<AxisCut> slices;  // cut every .vtu and every .pvd frame
+  std::optional<AxisCut> series;  // the .pvd's axis (value unused)
+  int series_frames = 0;
 };
 
 // [in] out: the --out path, in the format its extension names; vtu_path:
 // empty, or a --vtu path (a .vtu besides out); dim: the mesh's (.vtu holds
-// 2 and 3); ascii: .vtu as ASCII rather than zlib-compressed binary.
-// INVALID_ARGUMENT for an unknown extension, a .vtu of another dim, or both
-// flags naming one file; otherwise OutputFile::Create's errors.
+// 2 and 3, after the slices); ascii: .vtu as ASCII rather than
+// zlib-compressed binary. INVALID_ARGUMENT for an unknown extension, a .vtu
+// of another dim, bad slices (a .simplices cannot hold one; a .pvd needs
+// --series and --series a .pvd), or both flags naming one file; otherwise
+// OutputFile::Create's errors.
 absl::StatusOr<MeshOutputFiles> CreateMeshOutputFiles(const std::string& out,
                                                       const std::string& vtu_path, int dim,
-                                                      bool ascii = false);
+                                                      bool ascii = false,
+                                                      const SliceFlags& slices = {});
 
 // Writes mesh to every file (with point_values, one per vertex, as the
-// .vtu point data "value" when not null) and commits them. Errors: the
-// writers', or OutputFile::Commit's.
+// .vtu point data "value" when not null; cut by the slices) and commits
+// them; a .pvd's frames are OUT_0000.vtu, ... beside it. Errors: the
+// writers', SliceMesh's, or OutputFile::Commit's.
 absl::Status WriteMeshOutputFiles(const SimplexMesh& mesh, MeshOutputFiles& files,
                                   const std::vector<float>* point_values = nullptr);
 

@@ -13,7 +13,7 @@ diamesh_module(diamesh_util FILES
 # The grid: points, cubes, Morton codes, and the two mesh types.
 diamesh_module(diamesh_grid FILES
   grid/hypercube.h grid/hypercube.cc grid/grid_bits.h grid/cube_mesh.h grid/cube_mesh.cc
-  grid/simplex_mesh.h grid/exact_det.h
+  grid/simplex_mesh.h grid/point_mesh.h grid/exact_det.h
   DEPS diamesh_util
   LIBS absl::status absl::statusor absl::strings)
 
@@ -75,10 +75,11 @@ diamesh_module(diamesh_baseline FILES
   baseline/plantinga_vegter.h baseline/plantinga_vegter.cc
   DEPS diamesh_cubes)
 
-# Isosurfaces by marching simplices.
+# Isosurfaces by marching simplices, and exact axis-aligned slices.
 diamesh_module(diamesh_surface FILES
-  surface/isosurface.h surface/isosurface.cc
-  DEPS diamesh_cubes diamesh_field)
+  surface/isosurface.h surface/isosurface.cc surface/axis_slice.h surface/axis_slice.cc
+  DEPS diamesh_cubes diamesh_field
+  LIBS absl::flat_hash_map)
 
 # Validators: conformity, orientation, volume, Theorem 5.1, deltas.
 diamesh_module(diamesh_validate FILES

@@ -53,6 +53,8 @@ dm extract --name demo-diamonds --out "$OUT/diamonds.simplices" --source explici
 "$DIAMESH" check --mesh "$OUT/diamonds.simplices"
 dm extract --name demo-moving --out "$OUT/moving.simplices"
 "$DIAMESH" check --mesh "$OUT/moving.simplices"
+# The 4D mesh in ParaView: 16 exact slices over t, played as a time series.
+dm extract --name demo-moving --out "$OUT/moving.pvd" --series t=16 --values
 
 echo "== stats: diamond bytes against explicit bytes"
 for m in demo-octree demo-diamonds demo-moving; do

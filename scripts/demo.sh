@@ -32,6 +32,7 @@ echo "== the same in 4D, refined towards a point"
 $bin generate --dim 4 --kind point --level 6 --out "$out/point4.cubes"
 $bin triangulate --in "$out/point4.cubes" --out "$out/point4.simplices"
 $bin check --mesh "$out/point4.simplices"
+$bin triangulate --in "$out/point4.cubes" --out "$out/point4-t0.5.vtu" --slice t=0.5  # a 3D frame
 
 port=${DIAMESH_DEMO_PORT:-50051}
 server=127.0.0.1:$port

@@ -54,6 +54,7 @@ diamesh_test(core/adapt/interpolation_error_test)
 # The Plantinga-Vegter baseline Sigma_p and marching-simplices isosurfaces.
 diamesh_test(core/baseline/plantinga_vegter_test)
 diamesh_test(core/surface/isosurface_test)
+diamesh_test(core/surface/axis_slice_test)
 # The paper's Table 1 as a library (experiment/), on synthetic fields.
 diamesh_test(experiment/table1_test)
 target_link_libraries(table1_test PRIVATE diamesh_experiment)

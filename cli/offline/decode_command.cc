@@ -32,7 +32,7 @@ int RunDecode(const DecodeFlags& o) {
   if (!file.ok()) return ReportError(file.status());
   const DiamondRecords& records = file->records;
   const int d = records.dim;
-  absl::StatusOr<MeshOutputFiles> outputs = CreateMeshOutputFiles(o.out, o.vtu, d, o.ascii);
+  absl::StatusOr<MeshOutputFiles> outputs = CreateMeshOutputFiles(o.out, o.vtu, d, o.ascii, o.slices);
   if (!outputs.ok()) return ReportError(outputs.status());
   // The records give the exact count before any simplex is made.
   const CountEstimate n{static_cast<uint64_t>(CountSimplices(records, 0, records.size())),
@@ -80,6 +80,7 @@ Command AddDecodeCommand(CLI::App& app) {
   sub->add_option("--vtu", o->vtu,
                   "also write a VTK .vtu file with diamond_class cell data (dim 2 or 3)");
   sub->add_flag("--ascii", o->ascii, ".vtu files as ASCII, not zlib-compressed binary");
+  AddSliceFlags(sub, o->slices);
   sub->add_flag("--json", o->json, "print the figures as one JSON object");
   sub->add_option("--max-cells", o->max_cells,
                   MaxCellsHelp("simplices", SimplexBytes(3), "that is in 3D, as triangulate"));

@@ -55,6 +55,7 @@ struct TriangulateFlags {
   bool no_balance = false;
   bool json = false;
   uint64_t max_cells = 0;
+  SliceFlags slices;
 };
 
 int RunTriangulate(const TriangulateFlags& o) {
@@ -67,7 +68,7 @@ int RunTriangulate(const TriangulateFlags& o) {
                  "decoding it; --no-balance is ignored\n",
                  o.in);
     }
-    return RunDecode({o.in, o.out, o.vtu, o.ascii, o.json, o.max_cells});
+    return RunDecode({o.in, o.out, o.vtu, o.ascii, o.json, o.max_cells, o.slices});
   }
   std::vector<int64_t> lines;
   absl::StatusOr<CubeMesh> in = ReadCubesFile(o.in, o.no_balance ? &lines : nullptr);
@@ -75,7 +76,7 @@ int RunTriangulate(const TriangulateFlags& o) {
   const int d = in->dim;
   const size_t cubes_in = in->cubes.size();
   // Create the outputs first: a bad output path fails before the work.
-  absl::StatusOr<MeshOutputFiles> outputs = CreateMeshOutputFiles(o.out, o.vtu, d, o.ascii);
+  absl::StatusOr<MeshOutputFiles> outputs = CreateMeshOutputFiles(o.out, o.vtu, d, o.ascii, o.slices);
   if (!outputs.ok()) return ReportError(outputs.status());
   if (absl::Status st = CheckTriangulationInputFits(*in, o.max_cells, o.in);
       !st.ok()) {
@@ -190,6 +191,7 @@ Command AddTriangulateCommand(CLI::App& app) {
   sub->add_option("--vtu", o->vtu,
                   "also write a VTK .vtu file, with level and diamond_class cell data (dim 2 or 3)");
   sub->add_flag("--ascii", o->ascii, ".vtu files as ASCII, not zlib-compressed binary");
+  AddSliceFlags(sub, o->slices);
   sub->add_flag("--no-balance", o->no_balance,
                 "do not balance: an input that is not edge-balanced is an error");
   sub->add_flag("--json", o->json, "print the figures as one JSON object");

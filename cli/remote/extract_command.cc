@@ -37,12 +37,14 @@ struct ExtractFlags {
   uint32_t chunk = 0;
   bool values = false;
   bool ascii = false;
+  SliceFlags slices;
 };
 
 int RunExtract(const ExtractFlags& o) {
   absl::StatusOr<MeshFormat> format = MeshFormatOf("--out", o.out);
   if (!format.ok()) return ReportLocalError(format.status());
-  const bool vtu = *format == MeshFormat::kVtu;
+  // .vtu and .pvd carry the values as point data; .simplices has OUT.values.
+  const bool vtu = *format != MeshFormat::kSimplices;
   if (!(o.lod_error >= 0)) {
     return ReportLocalError(absl::InvalidArgumentError(
         absl::StrCat("--lod-error ", o.lod_error, " is negative")));
@@ -65,7 +67,7 @@ int RunExtract(const ExtractFlags& o) {
   absl::StatusOr<v1::Mesh> mesh = c->GetMesh(o.name);
   if (!mesh.ok()) return ReportRpcError(mesh.status());
   // Created before the work: a bad path or a .vtu of dim > 3 fails first.
-  absl::StatusOr<MeshOutputFiles> outputs = CreateMeshOutputFiles(o.out, "", mesh->dim(), o.ascii);
+  absl::StatusOr<MeshOutputFiles> outputs = CreateMeshOutputFiles(o.out, "", mesh->dim(), o.ascii, o.slices);
   if (!outputs.ok()) return ReportLocalError(outputs.status());
   // The whole current mesh: GetMesh's counts size the arrays once.
   client::ExtractSizeHint hint;
@@ -133,6 +135,7 @@ Command AddExtractCommand(CLI::App& app) {
                 "also the vertex values: a .vtu's point data \"value\", or OUT.values beside a "
                 ".simplices");
   sub->add_flag("--ascii", o->ascii, "a .vtu as ASCII, not zlib-compressed binary");
+  AddSliceFlags(sub, o->slices);
   AddServerFlags(sub, o->server);
   return {sub, [o] { return RunExtract(*o); }};
 }

@@ -6,6 +6,7 @@
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <functional>
 #include <limits>
@@ -126,6 +127,23 @@ void WriteAscii(const Array& a, ChunkWriter& w) {
       w.AppendChar((first + i + 1) % 12 == 0 ? '\n' : ' ');
     }
   }
+}
+
+// The cell data arrays "level" and "diamond_class" that are present, each
+// checked to have nc entries.
+absl::StatusOr<std::vector<CellArray>> CellData(const std::vector<uint8_t>& level,
+                                                const std::vector<uint8_t>& diamond_class,
+                                                size_t nc) {
+  std::vector<CellArray> cells;
+  for (auto [name, data] : {std::pair{"level", &level}, std::pair{"diamond_class", &diamond_class}}) {
+    if (data->empty()) continue;
+    if (data->size() != nc) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "the mesh's ", name, " array has ", data->size(), " entries for ", nc, " cells"));
+    }
+    cells.push_back({name, data});
+  }
+  return cells;
 }
 
 // Writes one UnstructuredGrid piece of np points and nc cells of vpc
@@ -283,17 +301,8 @@ absl::Status WriteVtu(const SimplexMesh& mesh, std::ostream& os,
         "the mesh's coordinate or simplex array has a length that is not a "
         "multiple of its dim");
   }
-  std::vector<CellArray> cells;
-  for (auto [name, data] : {std::pair{"level", &mesh.level},
-                            std::pair{"diamond_class", &mesh.diamond_class}}) {
-    if (data->empty()) continue;
-    if (data->size() != nc) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "the mesh's ", name, " array has ", data->size(), " entries for ", nc,
-          " simplices"));
-    }
-    cells.push_back({name, data});
-  }
+  absl::StatusOr<std::vector<CellArray>> cells = CellData(mesh.level, mesh.diamond_class, nc);
+  if (!cells.ok()) return cells.status();
   if (point_values && point_values->size() != mesh.num_vertices()) {
     return absl::InvalidArgumentError(absl::StrCat(
         "the point values have ", point_values->size(), " entries for ",
@@ -305,7 +314,32 @@ absl::Status WriteVtu(const SimplexMesh& mesh, std::ostream& os,
   };
   auto conn = [&](size_t t, int j) { return mesh.simplices[t * (d + 1) + j]; };
   return WriteGrid(os, mesh.num_vertices(), nc, d + 1,
-                   d == 2 ? kVtkTriangle : kVtkTetra, point, conn, cells, point_values, options);
+                   d == 2 ? kVtkTriangle : kVtkTetra, point, conn, *cells, point_values, options);
+}
+
+absl::Status WriteVtu(const PointMesh& mesh, std::ostream& os, const VtuOptions& options) {
+  const int d = mesh.dim;
+  if (d != 2 && d != 3) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "VTU output supports dim 2 (triangles) and 3 (tetrahedra), not dim ", d));
+  }
+  const size_t nc = mesh.num_cells(), np = mesh.num_points();
+  if (mesh.points.size() % d != 0 || mesh.cells.size() != nc * (d + 1)) {
+    return absl::InvalidArgumentError(
+        "the mesh's point or cell array has a length that is not a multiple of its dim");
+  }
+  absl::StatusOr<std::vector<CellArray>> cells = CellData(mesh.level, mesh.diamond_class, nc);
+  if (!cells.ok()) return cells.status();
+  if (!mesh.values.empty() && mesh.values.size() != np) {
+    return absl::InvalidArgumentError(absl::StrCat("the point values have ", mesh.values.size(),
+                                                   " entries for ", np, " points"));
+  }
+  auto point = [&](size_t v, double* xyz) {
+    for (int k = 0; k < d; ++k) xyz[k] = mesh.points[v * d + k];
+  };
+  auto conn = [&](size_t t, int j) { return mesh.cells[t * (d + 1) + j]; };
+  return WriteGrid(os, np, nc, d + 1, d == 2 ? kVtkTriangle : kVtkTetra, point, conn, *cells,
+                   mesh.values.empty() ? nullptr : &mesh.values, options);
 }
 
 absl::Status WriteCubesVtu(const CubeMesh& mesh, std::ostream& os,
@@ -352,6 +386,27 @@ absl::Status WriteCubesVtu(const CubeMesh& mesh, std::ostream& os,
   return WriteGrid(os, points.size(), mesh.cubes.size(), corners,
                    d == 2 ? kVtkQuad : kVtkHexahedron, point, cell_point,
                    {CellArray{"level", &level}}, point_value ? &values : nullptr, options);
+}
+
+void WritePvd(const std::vector<PvdDataSet>& sets, std::ostream& os) {
+  os << "<?xml version=\"1.0\"?>\n"
+        "<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n"
+        "  <Collection>\n";
+  char time[32];
+  for (const PvdDataSet& s : sets) {
+    std::snprintf(time, sizeof time, "%.17g", s.time);
+    std::string file;  // an XML attribute value
+    for (char c : s.file) {
+      if (c == '&') file += "&amp;";
+      else if (c == '<') file += "&lt;";
+      else if (c == '>') file += "&gt;";
+      else if (c == '"') file += "&quot;";
+      else file += c;
+    }
+    os << "    <DataSet timestep=\"" << time << "\" group=\"\" part=\"0\" file=\"" << file
+       << "\"/>\n";
+  }
+  os << "  </Collection>\n</VTKFile>\n";
 }
 
 }  // namespace diamesh

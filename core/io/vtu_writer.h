@@ -16,10 +16,12 @@
 
 #include <functional>
 #include <ostream>
+#include <string>
 #include <vector>
 
 #include "absl/status/status.h"
 #include "core/grid/cube_mesh.h"
+#include "core/grid/point_mesh.h"
 #include "core/grid/simplex_mesh.h"
 
 namespace diamesh {
@@ -44,6 +46,18 @@ struct VtuOptions {
 absl::Status WriteVtu(const SimplexMesh& mesh, std::ostream& os,
                       const std::vector<float>* point_values = nullptr,
                       const VtuOptions& options = {});
+
+// As above for a mesh of real points (a slice, core/surface/axis_slice.h):
+// its values, when present, are the point data "value".
+absl::Status WriteVtu(const PointMesh& mesh, std::ostream& os, const VtuOptions& options = {});
+
+// A ParaView data collection (.pvd): the files, relative to the .pvd, with
+// their time steps.
+struct PvdDataSet {
+  double time;
+  std::string file;
+};
+void WritePvd(const std::vector<PvdDataSet>& sets, std::ostream& os);
 
 // [in] mesh: dim 2 (cells VTK_QUAD = 9) or 3 (VTK_HEXAHEDRON = 12: the
 // linear cells every reader knows, where VTK_PIXEL and VTK_VOXEL are not;

@@ -128,6 +128,31 @@ def main():
         assert sizes[base + ".vtu"][1] < sizes[base + "-ascii.vtu"][1]
         with open(base + "-out.vtu", "rb") as f:
             assert b'compressor="vtkZLibDataCompressor"' in f.read(2000)
+    # d > 3 through exact slices: a 4D mesh cut at t = 0.37, a .pvd series
+    # of 4 frames over t, and a 5D mesh cut twice. Each slice of the unit
+    # cube has volume 1, every cell positive, the parent's cell data.
+    import xml.etree.ElementTree as ET
+    for dim, level, slices in [(4, 3, ["t=0.37"]), (5, 2, ["5=0.5", "t=0.3"])]:
+        base = os.path.join(work, f"point{dim}")
+        run(diamesh, "generate", "--dim", str(dim), "--kind", "point", "--level", str(level),
+            "--out", base + ".cubes")
+        args = [a for s in slices for a in ("--slice", s)]
+        run(diamesh, "triangulate", "--in", base + ".cubes", "--out", base + "-slice.vtu", *args)
+        n = check_vtk(base + "-slice.vtu", 3)
+        check_meshio(base + "-slice.vtu", 3, n)
+        checked += 1
+        print(f"ok: {base}-slice.vtu: {dim}D cut by {' '.join(slices)}: {n} tetrahedra, volume 1")
+    base = os.path.join(work, "point4")
+    run(diamesh, "triangulate", "--in", base + ".cubes", "--out", base + ".pvd",
+        "--series", "t=4")
+    sets = ET.parse(base + ".pvd").getroot().find("Collection").findall("DataSet")
+    assert [float(d.get("timestep")) for d in sets] == [0, 1 / 3, 2 / 3, 1], sets
+    for d in sets:
+        frame = os.path.join(work, d.get("file"))
+        n = check_vtk(frame, 3)
+        check_meshio(frame, 3, n)
+        checked += 1
+    print(f"ok: {base}.pvd: {len(sets)} frames over t, each volume 1")
     # table1's meshes: C as hexahedra (meshio keeps them; it drops voxels),
     # the others as tetrahedra, each with its point data "value".
     prefix = os.path.join(work, "t1")

@@ -1853,6 +1853,20 @@ TEST_F(ServiceCliTest, SubcommandsAgainstTheServer) {
   EXPECT_THAT(r.out, HasSubstr("point data"));
   EXPECT_THAT(Slurp(dir_ + "/h.vtu"), HasSubstr("<PointData Scalars=\"value\">"));
   EXPECT_FALSE(fs::exists(dir_ + "/h.vtu.values"));
+  // A 4D mesh is viewable through exact slices: one frame, or a series.
+  r = Run("create --name q --dim 4 --max-level 3 --kind diamonds --field sphere");
+  ASSERT_EQ(r.status, 0) << r.err;
+  r = Run("extract --name q --out q.vtu");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_THAT(r.err, HasSubstr("cut it with --slice t=VALUE"));
+  r = Run("extract --name q --out q.vtu --slice t=0.5 --values");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_THAT(Slurp(dir_ + "/q.vtu"), AllOf(HasSubstr("<PointData Scalars=\"value\">"),
+                                            HasSubstr("NumberOfCells=")));
+  r = Run("extract --name q --out q.pvd --series t=3");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_THAT(Slurp(dir_ + "/q.pvd"), HasSubstr("file=\"q_0002.vtu\""));
+  EXPECT_TRUE(fs::exists(dir_ + "/q_0002.vtu"));
 
   // No server there: UNAVAILABLE, exit 3.
   const std::string cmd = "'" DIAMESH_CLI "' health --timeout 2 --server 127.0.0.1:" +

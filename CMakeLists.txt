@@ -30,6 +30,11 @@ find_package(fmt CONFIG REQUIRED)
 find_package(GTest CONFIG REQUIRED)
 find_package(nlohmann_json CONFIG REQUIRED)
 find_package(ZLIB REQUIRED)
+find_package(Threads REQUIRED)
+# libdeflate compresses the .vtu blocks in zlib's format, faster than zlib
+# itself. Debian ships a pkg-config file only.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)
 # Module mode for protobuf; gRPC and RocksDB through their CONFIG files.
 find_package(Protobuf REQUIRED)
 find_package(gRPC CONFIG REQUIRED)

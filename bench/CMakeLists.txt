@@ -95,11 +95,20 @@ target_link_libraries(cube_store_bench PRIVATE diamesh_store diamesh_core)
 # --- memory_bench: steady RSS with many big meshes under --cache-bytes ------
 diamesh_server_bench(memory_bench)
 
+# --- file_output_bench: whole triangulate processes per output format ------
+add_executable(file_output_bench file_output_bench.cc)
+target_include_directories(file_output_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(file_output_bench PRIVATE diamesh_core)
+target_compile_definitions(file_output_bench PRIVATE DIAMESH_CLI="$<TARGET_FILE:diamesh>")
+add_dependencies(file_output_bench diamesh)
+add_test(NAME bench_smoke_file_output_bench COMMAND file_output_bench --quick)
+set_tests_properties(bench_smoke_file_output_bench PROPERTIES TIMEOUT 120 LABELS bench)
+
 # --- --help: every benchmark prints its header comment ----------------------
 # The leading // comment of NAME.cc (what it measures and its flags) becomes
 # bench_usage/NAME_usage.h, read by bench::ExitOnHelp.
 foreach(b balance_bench triangulate_bench encoding_bench pipeline_bench service_bench
-          extract_bench refine_latency_bench cube_store_bench memory_bench)
+          extract_bench refine_latency_bench cube_store_bench memory_bench file_output_bench)
   if(NOT TARGET ${b})
     continue()
   endif()

@@ -20,6 +20,7 @@
 #include "core/field/volume_reader.h"
 #include "core/io/cubes_format.h"
 #include "core/io/simplices_format.h"
+#include "core/encoding/diamond_encoding.h"
 #include "core/io/vtu_writer.h"
 
 namespace diamesh::cli {
@@ -301,11 +302,13 @@ absl::StatusOr<MeshFormat> MeshFormatOf(std::string_view flag, const std::string
   if (path.ends_with(".simplices") || path == kStdio) return MeshFormat::kSimplices;
   if (path.ends_with(".vtu")) return MeshFormat::kVtu;
   if (path.ends_with(".pvd")) return MeshFormat::kPvd;
+  if (path.ends_with(".diamonds")) return MeshFormat::kDiamonds;
   return absl::InvalidArgumentError(
       absl::StrCat(std::string(flag), " '", path,
                    "': unknown extension; a mesh is written as .simplices "
-                   "(diamesh's text format), .vtu (VTK, for ParaView and meshio) or .pvd (a "
-                   "series of .vtu slices, with --series), or '-' for .simplices on stdout"));
+                   "(diamesh's text format), .vtu (VTK, for ParaView and meshio), .pvd (a "
+                   "series of .vtu slices, with --series) or .diamonds (the diamond "
+                   "encoding), or '-' for .simplices on stdout"));
 }
 
 absl::Status CheckMeshOutputPaths(const std::string& out, const std::string& vtu_path) {
@@ -356,7 +359,7 @@ absl::StatusOr<MeshOutputFiles> CreateMeshOutputFiles(const std::string& out,
   const int cuts = static_cast<int>(files.slices.size()) + (files.series ? 1 : 0);
   const int cut_dim = dim - cuts;
   for (const Wanted& w : wanted) {
-    if (w.format == MeshFormat::kSimplices && cuts > 0) {
+    if ((w.format == MeshFormat::kSimplices || w.format == MeshFormat::kDiamonds) && cuts > 0) {
       return absl::InvalidArgumentError(absl::StrCat(
           w.flag, " '", w.path, "': a slice's points are off the grid that .simplices holds: "
           "write .vtu (or .pvd with --series)"));
@@ -365,7 +368,8 @@ absl::StatusOr<MeshOutputFiles> CreateMeshOutputFiles(const std::string& out,
       return absl::InvalidArgumentError(
           absl::StrCat(w.flag, " '", w.path, "': --series writes a .pvd, and a .pvd needs --series"));
     }
-    if (w.format != MeshFormat::kSimplices && cut_dim != 2 && cut_dim != 3) {
+    const bool vtk = w.format == MeshFormat::kVtu || w.format == MeshFormat::kPvd;
+    if (vtk && cut_dim != 2 && cut_dim != 3) {
       return absl::InvalidArgumentError(absl::StrCat(
           w.flag, " '", w.path, "': .vtu holds dim 2 or 3; the mesh has dim ", dim,
           cuts > 0 ? absl::StrCat(", ", cut_dim, " after ", cuts, " cuts") : "",
@@ -432,6 +436,12 @@ absl::Status WriteMeshOutputFiles(const SimplexMesh& mesh, MeshOutputFiles& file
       absl::StatusOr<PointMesh> slice = SliceMesh(mesh, files.slices, values);
       if (!slice.ok()) return slice.status();
       if (absl::Status st = WriteVtu(*slice, f.file->stream(), files.vtu); !st.ok()) return st;
+    } else if (f.format == MeshFormat::kDiamonds) {
+      // The encoding needs each simplex's diamond class (Triangulate's and
+      // decode's meshes have it).
+      absl::StatusOr<DiamondRecords> records = EncodeSimplices(mesh);
+      if (!records.ok()) return records.status();
+      WriteDiamonds(DiamondFile{files.family, std::move(*records)}, f.file->stream());
     } else if (f.format == MeshFormat::kVtu) {
       if (absl::Status st = WriteVtu(mesh, f.file->stream(), point_values, files.vtu); !st.ok()) {
         return st;

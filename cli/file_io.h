@@ -100,7 +100,7 @@ class OutputFile {
 
 // The formats a mesh is written in, chosen by the file's extension: one
 // rule for every command that writes a mesh.
-enum class MeshFormat { kSimplices, kVtu, kPvd };
+enum class MeshFormat { kSimplices, kVtu, kPvd, kDiamonds };
 // INVALID_ARGUMENT naming the flag and listing the known extensions when
 // path has none of them.
 absl::StatusOr<MeshFormat> MeshFormatOf(std::string_view flag, const std::string& path);
@@ -130,6 +130,7 @@ struct MeshOutputFiles {
   std::vector<AxisCut> slices;  // cut every .vtu and every .pvd frame
   std::optional<AxisCut> series;  // the .pvd's axis (value unused)
   int series_frames = 0;
+  MeshFamily family = MeshFamily::kCubeTriangulation;  // of a .diamonds output
 };
 
 // [in] out: the --out path, in the format its extension names; vtu_path:

@@ -22,7 +22,7 @@ diamesh_module(diamesh_io FILES
   io/line_reader.h io/line_reader.cc io/chunk_writer.h io/cubes_format.h io/cubes_format.cc
   io/simplices_format.h io/simplices_format.cc io/vtu_writer.h io/vtu_writer.cc
   DEPS diamesh_grid
-  LIBS absl::flat_hash_map ZLIB::ZLIB)
+  LIBS absl::flat_hash_map PkgConfig::LIBDEFLATE Threads::Threads)
 
 # Nested hypercubic meshes: balancing, the cube tree, Algorithm 1's vertex
 # cache, generators and size estimates.

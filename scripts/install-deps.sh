@@ -4,11 +4,12 @@
 #   install-deps.sh --bench  also the libraries the benchmarks compare with
 set -euo pipefail
 packages=(g++ cmake ninja-build pkg-config libabsl-dev libcli11-dev libfmt-dev
-          libgtest-dev libgmock-dev libbenchmark-dev zlib1g-dev
+          libgtest-dev libgmock-dev libbenchmark-dev zlib1g-dev libdeflate-dev
           libzstd-dev liblz4-dev nlohmann-json3-dev
           libgrpc++-dev protobuf-compiler protobuf-compiler-grpc libprotobuf-dev
           grpc-proto librocksdb-dev libsnappy-dev
           python3 python3-numpy python3-vtk9 python3-meshio libopenmpi-dev)
+# libdeflate-dev compresses .vtu blocks in zlib's format, faster than zlib.
 # nlohmann-json3-dev writes the --json outputs that carry text (table1,
 # stats): a well-kept JSON library, not a hand-written escaper per command.
 # python3-vtk9 and python3-meshio read the written files back in the tests,

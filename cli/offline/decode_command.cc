@@ -34,6 +34,7 @@ int RunDecode(const DecodeFlags& o) {
   const int d = records.dim;
   absl::StatusOr<MeshOutputFiles> outputs = CreateMeshOutputFiles(o.out, o.vtu, d, o.ascii, o.slices);
   if (!outputs.ok()) return ReportError(outputs.status());
+  outputs->family = file->family;
   // The records give the exact count before any simplex is made.
   const CountEstimate n{static_cast<uint64_t>(CountSimplices(records, 0, records.size())),
                         CountEstimate::kExact};

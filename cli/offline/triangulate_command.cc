@@ -70,6 +70,7 @@ int RunTriangulate(const TriangulateFlags& o) {
     }
     return RunDecode({o.in, o.out, o.vtu, o.ascii, o.json, o.max_cells, o.slices});
   }
+  const Clock::time_point begin = Clock::now();
   std::vector<int64_t> lines;
   absl::StatusOr<CubeMesh> in = ReadCubesFile(o.in, o.no_balance ? &lines : nullptr);
   if (!in.ok()) return ReportError(in.status());
@@ -98,8 +99,12 @@ int RunTriangulate(const TriangulateFlags& o) {
   if (!mesh.ok()) return ReportError(mesh.status());
   const Clock::time_point done = Clock::now();
   const int64_t diamonds = CountDiamonds(*mesh);
-
+  const Clock::time_point counted = Clock::now();
   if (absl::Status st = WriteMeshOutputFiles(*mesh, *outputs); !st.ok()) return ReportError(st);
+  const Clock::time_point written = Clock::now();
+  auto since = [](Clock::time_point a, Clock::time_point b) {
+    return std::chrono::duration<double>(b - a).count();
+  };
 
   const int64_t lower = static_cast<int64_t>(cubes.cubes.size()) * Factorial(d);
   const int64_t upper = lower << d;
@@ -108,9 +113,11 @@ int RunTriangulate(const TriangulateFlags& o) {
     fmt::print(
         StatusOut(), "{{\"dim\": {}, \"cubes_in\": {}, \"cubes\": {}, \"vertices\": {}, "
         "\"simplices\": {}, \"diamonds\": {}, \"theorem51_lower\": {}, "
-        "\"theorem51_upper\": {}, \"seconds\": {:.6f}}}\n",
+        "\"theorem51_upper\": {}, \"seconds\": {:.6f}, \"read_seconds\": {:.6f}, "
+        "\"count_seconds\": {:.6f}, \"write_seconds\": {:.6f}}}\n",
         d, cubes_in, cubes.cubes.size(), mesh->num_vertices(), mesh->num_simplices(),
-        diamonds, lower, upper, seconds);
+        diamonds, lower, upper, seconds, since(begin, start), since(done, counted),
+        since(counted, written));
     return kExitOk;
   }
   fmt::print(StatusOut(), "dim:        {}\n", d);

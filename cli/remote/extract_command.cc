@@ -44,7 +44,12 @@ int RunExtract(const ExtractFlags& o) {
   absl::StatusOr<MeshFormat> format = MeshFormatOf("--out", o.out);
   if (!format.ok()) return ReportLocalError(format.status());
   // .vtu and .pvd carry the values as point data; .simplices has OUT.values.
-  const bool vtu = *format != MeshFormat::kSimplices;
+  const bool vtu = *format == MeshFormat::kVtu || *format == MeshFormat::kPvd;
+  if (*format == MeshFormat::kDiamonds) {
+    // The extracted simplices come without their diamond classes.
+    return ReportLocalError(absl::InvalidArgumentError(absl::StrCat(
+        "--out '", o.out, "': extract writes .simplices, .vtu or .pvd, not .diamonds")));
+  }
   if (!(o.lod_error >= 0)) {
     return ReportLocalError(absl::InvalidArgumentError(
         absl::StrCat("--lod-error ", o.lod_error, " is negative")));

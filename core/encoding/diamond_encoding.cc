@@ -208,64 +208,94 @@ absl::StatusOr<DiamondRecords> EncodeSimplices(const SimplexMesh& mesh) {
     return absl::InvalidArgumentError("the mesh has no diamond classes");
   }
   const int mask_bytes = MaskBytes(d);
-  struct Entry {
-    Mask mask{};
+  // A diamond's simplices come from neighbouring cubes, close together in
+  // the mesh's order: a small direct-mapped cache gathers most of each
+  // diamond's parts, and only what it evicts (a fraction of the diamonds,
+  // some in pieces) is sorted and merged. A hash map over all diamonds
+  // missed the cache on every simplex: 60% of the time at 2x10^7.
+  struct Partial {
+    uint64_t key = ~uint64_t{0};
     uint32_t count = 0;
+    uint8_t cls = 0;
+    Mask mask{};
   };
-  absl::flat_hash_map<uint64_t, uint32_t> index;
-  std::vector<Entry> entries;
-  std::vector<uint64_t> keys;
+  RecentKeys<Partial> cache;
+  cache.Reset(mesh.num_simplices(), Partial{});
+  std::vector<Partial> evicted;
   for (size_t t = 0; t < mesh.num_simplices(); ++t) {
     const int cls = mesh.diamond_class[t];
     SimplexPoints s{};
     for (int v = 0; v <= d; ++v) s[v] = mesh.vertex(mesh.simplex(t)[v]);
     Point c{};
-    bool even_sum = true;
-    for (int k = 0; k < d; ++k) {
+    bool even_sum = cls < d;
+    for (int k = 0; k < d && even_sum; ++k) {
       const uint64_t sum = uint64_t{s[0][k]} + s[d - cls][k];  // 2^32 in 2D
-      even_sum = even_sum && sum % 2 == 0;
+      even_sum = sum % 2 == 0;
       c[k] = static_cast<uint32_t>(sum / 2);
     }
-    const auto dm = Diamond::FromCentre(d, mesh.grid, c);
-    const int bit = even_sum && dm && dm->cls() == cls ? MaskBitOfSimplex(d, cls, c, s) : -1;
-    if (bit < 0) {
+    const int bit = even_sum ? MaskBitOfSimplex(d, cls, c, s) : -1;
+    const uint64_t key = CentreKey(d, c);
+    Partial& slot = cache.Slot(key);
+    if (slot.key != key) {
+      if (slot.key != ~uint64_t{0}) evicted.push_back(slot);
+      slot = Partial{key, 0, static_cast<uint8_t>(cls), {}};
+    }
+    if (bit < 0 || slot.cls != cls) {
       return absl::InvalidArgumentError(absl::StrCat(
           "simplex ", t, " is not an RSB simplex of a class-", cls, " diamond"));
     }
-    const uint64_t key = CentreKey(d, c);
-    auto [it, inserted] = index.try_emplace(key, static_cast<uint32_t>(entries.size()));
-    if (inserted) {
-      entries.emplace_back();
-      keys.push_back(key);
-    }
-    Entry& e = entries[it->second];
-    SetMaskBit(e.mask.data(), bit);
-    ++e.count;
+    SetMaskBit(slot.mask.data(), bit);
+    ++slot.count;
   }
-  std::vector<uint32_t> order(keys.size());
+  // What the cache still holds.
+  cache.ForEach([&](const Partial& p) {
+    if (p.key != ~uint64_t{0}) evicted.push_back(p);
+  });
+  // Parts of one diamond are adjacent once sorted by key.
+  std::vector<uint32_t> order(evicted.size());
   for (uint32_t i = 0; i < order.size(); ++i) order[i] = i;
-  std::sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) { return keys[a] < keys[b]; });
+  std::sort(order.begin(), order.end(),
+            [&](uint32_t a, uint32_t b) { return evicted[a].key < evicted[b].key; });
   DiamondRecords out;
   out.dim = d;
   out.grid = mesh.grid;
-  out.keys.reserve(keys.size());
-  out.masks.reserve(keys.size() * mask_bytes);
-  for (uint32_t i : order) {
-    const Entry& e = entries[i];
-    const int cls = Diamond::FromCentre(d, mesh.grid, CentreOfKey(d, keys[i]))->cls();
+  out.keys.reserve(order.size());
+  out.masks.reserve(order.size() * mask_bytes);
+  for (size_t r = 0; r < order.size();) {
+    Partial whole = evicted[order[r]];
+    for (++r; r < order.size() && evicted[order[r]].key == whole.key; ++r) {
+      const Partial& p = evicted[order[r]];
+      if (p.cls != whole.cls) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            "the diamond at key ", whole.key, " has simplices of classes ", int{whole.cls},
+            " and ", int{p.cls}));
+      }
+      whole.count += p.count;
+      for (int b = 0; b < mask_bytes; ++b) {
+        // A part named twice is caught by the count below.
+        if (whole.mask[b] & p.mask[b]) whole.count += 1u << 30;
+        whole.mask[b] |= p.mask[b];
+      }
+    }
+    const auto dm = Diamond::FromCentre(d, mesh.grid, CentreOfKey(d, whole.key));
+    if (!dm || dm->cls() != whole.cls) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "the simplices at key ", whole.key, " are not RSB simplices of a class-",
+          int{whole.cls}, " diamond"));
+    }
     // Each simplex names one part, and a part has per_bit distinct
     // simplices, so (without duplicates) the parts are whole iff the count
     // is per_bit times the number of parts.
-    const int parts = MaskOnes(e.mask.data(), mask_bytes);
-    const int64_t per_bit = SimplicesPerMaskBit(d, cls);
-    if (e.count != parts * per_bit) {
+    const int parts = MaskOnes(whole.mask.data(), mask_bytes);
+    const int64_t per_bit = SimplicesPerMaskBit(d, whole.cls);
+    if (whole.count != parts * per_bit) {
       return absl::InvalidArgumentError(absl::StrCat(
-          "the diamond at key ", keys[i], " holds ", e.count, " simplices in ",
-          parts, " parts of ", per_bit, ": the mesh is not a union of "
-          "diamond parts"));
+          "the diamond at key ", whole.key, " holds ", whole.count % (1u << 30),
+          " simplices in ", parts, " parts of ", per_bit,
+          ": the mesh is not a union of diamond parts"));
     }
-    out.keys.push_back(keys[i]);
-    out.masks.insert(out.masks.end(), e.mask.begin(), e.mask.begin() + mask_bytes);
+    out.keys.push_back(whole.key);
+    out.masks.insert(out.masks.end(), whole.mask.begin(), whole.mask.begin() + mask_bytes);
   }
   return out;
 }

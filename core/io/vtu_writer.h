@@ -5,10 +5,11 @@
 // byte_order). By default every array is appended, compressed as VTK's
 // vtkZLibDataCompressor writes it: a header of UInt64 (number of blocks,
 // block size, size of the last block or 0 if it is full, then each block's
-// compressed size) followed by the blocks, each compressed with zlib on its
-// own. VtuOptions also give appended raw arrays (a UInt64 byte count, then
-// the bytes) or ASCII arrays inline (for reading by eye). Points are Float64
-// triples (z = 0 in 2D): the grid point c is written as c / 2^K.
+// compressed size) followed by the blocks, each compressed on its own in
+// zlib's format (by libdeflate, on up to four threads). VtuOptions also give appended raw arrays (a UInt64 byte count, then
+// the bytes) or ASCII arrays inline (for reading by eye). Points are
+// triples (z = 0 in 2D): the grid point c is written as c / 2^K, Float32
+// when that is exact (K <= 24), Float64 otherwise and for real points.
 // Connectivity and offsets are Int32 when they fit, Int64 otherwise; types
 // are UInt8.
 #ifndef DIAMESH_CORE_IO_VTU_WRITER_H_

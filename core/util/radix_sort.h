@@ -112,6 +112,23 @@ inline std::vector<uint64_t> SortedDistinctKeys(std::vector<uint64_t> keys, int 
   return out;
 }
 
+// The number of distinct keys. [in] keys: consumed (the sort's input
+// buffer), fewer than 2^32, each < 2^key_bits.
+inline size_t CountDistinctKeys(std::vector<uint64_t> keys, int key_bits) {
+  std::vector<uint64_t> scratch(keys.size());
+  size_t count = 0;
+  uint64_t last = 0;
+  RadixSortInRuns(
+      keys.data(), scratch.data(), keys.size(), key_bits, [](uint64_t k) { return k; },
+      [&](const uint64_t* run, size_t m) {
+        for (size_t r = 0; r < m; ++r) {
+          count += count == 0 || run[r] != last;
+          last = run[r];
+        }
+      });
+  return count;
+}
+
 }  // namespace diamesh
 
 #endif  // DIAMESH_CORE_UTIL_RADIX_SORT_H_

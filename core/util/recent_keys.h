@@ -28,6 +28,11 @@ class RecentKeys {
   }
   // The one entry key maps to (Fibonacci hashing).
   Entry& Slot(uint64_t key) { return table_[(key * 0x9E3779B97F4A7C15u) >> shift_]; }
+  // Calls f on every entry (the empty ones too).
+  template <typename F>
+  void ForEach(F&& f) const {
+    for (const Entry& e : table_) f(e);
+  }
 
  private:
   std::vector<Entry> table_;

@@ -12,6 +12,7 @@
 #include "core/bisection/cube_template.h"
 #include "core/cubes/vertex_cache.h"
 #include "core/grid/exact_det.h"
+#include "core/util/radix_sort.h"
 #include "core/util/sort_prefix.h"
 
 namespace diamesh {
@@ -207,7 +208,10 @@ int64_t MaxValence(const SimplexMesh& mesh) {
 
 int64_t CountDiamonds(const SimplexMesh& mesh) {
   const int d = mesh.dim;
-  absl::flat_hash_set<uint64_t> centres;
+  // Distinct spine midpoints by a radix sort: at 2x10^7 simplices a hash
+  // set took 1.7 s, as long as the triangulation.
+  std::vector<uint64_t> centres;
+  centres.reserve(std::min(mesh.num_simplices(), mesh.diamond_class.size()));
   const size_t nv = mesh.num_vertices();
   for (size_t t = 0; t < mesh.num_simplices() && t < mesh.diamond_class.size(); ++t) {
     const uint32_t* s = mesh.simplex(t);
@@ -218,9 +222,13 @@ int64_t CountDiamonds(const SimplexMesh& mesh) {
     for (int k = 0; k < d; ++k) {
       mid[k] = static_cast<uint32_t>((uint64_t{mesh.coords[size_t{s[0]} * d + k]} + mesh.coords[size_t{s[end]} * d + k]) / 2);
     }
-    centres.insert(PackPoint(d, mid));
+    centres.push_back(PackPoint(d, mid));
   }
-  return static_cast<int64_t>(centres.size());
+  if (centres.size() >= (size_t{1} << 32)) {
+    std::sort(centres.begin(), centres.end());
+    return std::unique(centres.begin(), centres.end()) - centres.begin();
+  }
+  return static_cast<int64_t>(CountDistinctKeys(std::move(centres), d * PointKeyBits(d)));
 }
 
 absl::Status CheckTheorem51(const SimplexMesh& mesh, size_t num_cubes) {

@@ -9,9 +9,9 @@ find_library(LZ4_LIBRARY NAMES lz4 REQUIRED)
 
 # What the commands share: file access, memory limits, the command type.
 diamesh_module(diamesh_cli_common FILES
-  commands.h file_io.h file_io.cc resource_limits.h resource_limits.cc
+  commands.h file_io.h file_io.cc resource_limits.h resource_limits.cc progress.h progress.cc
   DEPS diamesh_core
-  LIBS CLI11::CLI11 absl::status absl::strings absl::str_format)
+  LIBS CLI11::CLI11 absl::status absl::strings absl::str_format Threads::Threads)
 
 # Commands that work on files.
 diamesh_module(diamesh_cli_offline FILES
@@ -24,7 +24,7 @@ target_include_directories(diamesh_cli_offline PRIVATE ${ZSTD_INCLUDE_DIR} ${LZ4
 
 # Commands that talk to diameshd.
 diamesh_module(diamesh_cli_remote FILES
-  remote/server_commands.h remote/server_common.cc remote/progress.h remote/progress.cc
+  remote/server_commands.h remote/server_common.cc
   remote/create_command.cc remote/upload_command.cc remote/refine_command.cc
   remote/extract_command.cc remote/stats_command.cc remote/list_command.cc
   remote/delete_command.cc remote/health_command.cc

@@ -110,6 +110,9 @@ endforeach()
 add_executable(file_io_test cli/file_io_test.cc)
 target_link_libraries(file_io_test PRIVATE diamesh_cli_common GTest::gtest_main GTest::gmock)
 gtest_discover_tests(file_io_test TEST_PREFIX "file_io_test." DISCOVERY_TIMEOUT 60)
+add_executable(progress_test cli/progress_test.cc)
+target_link_libraries(progress_test PRIVATE diamesh_cli_common GTest::gtest_main GTest::gmock)
+gtest_discover_tests(progress_test TEST_PREFIX "progress_test." DISCOVERY_TIMEOUT 60)
 
 # The .vtu files read back by VTK (ParaView's reader and Integrate Variables)
 # and meshio, with Debian's python3 (python3-vtk9, python3-meshio); skipped,

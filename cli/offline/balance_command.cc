@@ -7,6 +7,7 @@
 #include "absl/strings/str_cat.h"
 #include "cli/commands.h"
 #include "cli/file_io.h"
+#include "cli/progress.h"
 #include "cli/resource_limits.h"
 #include "core/cubes/balance.h"
 #include "core/io/cubes_format.h"
@@ -31,6 +32,8 @@ int RunBalance(const BalanceOptions& o) {
   }
   using Clock = std::chrono::steady_clock;
   const Clock::time_point start = Clock::now();
+  StageProgress progress("balance");
+  progress.Stage(absl::StrCat("reading ", o.in));
   absl::StatusOr<CubeMesh> in = ReadCubesFile(o.in);
   if (!in.ok()) return ReportError(in.status());
   absl::StatusOr<std::unique_ptr<OutputFile>> out = OutputFile::Create(o.out);
@@ -40,6 +43,7 @@ int RunBalance(const BalanceOptions& o) {
   // output is built.
   const CellLimit limit = ResolveCellLimit(o.max_cells, kBalanceBytesPerCube);
   CubeMesh balanced;
+  progress.Stage("balancing");
   const CountEstimate made = Balancer().Run(*in, *connect, balanced, limit.cells);
   if (absl::Status st = CheckCellLimit(absl::StrCat("balancing '", o.in, "' (",
                                                     in->cubes.size(), " cubes, dim ",
@@ -49,8 +53,10 @@ int RunBalance(const BalanceOptions& o) {
     return ReportError(st);
   }
   const Clock::time_point done = Clock::now();
+  progress.Stage(absl::StrCat("writing ", o.out));
   WriteCubes(balanced, (*out)->stream());
   if (absl::Status st = (*out)->Commit(); !st.ok()) return ReportError(st);
+  progress.Done();
   const Clock::time_point written = Clock::now();
   auto seconds = [](Clock::time_point a, Clock::time_point b) {
     return std::chrono::duration<double>(b - a).count();

@@ -9,6 +9,7 @@
 #include "absl/strings/str_cat.h"
 #include "cli/commands.h"
 #include "cli/file_io.h"
+#include "cli/progress.h"
 #include "cli/resource_limits.h"
 #include "core/cubes/size_estimate.h"
 #include "core/encoding/diamond_encoding.h"
@@ -28,6 +29,8 @@ const char* FamilyName(MeshFamily f) {
 int RunDecode(const DecodeFlags& o) {
   using Clock = std::chrono::steady_clock;
   if (absl::Status st = CheckMeshOutputPaths(o.out, o.vtu); !st.ok()) return ReportError(st);
+  StageProgress progress("decode");
+  progress.Stage(absl::StrCat("reading ", o.in));
   absl::StatusOr<DiamondFile> file = ReadDiamondsFile(o.in);
   if (!file.ok()) return ReportError(file.status());
   const DiamondRecords& records = file->records;
@@ -49,7 +52,9 @@ int RunDecode(const DecodeFlags& o) {
   const SimplexMesh mesh = DecodeToMesh(records);  // records are valid (ParseDiamonds)
   const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
 
+  progress.Stage(absl::StrCat("writing ", o.out));
   if (absl::Status st = WriteMeshOutputFiles(mesh, *outputs); !st.ok()) return ReportError(st);
+  progress.Done();
 
   if (o.json) {
     fmt::print(

@@ -15,6 +15,7 @@
 #include "absl/strings/str_cat.h"
 #include "cli/commands.h"
 #include "cli/file_io.h"
+#include "cli/progress.h"
 #include "cli/resource_limits.h"
 #include "core/bisection/triangulate.h"
 #include "core/encoding/diamond_encoding.h"
@@ -91,6 +92,8 @@ std::string_view Bytes(const std::vector<T>& v) {
 int RunEncode(const EncodeFlags& o) {
   using Clock = std::chrono::steady_clock;
   std::vector<int64_t> lines;
+  StageProgress progress("encode");
+  progress.Stage(absl::StrCat("reading ", o.in));
   absl::StatusOr<CubeMesh> in = ReadCubesFile(o.in, o.no_balance ? &lines : nullptr);
   if (!in.ok()) return ReportError(in.status());
   const int d = in->dim;
@@ -110,9 +113,11 @@ int RunEncode(const EncodeFlags& o) {
   }
   TriangulateOptions topt;
   topt.validate = false;  // valid (ReadCubes) and edge-balanced
+  progress.Stage("triangulating");
   absl::StatusOr<SimplexMesh> mesh = Triangulate(*cubes, topt);
   if (!mesh.ok()) return ReportError(mesh.status());
   const Clock::time_point triangulated = Clock::now();
+  progress.Stage("encoding");
   absl::StatusOr<DiamondRecords> records = EncodeSimplices(*mesh);
   if (!records.ok()) return ReportError(records.status());
   DiamondFile file{MeshFamily::kCubeTriangulation, std::move(*records)};
@@ -121,6 +126,7 @@ int RunEncode(const EncodeFlags& o) {
 
   (*out)->stream().write(serialized.data(), static_cast<std::streamsize>(serialized.size()));
   if (absl::Status st = (*out)->Commit(); !st.ok()) return ReportError(st);
+  progress.Stage("measuring compressed sizes");
 
   // The explicit indexed mesh: vertex coordinates then simplex indices.
   const std::vector<std::string_view> explicit_parts = {Bytes(mesh->coords),
@@ -175,6 +181,7 @@ int RunEncode(const EncodeFlags& o) {
         per_diamond, sizes, seconds);
     return kExitOk;
   }
+  progress.Done();
   fmt::print(StatusOut(), "dim:        {}\n", d);
   fmt::print(StatusOut(), "cubes in:   {}\n", cubes_in);
   fmt::print(StatusOut(), "cubes:      {}{}\n", cubes->cubes.size(),

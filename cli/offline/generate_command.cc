@@ -6,6 +6,7 @@
 #include "absl/strings/str_cat.h"
 #include "cli/commands.h"
 #include "cli/file_io.h"
+#include "cli/progress.h"
 #include "cli/resource_limits.h"
 #include "core/cubes/cube_mesh_generators.h"
 #include "core/cubes/size_estimate.h"
@@ -60,12 +61,16 @@ int RunGenerate(const GenerateOptions& o) {
       !st.ok()) {
     return ReportError(st);
   }
+  StageProgress progress("generate");
+  progress.Stage("generating cubes");
   absl::StatusOr<CubeMesh> mesh = GenerateCubeMesh(o.dim, *kind, o.level, o.seed);
   if (!mesh.ok()) return ReportError(mesh.status());
   absl::StatusOr<std::unique_ptr<OutputFile>> out = OutputFile::Create(o.out);
   if (!out.ok()) return ReportError(out.status());
+  progress.Stage(absl::StrCat("writing ", o.out));
   WriteCubes(*mesh, (*out)->stream());
   if (absl::Status st = (*out)->Commit(); !st.ok()) return ReportError(st);
+  progress.Done();
   fmt::print(StatusOut(), "generated {} cubes (dim {}, kind {}, level {}, seed {}) into {}\n",
              mesh->cubes.size(), o.dim, o.kind, o.level, o.seed, o.out);
   return kExitOk;

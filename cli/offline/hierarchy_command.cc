@@ -20,6 +20,7 @@
 #include "absl/strings/str_split.h"
 #include "cli/commands.h"
 #include "cli/file_io.h"
+#include "cli/progress.h"
 #include "core/bisection/diamond.h"
 #include "core/encoding/diamond_encoding.h"
 #include "core/encoding/diamond_file.h"
@@ -99,6 +100,8 @@ int RunHierarchy(const HierarchyFlags& o) {
     int depth;       // depth of the leaf holding it at the end
   };
   std::vector<PointResult> results;
+  StageProgress progress("hierarchy");
+  progress.Stage("refining");
   for (const Coords& x : points) {
     const size_t before = h->num_refined();
     int depth = 0;
@@ -119,12 +122,14 @@ int RunHierarchy(const HierarchyFlags& o) {
     results.push_back({h->num_refined() - before, depth});
   }
 
+  progress.Stage(absl::StrCat("encoding and writing ", o.out));
   DiamondFile file{MeshFamily::kDiamondMesh, h->Encode()};
   const DiamondRecords& r = file.records;
   const int64_t simplices = CountSimplices(r, 0, r.size());
   const std::string bytes = SerializeDiamonds(file);
   (*out)->stream().write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
   if (absl::Status st = (*out)->Commit(); !st.ok()) return ReportError(st);
+  progress.Done();
 
   if (o.json) {
     fmt::print(

@@ -26,6 +26,7 @@
 #include "absl/strings/str_cat.h"
 #include "cli/commands.h"
 #include "cli/file_io.h"
+#include "cli/progress.h"
 #include "core/field/field_interpolation.h"
 #include "core/field/grid_sampling.h"
 #include "core/field/synthetic_fields.h"
@@ -170,7 +171,10 @@ int RunTable1Command(const Table1Flags& o) {
     std::abort();  // every key written was created above
   };
 
+  StageProgress progress("table1");
+  progress.Stage("building C, Sigma_h, Sigma_p and Sigma_d");
   absl::StatusOr<Table1Report> report = RunTable1(*field, options);
+  progress.Stage("writing");
   if (!report.ok()) return ReportError(report.status());
   if (report->meshes) {
     const Table1Meshes& kept = *report->meshes;
@@ -195,6 +199,7 @@ int RunTable1Command(const Table1Flags& o) {
     if (absl::Status st = out.file->Commit(); !st.ok()) return ReportError(st);
     context.outputs.push_back(out.file->path());
   }
+  progress.Done();
   if (o.json) {
     PrintTable1Json(*report, context, std::cout);
   } else {

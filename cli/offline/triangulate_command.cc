@@ -12,6 +12,7 @@
 #include "absl/strings/str_cat.h"
 #include "cli/commands.h"
 #include "cli/file_io.h"
+#include "cli/progress.h"
 #include "cli/resource_limits.h"
 #include "core/bisection/triangulate.h"
 #include "core/cubes/balance.h"
@@ -71,6 +72,8 @@ int RunTriangulate(const TriangulateFlags& o) {
     return RunDecode({o.in, o.out, o.vtu, o.ascii, o.json, o.max_cells, o.slices});
   }
   const Clock::time_point begin = Clock::now();
+  StageProgress progress("triangulate");
+  progress.Stage(absl::StrCat("reading ", o.in));
   std::vector<int64_t> lines;
   absl::StatusOr<CubeMesh> in = ReadCubesFile(o.in, o.no_balance ? &lines : nullptr);
   if (!in.ok()) return ReportError(in.status());
@@ -84,6 +87,7 @@ int RunTriangulate(const TriangulateFlags& o) {
     return ReportError(st);
   }
   const Clock::time_point start = Clock::now();
+  progress.Stage(o.no_balance ? "checking the balance" : "balancing");
   absl::StatusOr<CubeMesh> balanced_mesh =
       EdgeBalancedCubes(std::move(*in), lines, o.in, o.no_balance);
   if (!balanced_mesh.ok()) return ReportError(balanced_mesh.status());
@@ -95,13 +99,17 @@ int RunTriangulate(const TriangulateFlags& o) {
   // The input is valid (ReadCubes) and edge-balanced (checked or made so).
   TriangulateOptions topt;
   topt.validate = false;
+  progress.Stage("triangulating");
   absl::StatusOr<SimplexMesh> mesh = Triangulate(cubes, topt);
   if (!mesh.ok()) return ReportError(mesh.status());
   const Clock::time_point done = Clock::now();
+  progress.Stage("counting diamonds");
   const int64_t diamonds = CountDiamonds(*mesh);
   const Clock::time_point counted = Clock::now();
+  progress.Stage(absl::StrCat("writing ", o.out));
   if (absl::Status st = WriteMeshOutputFiles(*mesh, *outputs); !st.ok()) return ReportError(st);
   const Clock::time_point written = Clock::now();
+  progress.Done();
   auto since = [](Clock::time_point a, Clock::time_point b) {
     return std::chrono::duration<double>(b - a).count();
   };

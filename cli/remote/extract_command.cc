@@ -14,7 +14,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "cli/file_io.h"
-#include "cli/remote/progress.h"
+#include "cli/progress.h"
 #include "cli/remote/server_commands.h"
 #include "core/io/simplices_format.h"
 #include "core/io/vtu_writer.h"

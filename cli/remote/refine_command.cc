@@ -35,6 +35,7 @@
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
+#include "cli/progress.h"
 #include "cli/remote/server_commands.h"
 #include "fmt/core.h"
 
@@ -296,8 +297,11 @@ int RunRefine(const RefineFlags& o, const CLI::App& sub) {
   });
   size_t answered = 0, failed = 0;
   v1::RefineResponse resp;
+  // Without --quiet the answers' lines are the progress.
+  Progress progress("refine: answered", o.quiet ? -1 : 0);
   while (session->Read(&resp)) {
     ++answered;
+    progress.Update(answered, requests->size());
     const absl::Status st = client::RequestStatusToAbsl(resp.status());
     if (st.ok()) {
       if (!o.quiet && o.counts_only) {
@@ -319,6 +323,7 @@ int RunRefine(const RefineFlags& o, const CLI::App& sub) {
     }
     std::fflush(stdout);
   }
+  progress.Done();
   writer.join();
   if (absl::Status st = session->Finish(); !st.ok()) return ReportRpcError(st);
   if (answered != requests->size()) {

@@ -12,7 +12,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "cli/file_io.h"
-#include "cli/remote/progress.h"
+#include "cli/progress.h"
 #include "cli/remote/server_commands.h"
 #include "fmt/core.h"
 

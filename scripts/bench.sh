@@ -7,13 +7,15 @@
 #   bash scripts/bench.sh [--quick] [--instructions] [--no-build] [BENCH ...]
 #
 #   BENCH           any of: balance triangulate encoding pipeline service extract
-#                   latency memory (default: all eight, in that order; about
-#                   20-25 minutes on two cores, plus the first build).
+#                   latency memory files (default: all nine, in that order;
+#                   about 25 minutes on two cores, plus the first build).
 #                   latency (refine_latency_bench: meshes of 10^6, 10^7 and
 #                   10^8 tetrahedra) takes about 4 minutes of them, and
 #                   diameshd peaks at about 5 GB of RSS while it builds the
 #                   10^8 one; memory (memory_bench: 10 meshes of 10^7
-#                   tetrahedra under --cache-bytes) about 5 minutes
+#                   tetrahedra under --cache-bytes) about 5 minutes; files
+#                   (file_output_bench: triangulate processes per output
+#                   format, 2x10^7 tetrahedra) about 1 minute
 #   --quick         the benchmarks' smoke sizes (seconds; the figures mean
 #                   little, the goals are set for the full sizes)
 #   --instructions  also count Triangulator::Run's instructions per cube
@@ -33,12 +35,12 @@ for a in "$@"; do
     --quick) quick=(--quick) ;;
     --instructions) instructions=1 ;;
     --no-build) build=0 ;;
-    balance|triangulate|encoding|pipeline|service|extract|latency|memory) benches+=("$a") ;;
+    balance|triangulate|encoding|pipeline|service|extract|latency|memory|files) benches+=("$a") ;;
     -h|--help) sed -n '2,25p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "bench.sh: unknown argument '$a' (see --help)" >&2; exit 2 ;;
   esac
 done
-((${#benches[@]})) || benches=(balance triangulate encoding pipeline service extract latency memory)
+((${#benches[@]})) || benches=(balance triangulate encoding pipeline service extract latency memory files)
 
 if ((build)); then
   scripts/install-deps.sh --bench
@@ -61,6 +63,7 @@ headline() {
     extract) grep -E '^extract_bench|max/min per simplex' ;;
     latency) grep -E '^  sphere_l[0-9]+: level|fdatasync|^  (mesh|sphere_l[0-9]+) .*\||per tetrahedron|^    sphere_l[0-9]+ .* tets:|goal:' ;;
     memory) grep -E '^memory_bench|stored:|^[A-Z][a-z]+:|start until|steady|^(PASS|FAIL)' ;;
+    files) grep -E '^diamesh triangulate|^output|^\.|^goal' ;;
   esac
 }
 
@@ -68,6 +71,7 @@ exe_of() {  # NAME: the benchmark's executable
   case "$1" in
     latency) echo refine_latency_bench ;;
     memory) echo memory_bench ;;
+    files) echo file_output_bench ;;
     *) echo "$1_bench" ;;
   esac
 }
@@ -100,6 +104,10 @@ for b in "${benches[@]}"; do
     # Single refine_point / refine_diamond latency, warm and cold, on
     # 10^6 to 10^8 tetrahedra, and the server's RSS per tetrahedron.
     latency) run latency "${quick[@]}" ;;
+    # Steady RSS of 10 meshes of 10^7 tetrahedra under --cache-bytes.
+    memory) run memory "${quick[@]}" ;;
+    # Whole triangulate processes against their algorithm time, per format.
+    files) run files "${quick[@]}" ;;
   esac
 done
 if ((instructions)); then

@@ -355,7 +355,7 @@ grpc::Status MeshServiceImpl::UploadCubes(grpc::ServerContext* context,
         for (int k = 0; k < d; ++k) {
           if (uint64_t{v[1 + k]} >= (uint64_t{1} << c.level)) {
             return Invalid("cubes", absl::StrCat("cube ", index, " of level ", c.level, " has position ",
-                                        v[1 + k], " on axis ", k, ", outside [0, 2^", c.level, ")"));
+                                        v[1 + k], " on axis ", k + 1, ", outside [0, 2^", c.level, ")"));
           }
           c.pos[k] = v[1 + k];
         }

@@ -30,7 +30,7 @@ absl::StatusOr<std::array<double, kMaxDim>> ParsePoint(
   std::array<double, kMaxDim> x{};
   for (int k = 0; k < d; ++k) {
     if (!std::isfinite(v[k]) || v[k] < 0 || v[k] > 1) {
-      return BadArg(field, absl::StrCat("coordinate ", k, " = ", v[k], " is outside [0, 1]"));
+      return BadArg(field, absl::StrCat("coordinate ", k + 1, " = ", v[k], " is outside [0, 1]"));
     }
     x[k] = v[k];
   }
@@ -63,7 +63,7 @@ absl::StatusOr<Point> ParseCentre(int d, int grid,
   const uint64_t top = uint64_t{1} << grid;
   for (int k = 0; k < d; ++k) {
     if (v[k] > top) {
-      return BadArg(field, absl::StrCat("coordinate ", k, " = ", v[k], " is outside [0, ", top,
+      return BadArg(field, absl::StrCat("coordinate ", k + 1, " = ", v[k], " is outside [0, ", top,
                                         "] (the vertex grid ", grid, ")"));
     }
     c[k] = v[k];
@@ -120,7 +120,7 @@ absl::StatusOr<ExtractPlan> ParseExtractRequest(const v1::ExtractRequest& r, int
     for (int k = 0; k < d; ++k) {
       const double lo = b.lo(k), hi = b.hi(k);
       if (!std::isfinite(lo) || !std::isfinite(hi) || lo < 0 || hi > 1 || lo > hi) {
-        return BadArg("box", absl::StrCat("axis ", k, ": [", lo, ", ", hi,
+        return BadArg("box", absl::StrCat("axis ", k + 1, ": [", lo, ", ", hi,
                                           "] is not an interval of [0, 1]"));
       }
       const double a = std::ceil(lo * scale), z = std::floor(hi * scale);

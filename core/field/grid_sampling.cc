@@ -70,7 +70,7 @@ absl::StatusOr<ScalarField> ToVertexGridAtLevel(const ScalarField& volume, int N
     if (volume.size[k] > side) {
       return absl::InvalidArgumentError(absl::StrCat(
           "a ", ShapeToString(volume), " volume does not fit the vertex grid of level ",
-          N, ": axis ", k, " has ", volume.size[k], " samples, the grid ", side));
+          N, ": axis ", k + 1, " has ", volume.size[k], " samples, the grid ", side));
     }
   }
   std::array<int64_t, kMaxDim> size{1, 1, 1, 1, 1, 1};

@@ -17,7 +17,7 @@ absl::Status CheckShape(int dim, const std::array<int64_t, kMaxDim>& size) {
   for (int k = 0; k < dim; ++k) {
     if (size[k] < 1 || size[k] > kMaxVolumeSide) {
       return absl::InvalidArgumentError(
-          absl::StrCat("size ", size[k], " of axis ", k, " is not in [1, ",
+          absl::StrCat("size ", size[k], " of axis ", k + 1, " is not in [1, ",
                        kMaxVolumeSide, "]"));
     }
     total *= size[k];  // checked at each step, so it cannot overflow
@@ -61,7 +61,7 @@ absl::Status ValidateScalarField(const ScalarField& field) {
   for (int k = field.dim; k < kMaxDim; ++k) {
     if (field.size[k] != 1) {
       return absl::InvalidArgumentError(
-          absl::StrCat("size of unused axis ", k, " is ", field.size[k], ", not 1"));
+          absl::StrCat("size of unused axis ", k + 1, " is ", field.size[k], ", not 1"));
     }
   }
   if (static_cast<int64_t>(field.values.size()) != field.SampleCount()) {

@@ -1920,6 +1920,12 @@ TEST_F(ServiceCliTest, ClientErrorsInWords) {
   r = Run("upload --name c3 --cubes square.cubes");
   EXPECT_EQ(r.status, 3);
   EXPECT_THAT(r.err, HasSubstr("the cubes have dim 2; mesh 'c3' has dim 3"));
+  // Axes and coordinates are counted from 1, as the CLI counts them.
+  r = Run("refine --name c3 --point 0.5,1.5,0.5 --level 2");
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("coordinate 2 = 1.5 is outside [0, 1]"));
+  r = Run("extract --name c3 --out box.simplices --box 0,0,0.6,1,1,0.5");
+  EXPECT_THAT(r.err, HasSubstr("axis 3: [0.6, 0.5] is not an interval"));
   r = Run("list --timeout -1");
   EXPECT_EQ(r.status, 2);
   EXPECT_THAT(r.err, HasSubstr("--timeout -1 is not a number of seconds"));

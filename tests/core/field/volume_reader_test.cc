@@ -206,9 +206,9 @@ TEST(RawVolume, BadDimensions) {
   EXPECT_EQ(ErrorOf(Raw("", {{1, 1, 1, 1, 1, 1, 1}, SampleType::kUint8})),
             "vol.raw: a raw volume needs 2 to 6 dimensions, got 7");
   EXPECT_EQ(ErrorOf(Raw("", {{4, 0, 4}, SampleType::kUint8})),
-            "vol.raw: size 0 of axis 1 is not in [1, 4097]");
+            "vol.raw: size 0 of axis 2 is not in [1, 4097]");
   EXPECT_EQ(ErrorOf(Raw("", {{4098, 2}, SampleType::kUint8})),
-            "vol.raw: size 4098 of axis 0 is not in [1, 4097]");
+            "vol.raw: size 4098 of axis 1 is not in [1, 4097]");
   EXPECT_EQ(ErrorOf(Raw("", {{4096, 4096, 4096}, SampleType::kUint8})),
             "vol.raw: a 4096x4096x4096 field has more than the maximum of 268435456 samples");
 }
@@ -365,7 +365,7 @@ TEST(Nrrd, HeaderErrors) {
             "v.nrrd: the NRRD header has no 'data file' field and no blank line before "
             "attached data");
   EXPECT_EQ(NrrdError("NRRD0004\ntype: uchar\ndimension: 2\nsizes: 2 0\nencoding: raw\n\n"),
-            "v.nrrd: size 0 of axis 1 is not in [1, 4097]");
+            "v.nrrd: size 0 of axis 2 is not in [1, 4097]");
   EXPECT_EQ(NrrdError("NRRD0004\n" + std::string(2 << 20, 'a')),
             "v.nrrd: the NRRD header is longer than 1048576 bytes (is the blank line after "
             "it missing?)");

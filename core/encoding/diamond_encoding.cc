@@ -251,11 +251,20 @@ absl::StatusOr<DiamondRecords> EncodeSimplices(const SimplexMesh& mesh) {
   cache.ForEach([&](const Partial& p) {
     if (p.key != ~uint64_t{0}) evicted.push_back(p);
   });
-  // Parts of one diamond are adjacent once sorted by key.
-  std::vector<uint32_t> order(evicted.size());
-  for (uint32_t i = 0; i < order.size(); ++i) order[i] = i;
-  std::sort(order.begin(), order.end(),
-            [&](uint32_t a, uint32_t b) { return evicted[a].key < evicted[b].key; });
+  // Parts of one diamond are adjacent once sorted by key (a radix sort).
+  if (evicted.size() >= (size_t{1} << 32)) {
+    return absl::ResourceExhaustedError("the mesh has 2^32 diamond parts or more");
+  }
+  std::vector<uint32_t> order;
+  order.reserve(evicted.size());
+  {
+    std::vector<KeyValue> items(evicted.size()), scratch(evicted.size());
+    for (uint32_t i = 0; i < items.size(); ++i) items[i] = {evicted[i].key, i};
+    RadixSortInRuns(items.data(), scratch.data(), items.size(), d * PointKeyBits(d),
+                    [&](const KeyValue* run, size_t m) {
+                      for (size_t r = 0; r < m; ++r) order.push_back(run[r].value);
+                    });
+  }
   DiamondRecords out;
   out.dim = d;
   out.grid = mesh.grid;
@@ -270,12 +279,10 @@ absl::StatusOr<DiamondRecords> EncodeSimplices(const SimplexMesh& mesh) {
             "the diamond at key ", whole.key, " has simplices of classes ", int{whole.cls},
             " and ", int{p.cls}));
       }
+      // A part's simplices may arrive in several pieces: the masks are
+      // joined, and the count below checks that the parts are whole.
       whole.count += p.count;
-      for (int b = 0; b < mask_bytes; ++b) {
-        // A part named twice is caught by the count below.
-        if (whole.mask[b] & p.mask[b]) whole.count += 1u << 30;
-        whole.mask[b] |= p.mask[b];
-      }
+      for (int b = 0; b < mask_bytes; ++b) whole.mask[b] |= p.mask[b];
     }
     const auto dm = Diamond::FromCentre(d, mesh.grid, CentreOfKey(d, whole.key));
     if (!dm || dm->cls() != whole.cls) {
@@ -290,8 +297,8 @@ absl::StatusOr<DiamondRecords> EncodeSimplices(const SimplexMesh& mesh) {
     const int64_t per_bit = SimplicesPerMaskBit(d, whole.cls);
     if (whole.count != parts * per_bit) {
       return absl::InvalidArgumentError(absl::StrCat(
-          "the diamond at key ", whole.key, " holds ", whole.count % (1u << 30),
-          " simplices in ", parts, " parts of ", per_bit,
+          "the diamond at key ", whole.key, " holds ", whole.count, " simplices in ", parts,
+          " parts of ", per_bit,
           ": the mesh is not a union of diamond parts"));
     }
     out.keys.push_back(whole.key);

@@ -142,5 +142,49 @@ TEST(Encoding, RejectsPartialDiamondParts) {
   EXPECT_FALSE(EncodeSimplices(mesh).ok());
 }
 
+// A simplex twice, or one whose class label is wrong, is refused.
+TEST(Encoding, RejectsDuplicatesAndWrongClasses) {
+  const SimplexMesh mesh = TriangulateRandom(3, 4, 1);
+  SimplexMesh twice = mesh;
+  twice.simplices.insert(twice.simplices.end(), mesh.simplices.begin(), mesh.simplices.begin() + 4);
+  twice.diamond_class.push_back(mesh.diamond_class[0]);
+  EXPECT_FALSE(EncodeSimplices(twice).ok());
+  // The copy far from the original, past the cache.
+  SimplexMesh far = mesh;
+  far.simplices.insert(far.simplices.end(), mesh.simplices.end() - 4, mesh.simplices.end());
+  far.diamond_class.push_back(mesh.diamond_class.back());
+  far.simplices.insert(far.simplices.begin(), mesh.simplices.end() - 4, mesh.simplices.end());
+  far.diamond_class.insert(far.diamond_class.begin(), mesh.diamond_class.back());
+  EXPECT_FALSE(EncodeSimplices(far).ok());
+  for (size_t t : {size_t{0}, mesh.num_simplices() / 2}) {
+    SimplexMesh wrong = mesh;
+    wrong.diamond_class[t] = static_cast<uint8_t>((wrong.diamond_class[t] + 1) % 3);
+    EXPECT_FALSE(EncodeSimplices(wrong).ok()) << t;
+  }
+}
+
+// The records do not depend on the simplices' order: shuffled, a diamond's
+// parts arrive far apart and are merged from the cache's evictions.
+TEST(Encoding, ShuffledSimplicesGiveTheSameRecords) {
+  for (int d = 2; d <= 4; ++d) {
+    const SimplexMesh mesh = TriangulateRandom(d, d == 4 ? 3 : 5, 2);
+    absl::StatusOr<DiamondRecords> want = EncodeSimplices(mesh);
+    ASSERT_TRUE(want.ok()) << want.status();
+    std::vector<size_t> order(mesh.num_simplices());
+    for (size_t t = 0; t < order.size(); ++t) order[t] = t;
+    std::mt19937_64 rng(d);
+    std::shuffle(order.begin(), order.end(), rng);
+    SimplexMesh shuffled = mesh;
+    for (size_t i = 0; i < order.size(); ++i) {
+      std::copy_n(mesh.simplex(order[i]), d + 1, &shuffled.simplices[i * (d + 1)]);
+      shuffled.diamond_class[i] = mesh.diamond_class[order[i]];
+    }
+    absl::StatusOr<DiamondRecords> got = EncodeSimplices(shuffled);
+    ASSERT_TRUE(got.ok()) << got.status();
+    EXPECT_EQ(got->keys, want->keys) << d;
+    EXPECT_EQ(got->masks, want->masks) << d;
+  }
+}
+
 }  // namespace
 }  // namespace diamesh

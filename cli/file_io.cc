@@ -356,6 +356,19 @@ absl::StatusOr<MeshOutputFiles> CreateMeshOutputFiles(const std::string& out,
     files.series = *axis;
     files.series_frames = static_cast<int>(frames);
   }
+  {
+    std::vector<bool> cut_axis(dim, false);
+    for (const AxisCut& c : files.slices) {
+      if (cut_axis[c.axis]) {
+        return absl::InvalidArgumentError(absl::StrCat("--slice: axis ", c.axis + 1, " is cut twice"));
+      }
+      cut_axis[c.axis] = true;
+    }
+    if (files.series && cut_axis[files.series->axis]) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "--series: axis ", files.series->axis + 1, " is also cut by --slice"));
+    }
+  }
   const int cuts = static_cast<int>(files.slices.size()) + (files.series ? 1 : 0);
   const int cut_dim = dim - cuts;
   for (const Wanted& w : wanted) {
@@ -364,9 +377,14 @@ absl::StatusOr<MeshOutputFiles> CreateMeshOutputFiles(const std::string& out,
           w.flag, " '", w.path, "': a slice's points are off the grid that .simplices holds: "
           "write .vtu (or .pvd with --series)"));
     }
-    if ((w.format == MeshFormat::kPvd) != files.series.has_value()) {
+    if (w.format == MeshFormat::kPvd && !files.series) {
       return absl::InvalidArgumentError(
-          absl::StrCat(w.flag, " '", w.path, "': --series writes a .pvd, and a .pvd needs --series"));
+          absl::StrCat(w.flag, " '", w.path, "': a .pvd is a series of slices: give --series AXIS=FRAMES"));
+    }
+    if (w.format != MeshFormat::kPvd && files.series) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          w.flag, " '", w.path, "': --series writes a .pvd (--out F.pvd)",
+          w.flag == std::string("--vtu") ? "; --vtu cannot go with it" : ""));
     }
     const bool vtk = w.format == MeshFormat::kVtu || w.format == MeshFormat::kPvd;
     if (vtk && cut_dim != 2 && cut_dim != 3) {

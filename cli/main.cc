@@ -10,6 +10,7 @@
 
 #include "CLI/CLI.hpp"
 #include "cli/commands.h"
+#include "cli/progress.h"
 #include "cli/remote/server_commands.h"
 #include "diamesh_version.h"
 #include "fmt/core.h"
@@ -17,6 +18,7 @@
 namespace diamesh::cli {
 
 int ReportError(const absl::Status& status) {
+  ClearProgressLine();
   std::string message(status.message());
   for (char& c : message) {
     if (c == '\n') c = ' ';

@@ -7,6 +7,13 @@
 
 namespace diamesh::cli {
 
+namespace {
+// The one StageProgress a command runs, for ClearProgressLine (commands
+// run on the main thread, as do ReportError and Done).
+StageProgress* active_stage_progress = nullptr;
+}  // namespace
+
+
 Progress::Progress(std::string label, int enabled)
     : label_(std::move(label)),
       enabled_(enabled < 0 ? isatty(STDERR_FILENO) == 1 : enabled != 0) {}
@@ -47,6 +54,7 @@ StageProgress::StageProgress(std::string command, int enabled,
       enabled_(enabled < 0 ? isatty(STDERR_FILENO) == 1 : enabled != 0),
       start_(std::chrono::steady_clock::now()) {
   if (!enabled_) return;
+  active_stage_progress = this;
   thread_ = std::thread([this, delay] {
     std::unique_lock<std::mutex> lock(mu_);
     if (cv_.wait_for(lock, delay, [this] { return stop_; })) return;
@@ -55,6 +63,10 @@ StageProgress::StageProgress(std::string command, int enabled,
       cv_.wait_for(lock, std::chrono::milliseconds(200), [this] { return stop_; });
     }
   });
+}
+
+void ClearProgressLine() {
+  if (active_stage_progress != nullptr) active_stage_progress->Done();
 }
 
 StageProgress::~StageProgress() { Done(); }
@@ -74,6 +86,7 @@ void StageProgress::Draw() {
 }
 
 void StageProgress::Done() {
+  if (active_stage_progress == this) active_stage_progress = nullptr;
   if (!thread_.joinable()) return;
   {
     std::lock_guard<std::mutex> lock(mu_);

@@ -68,6 +68,10 @@ class StageProgress {
   std::thread thread_;
 };
 
+// Stops the StageProgress that is drawing, if any, and clears its line:
+// for a message about to be printed (ReportError calls it).
+void ClearProgressLine();
+
 }  // namespace diamesh::cli
 
 #endif  // DIAMESH_CLI_PROGRESS_H_

@@ -162,6 +162,7 @@ int RunEncode(const EncodeFlags& o) {
   };
   const double seconds = std::chrono::duration<double>(encoded - start).count();
 
+  progress.Done();
   if (o.json) {
     std::string sizes;
     for (const Row& row : rows) {
@@ -181,7 +182,6 @@ int RunEncode(const EncodeFlags& o) {
         per_diamond, sizes, seconds);
     return kExitOk;
   }
-  progress.Done();
   fmt::print(StatusOut(), "dim:        {}\n", d);
   fmt::print(StatusOut(), "cubes in:   {}\n", cubes_in);
   fmt::print(StatusOut(), "cubes:      {}{}\n", cubes->cubes.size(),

@@ -45,6 +45,11 @@ int RunExtract(const ExtractFlags& o) {
   if (!format.ok()) return ReportLocalError(format.status());
   // .vtu and .pvd carry the values as point data; .simplices has OUT.values.
   const bool vtu = *format == MeshFormat::kVtu || *format == MeshFormat::kPvd;
+  if (o.values && o.out == kStdio) {
+    return ReportLocalError(absl::InvalidArgumentError(
+        "--values with --out -: the values go to OUT.values beside a .simplices file; give "
+        "--out a file name, or write .vtu, whose point data holds them"));
+  }
   if (*format == MeshFormat::kDiamonds) {
     // The extracted simplices come without their diamond classes.
     return ReportLocalError(absl::InvalidArgumentError(absl::StrCat(

@@ -46,7 +46,9 @@ int RunHealth(const HealthFlags& o) {
     }
     auto status = attempt.Health(o.service);
     const bool serving = status.ok() && *status == grpc::health::v1::HealthCheckResponse::SERVING;
-    if (serving || Clock::now() >= until) {
+    // An unknown service is a final answer: no need to wait for it.
+    const bool unknown = !status.ok() && status.status().code() == absl::StatusCode::kNotFound;
+    if (serving || unknown || Clock::now() >= until) {
       if (status.ok()) {
         fmt::print("{}\n", client::ServingStatusName(*status));
         return serving ? kExitOk : kExitCheckFailed;

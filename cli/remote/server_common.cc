@@ -13,6 +13,7 @@
 #include "absl/strings/str_replace.h"
 #include "absl/strings/str_split.h"
 #include "cli/file_io.h"
+#include "cli/progress.h"
 #include "cli/remote/server_commands.h"
 #include "fmt/core.h"
 #include "grpc/support/log.h"
@@ -70,6 +71,7 @@ absl::string_view AbslView(std::string_view s) { return absl::string_view(s.data
 
 // One line on stderr: "diamesh: [CODE: ]message".
 int PrintStatus(const absl::Status& status, bool with_code, int exit_code) {
+  ClearProgressLine();
   std::string message = InWords(status);
   for (char& c : message) {
     if (c == '\n') c = ' ';

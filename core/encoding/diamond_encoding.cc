@@ -38,6 +38,7 @@ int MaskBitOfSimplex(int d, int cls, const Point& c, const SimplexPoints& s) {
     // vertex 1 follows on one axis.
     uint32_t all = 0;
     for (int k = 0; k < d; ++k) all |= c[k];
+    if (all == 0) return -1;  // the origin is no diamond's centre
     const int scale = std::countr_zero(all | (uint32_t{1} << 31));
     const int64_t h = int64_t{1} << scale;
     int axis = -1;

@@ -8,6 +8,7 @@
 #include <utility>
 
 #include "absl/container/flat_hash_map.h"
+#include "absl/container/flat_hash_set.h"
 #include "absl/strings/str_cat.h"
 
 namespace diamesh {
@@ -57,14 +58,11 @@ absl::Status CutOnce(const Stage& in, int col, i128 n, i128 m, Stage& out) {
   const int d = in.dim;
   // h_v = m x_v - n w_v has the sign of x_v / w_v - n / m.
   std::vector<i128> h(in.points.size());
-  bool any_above = false;
   for (size_t v = 0; v < in.points.size(); ++v) {
     if (!MulSub(in.points[v].x[col], m, n, in.points[v].w, &h[v])) return TooLarge();
-    any_above = any_above || h[v] > 0;
   }
-  // On the plane: below (c + epsilon), but above on the top boundary.
-  const bool on_plane_is_above = !any_above;
-  auto above = [&](uint32_t v) { return h[v] > 0 || (h[v] == 0 && on_plane_is_above); };
+  // On the plane counts as below (c + epsilon).
+  auto above = [&](uint32_t v) { return h[v] > 0; };
 
   out = Stage{};
   out.dim = d - 1;
@@ -96,8 +94,9 @@ absl::Status CutOnce(const Stage& in, int col, i128 n, i128 m, Stage& out) {
         return 0;
       }
       if (!in.values.empty()) {
-        const double fa = in.values[a], fb = in.values[b];
-        value = (double(hb) * fa - double(ha) * fb) / (double(hb) - double(ha));
+        // The weights of a and b in p: h_b w_a and -h_a w_b, over p's w.
+        const double wa = double(hb) * double(pa.w), wb = -double(ha) * double(pb.w);
+        value = (wa * in.values[a] + wb * in.values[b]) / (wa + wb);
       }
     }
     ExactPoint kept;
@@ -117,21 +116,66 @@ absl::Status CutOnce(const Stage& in, int col, i128 n, i128 m, Stage& out) {
     return it->second;
   };
 
+  // Facets in the plane (sorted vertex indices): those cut from a cell
+  // above, and those of cells below, with the cell and its off vertex's
+  // position.
+  struct LowerFacet {
+    std::array<uint32_t, kMaxDim> facet;
+    size_t cell;
+    int off;
+  };
+  absl::flat_hash_set<std::array<uint32_t, kMaxDim>> upper_facets;
+  std::vector<LowerFacet> lower_facets;
+  auto emit = [&](std::array<uint32_t, kMaxDim> cell, size_t parent) {
+    out.cells.insert(out.cells.end(), cell.begin(), cell.begin() + d);
+    if (!in.level.empty()) {
+      out.level.push_back(in.level[parent]);
+      out.diamond_class.push_back(in.diamond_class[parent]);
+    }
+  };
+  auto parity = [&](const std::array<int, kMaxDim + 1>& row_column) {
+    int inversions = 0;
+    for (int x = 0; x <= d; ++x) {
+      for (int y = x + 1; y <= d; ++y) inversions += row_column[x] > row_column[y];
+    }
+    return inversions % 2 == 0 ? 1 : -1;
+  };
   const size_t num_cells = in.cells.size() / (d + 1);
-  const bool with_data = !in.level.empty();
   // (-1)^(k + d) for the cut coordinate k (1-based) of a d-simplex.
   const int axis_sign = ((col + 1 + d) % 2 == 0) ? 1 : -1;
   for (size_t t = 0; t < num_cells; ++t) {
     const uint32_t* s = &in.cells[t * (d + 1)];
     // A and B as (vertex, position in the simplex), sorted by vertex.
     std::array<std::pair<uint32_t, int>, kMaxDim + 1> below, over;
-    int na = 0, nb = 0;
+    int na = 0, nb = 0, on_plane = 0;
     for (int i = 0; i <= d; ++i) {
       (above(s[i]) ? over[nb++] : below[na++]) = {s[i], i};
+      on_plane += h[s[i]] == 0;
     }
-    if (na == 0 || nb == 0) continue;
     std::sort(below.begin(), below.begin() + na);
     std::sort(over.begin(), over.begin() + nb);
+    // A facet in the plane: cut from the cell above it (whose section it
+    // is); kept aside from the cell below, for when no cell is above it
+    // (the mesh's boundary there).
+    if (on_plane == d && (nb == 0 || nb == 1)) {
+      std::array<uint32_t, kMaxDim> facet{};
+      if (nb == 1) {
+        // The d vertices below are those on the plane.
+        for (int x = 0; x < d; ++x) facet[x] = below[x].first;
+        upper_facets.insert(facet);
+      } else {
+        // The off vertex is the one below the plane; the rest, sorted.
+        int off = 0;
+        for (int x = 0; x <= d; ++x) {
+          if (h[below[x].first] != 0) off = x;
+        }
+        for (int x = 0, y = 0; x <= d; ++x) {
+          if (x != off) facet[y++] = below[x].first;
+        }
+        lower_facets.push_back({facet, t, below[off].second});
+      }
+    }
+    if (na == 0 || nb == 0) continue;
     const int steps = na + nb - 2;
     // Each path: the steps along A are the set bits of `path`.
     for (unsigned path = 0; path < (1u << steps); ++path) {
@@ -156,18 +200,25 @@ absl::Status CutOnce(const Stage& in, int col, i128 n, i128 m, Stage& out) {
         for (int y = x + 1; y < d; ++y) repeated = repeated || cell[x] == cell[y];
       }
       if (repeated) continue;
-      int inversions = 0;
-      for (int x = 0; x <= d; ++x) {
-        for (int y = x + 1; y <= d; ++y) inversions += row_column[x] > row_column[y];
-      }
-      const int sign = (inversions % 2 == 0 ? 1 : -1) * axis_sign;
-      if (sign < 0) std::swap(cell[d - 2], cell[d - 1]);
-      out.cells.insert(out.cells.end(), cell.begin(), cell.begin() + d);
-      if (with_data) {
-        out.level.push_back(in.level[t]);
-        out.diamond_class.push_back(in.diamond_class[t]);
-      }
+      if (parity(row_column) * axis_sign < 0) std::swap(cell[d - 2], cell[d - 1]);
+      emit(cell, t);
     }
+  }
+  // The facets with no cell above: their own section, oriented as the
+  // staircase's with q the off vertex, now below (q_k - c < 0).
+  for (const LowerFacet& f : lower_facets) {
+    if (upper_facets.contains(f.facet)) continue;
+    const uint32_t* s = &in.cells[f.cell * (d + 1)];
+    std::array<uint32_t, kMaxDim> cell;
+    std::array<int, kMaxDim + 1> row_column;
+    for (int x = 0; x < d; ++x) {
+      cell[x] = point_of(f.facet[x], f.facet[x]);
+      row_column[x] = static_cast<int>(std::find(s, s + d + 1, f.facet[x]) - s);
+    }
+    row_column[d] = f.off;
+    if (!error.ok()) return error;
+    if (-parity(row_column) * axis_sign < 0) std::swap(cell[d - 2], cell[d - 1]);
+    emit(cell, f.cell);
   }
   return absl::OkStatus();
 }
@@ -184,7 +235,7 @@ absl::StatusOr<AxisCut> ParseAxisCut(std::string_view text, int dim) {
   AxisCut cut;
   if (name.size() == 1 && std::string_view("xyzt").find(name[0]) != std::string_view::npos) {
     cut.axis = static_cast<int>(std::string_view("xyzt").find(name[0]));
-  } else if (!name.empty() && std::all_of(name.begin(), name.end(), ::isdigit) &&
+  } else if (!name.empty() && std::all_of(name.begin(), name.end(), [](unsigned char c) { return std::isdigit(c) != 0; }) &&
              name.size() <= 2) {
     cut.axis = std::atoi(std::string(name).c_str()) - 1;
   } else {
@@ -199,7 +250,9 @@ absl::StatusOr<AxisCut> ParseAxisCut(std::string_view text, int dim) {
   const std::string_view whole = number.substr(0, point);
   const std::string_view frac =
       point == std::string_view::npos ? std::string_view() : number.substr(point + 1);
-  auto digits = [](std::string_view s) { return std::all_of(s.begin(), s.end(), ::isdigit); };
+  auto digits = [](std::string_view s) {
+    return std::all_of(s.begin(), s.end(), [](unsigned char c) { return std::isdigit(c) != 0; });
+  };
   if ((whole.empty() && frac.empty()) || !digits(whole) || !digits(frac) || whole.size() > 2) {
     return bad(absl::StrCat("value '", std::string(number), "' is not a decimal number in [0, 1]"));
   }
@@ -245,9 +298,12 @@ absl::StatusOr<PointMesh> SliceMesh(const SimplexMesh& mesh, const std::vector<A
   stage.values.assign(values.begin(), values.end());
   std::vector<bool> used(d, false);
   for (const AxisCut& cut : cuts) {
-    if (cut.axis < 0 || cut.axis >= d || used[cut.axis]) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "slice axis ", cut.axis + 1, used[cut.axis] ? " is cut twice" : " is out of range"));
+    if (cut.axis < 0 || cut.axis >= d) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("slice axis ", cut.axis + 1, " is outside 1..", d));
+    }
+    if (used[cut.axis]) {
+      return absl::InvalidArgumentError(absl::StrCat("slice axis ", cut.axis + 1, " is cut twice"));
     }
     if (cut.denominator <= 0 || cut.numerator < 0 || cut.numerator > cut.denominator) {
       return absl::InvalidArgumentError(absl::StrCat("slice value ", cut.numerator, "/",

@@ -15,11 +15,13 @@
 //
 // Exactness. Coordinates are exact rationals (128-bit numerators and a
 // common denominator per point), so every side test is exact. A vertex on
-// the plane counts as below (a symbolic perturbation, c + epsilon), except
-// on the mesh's top boundary (c its largest x_k), where it counts as above:
-// a face lying in the plane is then cut from exactly one side and never
-// missed. The perturbation can make two crossing points coincide (at a
-// vertex on the plane); cells with a repeated point are dropped.
+// the plane counts as below (a symbolic perturbation, c + epsilon). A facet
+// lying in the plane is then the section of the cell above it; where no
+// cell is above it (the mesh's boundary, global or local, as for a box
+// extracted from a mesh), it is taken from the cell below instead, so it
+// is cut exactly once and never missed. The perturbation can make two
+// crossing points coincide (at a vertex on the plane); cells with a
+// repeated point are dropped.
 //
 // Orientation, without a determinant. Write the crossing point of (a, b) in
 // barycentric coordinates of S scaled positive: h_b at a, -h_a at b, with
@@ -27,8 +29,9 @@
 // leaves one positive entry per row, so det[T, q] has the sign of the
 // permutation taking T's rows to S's vertex positions, S being positive.
 // Expanding det[T - t_0, q - t_0] along row k gives (-1)^(k+d) (q_k - c)
-// det_H(T), and q_k > c: the cell is flipped (its last two vertices
-// swapped) when that sign is negative. Every cell is positively oriented in
+// det_H(T), and q_k > c (q_k < c for a facet taken from below, with q its
+// cell's off vertex): the cell is flipped (its last two vertices swapped)
+// when that sign is negative. Every cell is positively oriented in
 // the remaining axes, in their order.
 #ifndef DIAMESH_CORE_SURFACE_AXIS_SLICE_H_
 #define DIAMESH_CORE_SURFACE_AXIS_SLICE_H_

@@ -822,6 +822,24 @@ TEST_F(CliTest, HelpSaysWhatFits) {
   EXPECT_THAT(Run("triangulate --help").out, HasSubstr("simplices"));
 }
 
+// Slice flags are checked before any work, in words.
+TEST_F(CliTest, SliceFlagsCheckedFirst) {
+  ASSERT_EQ(Run("generate --dim 4 --kind point --level 3 --out p.cubes").status, 0);
+  ExpectBadInput("triangulate --in p.cubes --out p.vtu --slice t=0.5 --slice 4=0.25",
+                 {"--slice: axis 4 is cut twice"});
+  ExpectBadInput("triangulate --in p.cubes --out p.pvd --slice t=0.5 --series t=4",
+                 {"--series: axis 4 is also cut by --slice"});
+  ExpectBadInput("triangulate --in p.cubes --out p.pvd", {"give --series AXIS=FRAMES"});
+  ExpectBadInput("triangulate --in p.cubes --out p.pvd --vtu p.vtu --series t=4",
+                 {"--vtu cannot go with it"});
+  ExpectBadInput("triangulate --in p.cubes --out p.simplices --slice t=0.5",
+                 {"off the grid that .simplices holds"});
+  ExpectBadInput("triangulate --in p.cubes --out p.vtu --slice t=2", {"outside [0, 1]"});
+  ExpectBadInput("triangulate --in p.cubes --out p.vtu --series t=1", {"FRAMES in [2, 10000]"});
+  EXPECT_FALSE(fs::exists(P("p.vtu")));
+  EXPECT_EQ(Run("triangulate --in p.cubes --out p.vtu --slice t=0.5").status, 0);
+}
+
 // diamesh help [COMMAND] prints what --help prints.
 TEST_F(CliTest, HelpCommand) {
   Result r = Run("help");

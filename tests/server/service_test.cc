@@ -1863,6 +1863,9 @@ TEST_F(ServiceCliTest, SubcommandsAgainstTheServer) {
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_THAT(Slurp(dir_ + "/q.vtu"), AllOf(HasSubstr("<PointData Scalars=\"value\">"),
                                             HasSubstr("NumberOfCells=")));
+  r = Run("extract --name q --out - --values");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_THAT(r.err, HasSubstr("--values with --out -"));
   r = Run("extract --name q --out q.pvd --series t=3");
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_THAT(Slurp(dir_ + "/q.pvd"), HasSubstr("file=\"q_0002.vtu\""));

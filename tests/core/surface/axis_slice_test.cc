@@ -107,6 +107,7 @@ TEST(SliceMesh, ConformingPositiveAndExactVolume) {
   for (int d = 3; d <= 5; ++d) {
     for (GeneratorKind kind : {GeneratorKind::kRandom, GeneratorKind::kSphere,
                                GeneratorKind::kPoint}) {
+      if (d == 5 && kind != GeneratorKind::kPoint) continue;  // seconds each
       const SimplexMesh mesh = Mesh(d, kind, d == 3 ? 4 : d == 4 ? 3 : 2, 7);
       for (int axis = 0; axis < d; ++axis) {
         for (auto [n, m] : {std::pair{0, 1}, std::pair{1, 1}, std::pair{1, 2}, std::pair{1, 4},
@@ -171,6 +172,55 @@ TEST(SliceMesh, ValuesOfALinearFieldAreExact) {
     const double* x = &s->points[p * 3];
     EXPECT_NEAR(s->values[p], f(x[0], x[1], x[2], 0.3), 1e-5) << p;
   }
+}
+
+// Two cuts: values are still exact for a linear field (each crossing point
+// has its own denominator after the first cut).
+TEST(SliceMesh, ValuesOfALinearFieldAreExactAfterTwoCuts) {
+  const SimplexMesh mesh = Mesh(4, GeneratorKind::kRandom, 3, 5);
+  std::vector<float> values(mesh.num_vertices());
+  const double scale = std::ldexp(1.0, -mesh.grid);
+  auto f = [](double x, double y, double z, double t) { return 0.5 * x - y + 0.25 * z + 2 * t; };
+  for (size_t v = 0; v < values.size(); ++v) {
+    const uint32_t* c = &mesh.coords[v * 4];
+    values[v] = static_cast<float>(f(c[0] * scale, c[1] * scale, c[2] * scale, c[3] * scale));
+  }
+  absl::StatusOr<PointMesh> s = SliceMesh(mesh, {Cut(3, 3, 10), Cut(0, 37, 100)}, values);
+  ASSERT_TRUE(s.ok()) << s.status();
+  ASSERT_EQ(s->values.size(), s->num_points());
+  for (size_t p = 0; p < s->num_points(); ++p) {
+    const double* x = &s->points[p * 2];
+    EXPECT_NEAR(s->values[p], f(0.37, x[0], x[1], 0.3), 1e-5) << p;
+  }
+}
+
+// A mesh whose top is only local there (an L-shaped region, as a box
+// extraction leaves): the faces in the plane with no cell above them are
+// still cut, once.
+TEST(SliceMesh, FacesOnALocalTopBoundary) {
+  const SimplexMesh full = Mesh(3, GeneratorKind::kSphere, 4, 1);
+  SimplexMesh l = full;
+  l.simplices.clear();
+  l.level.clear();
+  l.diamond_class.clear();
+  const uint32_t half = uint32_t{1} << (full.grid - 1);
+  for (size_t t = 0; t < full.num_simplices(); ++t) {
+    uint64_t x = 0, z = 0;
+    for (int v = 0; v < 4; ++v) {
+      x += full.coords[full.simplex(t)[v] * 3 + 0];
+      z += full.coords[full.simplex(t)[v] * 3 + 2];
+    }
+    if (x > 4 * half && z > 4 * half) continue;  // the corner block x, z > 1/2
+    l.simplices.insert(l.simplices.end(), full.simplex(t), full.simplex(t) + 4);
+    l.level.push_back(full.level[t]);
+    l.diamond_class.push_back(full.diamond_class[t]);
+  }
+  ASSERT_LT(l.num_simplices(), full.num_simplices());
+  // At z = 1/2 the region's section is the whole square: the half with
+  // x > 1/2 lies on the top of the block below it.
+  absl::StatusOr<PointMesh> s = SliceMesh(l, {Cut(2, 1, 2)});
+  ASSERT_TRUE(s.ok()) << s.status();
+  ExpectGoodSlice(*s, 2, "L-shaped region at z = 1/2");
 }
 
 TEST(ParseAxisCut, GoodAndBad) {

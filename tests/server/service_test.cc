@@ -1719,10 +1719,12 @@ struct CliResult {
 
 class ServiceCliTest : public ServiceTest {
  protected:
-  CliResult Run(const std::string& args) {
-    const std::string cmd = "cd '" + dir_ + "' && '" DIAMESH_CLI "' " + args + " --server " +
-                            server_.address() + " >'" + dir_ + "/stdout' 2>'" + dir_ +
-                            "/stderr' </dev/null";
+  // diamesh ARGS against the test's server.
+  CliResult Run(const std::string& args) { return RunBare(args + " --server " + server_.address()); }
+  // diamesh ARGS as they are (their own --server, or none).
+  CliResult RunBare(const std::string& args) {
+    const std::string cmd = "cd '" + dir_ + "' && '" DIAMESH_CLI "' " + args + " >'" + dir_ +
+                            "/stdout' 2>'" + dir_ + "/stderr' </dev/null";
     const int rc = std::system(cmd.c_str());
     CliResult r;
     r.status = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
@@ -1891,16 +1893,7 @@ TEST_F(ServiceCliTest, SubcommandsAgainstTheServer) {
 // unknown services and waits when asked; a listener that is not gRPC is
 // given up on at the deadline.
 TEST_F(ServiceCliTest, ClientErrorsInWords) {
-  auto run = [&](const std::string& args) {
-    const std::string cmd = "cd '" + dir_ + "' && '" DIAMESH_CLI "' " + args + " >'" + dir_ +
-                            "/stdout' 2>'" + dir_ + "/stderr' </dev/null";
-    const int rc = std::system(cmd.c_str());
-    CliResult r;
-    r.status = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-    r.out = Slurp(dir_ + "/stdout");
-    r.err = Slurp(dir_ + "/stderr");
-    return r;
-  };
+  auto run = [&](const std::string& args) { return RunBare(args); };
   for (const std::string bad : {"notaport", "host:0", "host:99999", "::1:5", ":50051"}) {
     const CliResult r = run("list --server " + bad);
     EXPECT_EQ(r.status, 2) << bad;

@@ -100,6 +100,18 @@ void ExpectGoodSlice(const PointMesh& s, int dim, const std::string& what) {
 
 AxisCut Cut(int axis, int64_t n, int64_t m) { return AxisCut{axis, n, m}; }
 
+// A linear field in 4D, and its values at a 4D mesh's vertices.
+double Linear(double x, double y, double z, double t) { return 0.5 * x - y + 0.25 * z + 2 * t; }
+std::vector<float> LinearValues(const SimplexMesh& mesh) {
+  std::vector<float> values(mesh.num_vertices());
+  const double scale = std::ldexp(1.0, -mesh.grid);
+  for (size_t v = 0; v < values.size(); ++v) {
+    const uint32_t* c = &mesh.coords[v * 4];
+    values[v] = static_cast<float>(Linear(c[0] * scale, c[1] * scale, c[2] * scale, c[3] * scale));
+  }
+  return values;
+}
+
 // Every axis, at values between vertex planes, on them (0.5, 0.25 are on
 // the grid), and at both ends, for random, sphere and point meshes of 3D to
 // 5D: conforming, positive, volume 1.
@@ -158,19 +170,13 @@ TEST(SliceMesh, OnAVertexPlaneTheFacesThemselves) {
 // Values are interpolated along the cut edges: a linear field is exact.
 TEST(SliceMesh, ValuesOfALinearFieldAreExact) {
   const SimplexMesh mesh = Mesh(4, GeneratorKind::kSphere, 3, 1);
-  std::vector<float> values(mesh.num_vertices());
-  const double scale = std::ldexp(1.0, -mesh.grid);
-  auto f = [](double x, double y, double z, double t) { return 0.5 * x - y + 0.25 * z + 2 * t; };
-  for (size_t v = 0; v < values.size(); ++v) {
-    const uint32_t* c = &mesh.coords[v * 4];
-    values[v] = static_cast<float>(f(c[0] * scale, c[1] * scale, c[2] * scale, c[3] * scale));
-  }
+  const std::vector<float> values = LinearValues(mesh);
   absl::StatusOr<PointMesh> s = SliceMesh(mesh, {Cut(3, 3, 10)}, values);
   ASSERT_TRUE(s.ok()) << s.status();
   ASSERT_EQ(s->values.size(), s->num_points());
   for (size_t p = 0; p < s->num_points(); ++p) {
     const double* x = &s->points[p * 3];
-    EXPECT_NEAR(s->values[p], f(x[0], x[1], x[2], 0.3), 1e-5) << p;
+    EXPECT_NEAR(s->values[p], Linear(x[0], x[1], x[2], 0.3), 1e-5) << p;
   }
 }
 
@@ -178,19 +184,13 @@ TEST(SliceMesh, ValuesOfALinearFieldAreExact) {
 // has its own denominator after the first cut).
 TEST(SliceMesh, ValuesOfALinearFieldAreExactAfterTwoCuts) {
   const SimplexMesh mesh = Mesh(4, GeneratorKind::kRandom, 3, 5);
-  std::vector<float> values(mesh.num_vertices());
-  const double scale = std::ldexp(1.0, -mesh.grid);
-  auto f = [](double x, double y, double z, double t) { return 0.5 * x - y + 0.25 * z + 2 * t; };
-  for (size_t v = 0; v < values.size(); ++v) {
-    const uint32_t* c = &mesh.coords[v * 4];
-    values[v] = static_cast<float>(f(c[0] * scale, c[1] * scale, c[2] * scale, c[3] * scale));
-  }
+  const std::vector<float> values = LinearValues(mesh);
   absl::StatusOr<PointMesh> s = SliceMesh(mesh, {Cut(3, 3, 10), Cut(0, 37, 100)}, values);
   ASSERT_TRUE(s.ok()) << s.status();
   ASSERT_EQ(s->values.size(), s->num_points());
   for (size_t p = 0; p < s->num_points(); ++p) {
     const double* x = &s->points[p * 2];
-    EXPECT_NEAR(s->values[p], f(0.37, x[0], x[1], 0.3), 1e-5) << p;
+    EXPECT_NEAR(s->values[p], Linear(0.37, x[0], x[1], 0.3), 1e-5) << p;
   }
 }
 

@@ -12,6 +12,7 @@
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "client/record_block.h"
+#include "core/bisection/diamond.h"
 #include "core/encoding/diamond_encoding.h"
 #include "core/grid/hypercube.h"
 #include "core/util/coding.h"
@@ -593,15 +594,29 @@ class IndexingSink : public CornerSink {
   }
   absl::Status AddRecords(const DiamondRecords& block) override {
     const int d = block.dim;
+    // The simplices come record by record: each gets its diamond's class.
+    for (size_t r = 0; r < block.size(); ++r) {
+      const std::optional<Diamond> dm =
+          Diamond::FromCentre(d, block.grid, CentreOfKey(d, block.keys[r]));
+      if (!dm) return absl::InvalidArgumentError(absl::StrCat("record key ", block.keys[r]));
+      classes.insert(classes.end(), static_cast<size_t>(CountSimplices(block, r, r + 1)),
+                     static_cast<uint8_t>(dm->cls()));
+    }
     return ExpandRecords(block, decoded_, [&](const uint64_t* pts, size_t n) {
       for (size_t v = 0; v < n * (d + 1); ++v) indexer->Add(pts[v]);
       return absl::OkStatus();
     });
   }
-  void Add(uint64_t key) override { indexer->Add(key); }
+  void Add(uint64_t key) override {
+    indexer->Add(key);
+    without_class = true;
+  }
   size_t corners() const override { return indexer ? indexer->size() : 0; }
 
   std::optional<ExpandedIndexer> indexer;
+  // Per simplex, when every simplex came in records (not as vertices).
+  std::vector<uint8_t> classes;
+  bool without_class = false;
 
  private:
   std::vector<uint64_t> decoded_;
@@ -651,6 +666,9 @@ absl::StatusOr<ExtractedMesh> MeshClient::ExtractToMesh(const v1::ExtractRequest
   absl::StatusOr<SimplexMesh> indexed = std::move(*sink.indexer).Finish();
   if (!indexed.ok()) return indexed.status();
   out.mesh = *std::move(indexed);
+  if (!sink.without_class && sink.classes.size() == out.mesh.num_simplices()) {
+    out.mesh.diamond_class = std::move(sink.classes);
+  }
   if (!corner_values.empty()) {
     out.vertex_values.assign(out.mesh.num_vertices(), 0.0f);
     for (size_t i = 0; i < corner_values.size(); ++i) {

@@ -15,14 +15,18 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <random>
 #include <set>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include "core/bisection/triangulate.h"
+#include "core/cubes/balance.h"
 #include "core/cubes/cube_mesh_generators.h"
 #include "core/cubes/size_estimate.h"
+#include "core/encoding/diamond_encoding.h"
 #include "core/field/synthetic_fields.h"
 #include "core/io/cubes_format.h"
 #include "core/io/simplices_format.h"
@@ -1389,6 +1393,48 @@ TEST_F(ServiceTest, EveryExtractionIsPositivelyOriented) {
       }
     }
   }
+}
+
+// Extracted as diamond records (the default), the mesh carries each
+// simplex's diamond class, which the offline encoder accepts (it refuses a
+// simplex whose class label is wrong) and which match the offline
+// triangulation's; as packed vertices it carries none.
+TEST_F(ServiceTest, ExtractedMeshCarriesDiamondClasses) {
+  const int d = 3, N = 6;
+  ASSERT_OK_AND_ASSIGN(CubeMesh cubes, GenerateCubeMesh(d, GeneratorKind::kRandom, 4, 3));
+  ASSERT_OK(StatusOf(Create("c", d, N, v1::MESH_KIND_CUBES)));
+  ASSERT_OK(StatusOf(c().UploadCubes("c", cubes)));
+  ASSERT_OK(StatusOf(Create("h", d, N, v1::MESH_KIND_DIAMONDS, v1::STORAGE_FORM_DIAMOND)));
+  ASSERT_OK(StatusOf(c().RefineAll({PointRequest("h", {0.3, 0.3, 0.3}, 5, 1)})));
+  for (const std::string name : {"c", "h"}) {
+    SCOPED_TRACE(name);
+    ASSERT_OK_AND_ASSIGN(client::ExtractedMesh got, Extract(name));
+    ASSERT_EQ(got.mesh.diamond_class.size(), got.mesh.num_simplices());
+    EXPECT_OK(EncodeSimplices(got.mesh).status());
+    ASSERT_OK_AND_ASSIGN(client::ExtractedMesh packed,
+                         Extract(name, v1::EXTRACT_SOURCE_DIAMOND, 0, nullptr, 0, false, 0,
+                                 v1::VERTEX_ENCODING_PACKED));
+    EXPECT_TRUE(packed.mesh.diamond_class.empty());
+  }
+  // The CUBES mesh's classes are the offline triangulation's.
+  ASSERT_OK_AND_ASSIGN(client::ExtractedMesh got, Extract("c"));
+  ASSERT_OK_AND_ASSIGN(SimplexMesh offline, Triangulate(Balance(cubes, Connectivity::kEdge)));
+  auto classes_of = [](const SimplexMesh& m, int grid_shift) {
+    std::map<std::vector<uint64_t>, int> out;
+    for (size_t t = 0; t < m.num_simplices(); ++t) {
+      std::vector<uint64_t> key;
+      for (int v = 0; v <= m.dim; ++v) {
+        Point p = m.vertex(m.simplex(t)[v]);
+        for (int k = 0; k < m.dim; ++k) p[k] <<= grid_shift;
+        key.push_back(PackPoint(m.dim, p));
+      }
+      std::sort(key.begin(), key.end());
+      out[key] = m.diamond_class[t];
+    }
+    return out;
+  };
+  ASSERT_GE(got.mesh.grid, offline.grid);
+  EXPECT_TRUE(classes_of(got.mesh, 0) == classes_of(offline, got.mesh.grid - offline.grid));
 }
 
 TEST_F(ServiceTest, ExtractLevelOfDetail) {

@@ -649,7 +649,60 @@ class ExpandingSink : public CornerSink {
   ExtractedSimplices* out_;
 };
 
+// Keeps the records as they come (a server that sends vertices instead is
+// noted, and the extraction refused).
+class RecordSink : public CornerSink {
+ public:
+  explicit RecordSink(ExtractedRecords* out) : out_(out) {}
+  void Start(int d, int grid, uint64_t) override {
+    out_->records.dim = d;
+    out_->records.grid = grid;
+  }
+  absl::Status AddRecords(const DiamondRecords& block) override {
+    DiamondRecords& r = out_->records;
+    if (!block.keys.empty() && !r.keys.empty() && block.keys.front() <= r.keys.back()) {
+      return absl::InvalidArgumentError("records out of key order");
+    }
+    r.keys.insert(r.keys.end(), block.keys.begin(), block.keys.end());
+    r.masks.insert(r.masks.end(), block.masks.begin(), block.masks.end());
+    corners_ += static_cast<size_t>(CountSimplices(block, 0, block.size())) * (block.dim + 1);
+    return absl::OkStatus();
+  }
+  void Add(uint64_t) override {
+    got_vertices = true;
+    ++corners_;
+  }
+  size_t corners() const override { return corners_; }
+  bool got_vertices = false;
+
+ private:
+  ExtractedRecords* out_;
+  size_t corners_ = 0;
+};
+
 }  // namespace
+
+absl::StatusOr<ExtractedRecords> MeshClient::ExtractRecords(v1::ExtractRequest request,
+                                                            const ProgressFn& progress,
+                                                            const ExtractSizeHint& hint) const {
+  if (request.with_values() || request.source() == v1::EXTRACT_SOURCE_EXPLICIT) {
+    return absl::InvalidArgumentError(
+        "ExtractRecords: diamond records come from the diamond store, without values");
+  }
+  request.set_vertex_encoding(v1::VERTEX_ENCODING_DIAMONDS);
+  ExtractedRecords out;
+  RecordSink sink(&out);
+  uint64_t chunks = 0, max_chunk = 0;
+  if (absl::Status st = ReadExtraction(*this, request, progress, hint, sink, nullptr, &out.version,
+                                       &chunks, &max_chunk);
+      !st.ok()) {
+    return st;
+  }
+  if (sink.got_vertices) {
+    return absl::InternalError("malformed Extract response: vertices where records were asked for");
+  }
+  return out;
+}
 
 absl::StatusOr<ExtractedMesh> MeshClient::ExtractToMesh(const v1::ExtractRequest& request,
                                                         const ProgressFn& progress,

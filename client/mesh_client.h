@@ -22,6 +22,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "core/encoding/diamond_encoding.h"
 #include "core/grid/cube_mesh.h"
 #include "core/grid/simplex_mesh.h"
 #include "diamesh/v1/mesh_service.grpc.pb.h"
@@ -117,6 +118,11 @@ struct ExtractedSimplices {
 };
 
 // A mesh read by Extract, indexed.
+struct ExtractedRecords {
+  DiamondRecords records;  // dim and grid 0 when nothing was in the box
+  uint64_t version = 0;
+};
+
 struct ExtractedMesh {
   // Vertices deduplicated, in increasing order of their packed keys
   // (PackPoint); simplices in the order of the chunks and of the simplices
@@ -205,6 +211,13 @@ class MeshClient {
   absl::StatusOr<ExtractedSimplices> ExtractSimplices(const v1::ExtractRequest& request,
                                                       const ProgressFn& progress = {},
                                                       const ExtractSizeHint& hint = {}) const;
+  // Extract as the diamond records themselves (VERTEX_ENCODING_DIAMONDS),
+  // in key order, ready for a .diamonds file. INVALID_ARGUMENT with
+  // with_values or the explicit source; a server that cannot send records
+  // answers INVALID_ARGUMENT "vertex_encoding ...".
+  absl::StatusOr<ExtractedRecords> ExtractRecords(v1::ExtractRequest request,
+                                                  const ProgressFn& progress = {},
+                                                  const ExtractSizeHint& hint = {}) const;
   absl::StatusOr<v1::StatsResponse> Stats(const std::string& name) const;
   absl::StatusOr<v1::StatsResponse> Stats(const v1::StatsRequest& request) const;
 

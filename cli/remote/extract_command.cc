@@ -16,6 +16,7 @@
 #include "cli/file_io.h"
 #include "cli/progress.h"
 #include "cli/remote/server_commands.h"
+#include "core/encoding/diamond_file.h"
 #include "core/io/simplices_format.h"
 #include "core/io/vtu_writer.h"
 #include "fmt/core.h"
@@ -50,10 +51,11 @@ int RunExtract(const ExtractFlags& o) {
         "--values with --out -: the values go to OUT.values beside a .simplices file; give "
         "--out a file name, or write .vtu, whose point data holds them"));
   }
-  if (*format == MeshFormat::kDiamonds) {
-    // The extracted simplices come without their diamond classes.
+  const bool records = *format == MeshFormat::kDiamonds;
+  if (records && (o.values || o.source == "explicit")) {
     return ReportLocalError(absl::InvalidArgumentError(absl::StrCat(
-        "--out '", o.out, "': extract writes .simplices, .vtu or .pvd, not .diamonds")));
+        "--out '", o.out, "': a .diamonds file holds the diamond store's records, without "
+        "values: drop ", o.values ? "--values" : "--source explicit")));
   }
   if (!(o.lod_error >= 0)) {
     return ReportLocalError(absl::InvalidArgumentError(
@@ -83,6 +85,31 @@ int RunExtract(const ExtractFlags& o) {
   client::ExtractSizeHint hint;
   if (o.box.empty() && o.lod_error == 0 && o.version == 0) {
     hint = {mesh->counts().simplices()};
+  }
+  if (records) {
+    // The records as the server sends them: no simplex is expanded.
+    Progress progress("extracting diamond records");
+    absl::StatusOr<client::ExtractedRecords> got = c->ExtractRecords(
+        r, [&](uint64_t done, uint64_t total) { progress.Update(done, total); }, hint);
+    progress.Done();
+    if (!got.ok()) return ReportRpcError(got.status());
+    if (got->records.dim == 0) {  // nothing in the box
+      got->records.dim = mesh->dim();
+      got->records.grid = mesh->grid();
+    }
+    const int64_t simplices = CountSimplices(got->records, 0, got->records.size());
+    const size_t n = got->records.size();
+    const MeshFamily family = mesh->kind() == v1::MESH_KIND_DIAMONDS
+                                  ? MeshFamily::kDiamondMesh
+                                  : MeshFamily::kCubeTriangulation;
+    WriteDiamonds(DiamondFile{family, std::move(got->records)},
+                  outputs->files.front().file->stream());
+    if (absl::Status st = outputs->files.front().file->Commit(); !st.ok()) {
+      return ReportLocalError(st);
+    }
+    fmt::print(StatusOut(), "extracted {} diamond records ({} simplices) of {} at version {} into {}\n",
+               n, simplices, o.name, got->version, o.out);
+    return kExitOk;
   }
   Progress progress("extracting simplices");
   absl::StatusOr<client::ExtractedMesh> got = c->ExtractToMesh(

@@ -1935,6 +1935,34 @@ TEST_F(ServiceCliTest, SubcommandsAgainstTheServer) {
                                HasSubstr("diamesh: DEADLINE_EXCEEDED: ")));
 }
 
+// extract into .diamonds writes the records as the server holds them: the
+// file decodes, offline, to the mesh that extract writes as .simplices,
+// whole or in a box.
+TEST_F(ServiceCliTest, ExtractToDiamonds) {
+  ASSERT_EQ(Run("create --name h --dim 3 --max-level 5 --kind diamonds --field sphere").status, 0);
+  ASSERT_EQ(Run("refine --name h --error 0.05 --relative --quiet").status, 0);
+  for (const std::string box : {"", " --box 0.1,0.2,0.3,0.6,0.7,0.9"}) {
+    SCOPED_TRACE(box);
+    CliResult r = Run("extract --name h --out h.diamonds" + box);
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_THAT(r.out, HasSubstr("diamond records"));
+    ASSERT_EQ(Run("extract --name h --out h.simplices" + box).status, 0);
+    r = RunBare("decode --in h.diamonds --out d.simplices");
+    ASSERT_EQ(r.status, 0) << r.err;
+    std::ifstream a(dir_ + "/h.simplices"), b(dir_ + "/d.simplices");
+    ASSERT_OK_AND_ASSIGN(SimplexMesh extracted, ReadSimplices(a, "h.simplices"));
+    ASSERT_OK_AND_ASSIGN(SimplexMesh decoded, ReadSimplices(b, "d.simplices"));
+    EXPECT_GT(extracted.num_simplices(), 0u);
+    EXPECT_TRUE(SetOf(extracted) == SetOf(decoded));
+    // Every validator passes on the whole mesh; a box's part does not fill
+    // the domain, which check reports (exit 1).
+    EXPECT_EQ(RunBare("check --mesh h.diamonds").status, box.empty() ? 0 : 1);
+  }
+  CliResult r = Run("extract --name h --out h.diamonds --values");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_THAT(r.err, HasSubstr("drop --values"));
+}
+
 // Local mistakes are said without gRPC code names, exit 2; health knows
 // unknown services and waits when asked; a listener that is not gRPC is
 // given up on at the deadline.

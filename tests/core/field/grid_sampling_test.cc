@@ -98,7 +98,7 @@ TEST(GridSampling, ExplicitLevelAnd4D) {
   absl::StatusOr<ScalarField> small = ToVertexGridAtLevel(v, 0, Padding::kClamp);
   ASSERT_FALSE(small.ok());
   EXPECT_EQ(small.status().message(),
-            "a 2x3x1x2 volume does not fit the vertex grid of level 0: axis 1 has 3 "
+            "a 2x3x1x2 volume does not fit the vertex grid of level 0: axis 2 has 3 "
             "samples, the grid 2");
   ASSERT_FALSE(ToVertexGridAtLevel(v, 15, Padding::kClamp).ok());
 }

@@ -344,8 +344,7 @@ absl::StatusOr<MeshOutputFiles> CreateMeshOutputFiles(const std::string& out,
   if (!slices.series.empty()) {
     const size_t eq = slices.series.find('=');
     int64_t frames = 0;
-    absl::StatusOr<AxisCut> axis =
-        ParseAxisCut(absl::StrCat(slices.series.substr(0, eq), "=0"), dim);
+    absl::StatusOr<int> axis = ParseAxisName(slices.series.substr(0, eq), dim);
     if (eq == std::string::npos || !axis.ok() ||
         !absl::SimpleAtoi(slices.series.substr(eq + 1), &frames) || frames < 2 ||
         frames > 10000) {
@@ -353,7 +352,7 @@ absl::StatusOr<MeshOutputFiles> CreateMeshOutputFiles(const std::string& out,
           "--series '", slices.series, "': expected AXIS=FRAMES, AXIS 1..", dim,
           " or x, y, z, t and FRAMES in [2, 10000]"));
     }
-    files.series = *axis;
+    files.series_axis = *axis;
     files.series_frames = static_cast<int>(frames);
   }
   {
@@ -364,12 +363,12 @@ absl::StatusOr<MeshOutputFiles> CreateMeshOutputFiles(const std::string& out,
       }
       cut_axis[c.axis] = true;
     }
-    if (files.series && cut_axis[files.series->axis]) {
+    if (files.series_axis && cut_axis[*files.series_axis]) {
       return absl::InvalidArgumentError(absl::StrCat(
-          "--series: axis ", files.series->axis + 1, " is also cut by --slice"));
+          "--series: axis ", *files.series_axis + 1, " is also cut by --slice"));
     }
   }
-  const int cuts = static_cast<int>(files.slices.size()) + (files.series ? 1 : 0);
+  const int cuts = static_cast<int>(files.slices.size()) + (files.series_axis ? 1 : 0);
   const int cut_dim = dim - cuts;
   for (const Wanted& w : wanted) {
     if ((w.format == MeshFormat::kSimplices || w.format == MeshFormat::kDiamonds) && cuts > 0) {
@@ -377,11 +376,11 @@ absl::StatusOr<MeshOutputFiles> CreateMeshOutputFiles(const std::string& out,
           w.flag, " '", w.path, "': a slice's points are off the grid that .simplices holds: "
           "write .vtu (or .pvd with --series)"));
     }
-    if (w.format == MeshFormat::kPvd && !files.series) {
+    if (w.format == MeshFormat::kPvd && !files.series_axis) {
       return absl::InvalidArgumentError(
           absl::StrCat(w.flag, " '", w.path, "': a .pvd is a series of slices: give --series AXIS=FRAMES"));
     }
-    if (w.format != MeshFormat::kPvd && files.series) {
+    if (w.format != MeshFormat::kPvd && files.series_axis) {
       return absl::InvalidArgumentError(absl::StrCat(
           w.flag, " '", w.path, "': --series writes a .pvd (--out F.pvd)",
           w.flag == std::string("--vtu") ? "; --vtu cannot go with it" : ""));
@@ -411,7 +410,7 @@ namespace {
 // beside the .pvd, which lists them with their values as time steps.
 absl::Status WriteSeries(const SimplexMesh& mesh, const MeshOutputFiles& files,
                          const std::vector<float>& values, OutputFile& pvd) {
-  const int d = mesh.dim, axis = files.series->axis, n = files.series_frames;
+  const int d = mesh.dim, axis = *files.series_axis, n = files.series_frames;
   uint32_t lo = UINT32_MAX, hi = 0;
   for (size_t v = 0; v < mesh.num_vertices(); ++v) {
     lo = std::min(lo, mesh.coords[v * d + axis]);

@@ -128,7 +128,7 @@ struct MeshOutputFiles {
   std::vector<File> files;
   VtuOptions vtu;  // how .vtu files are written
   std::vector<AxisCut> slices;  // cut every .vtu and every .pvd frame
-  std::optional<AxisCut> series;  // the .pvd's axis (value unused)
+  std::optional<int> series_axis;  // the .pvd's, 0-based
   int series_frames = 0;
   MeshFamily family = MeshFamily::kCubeTriangulation;  // of a .diamonds output
 };

@@ -12,7 +12,6 @@
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "client/record_block.h"
-#include "core/bisection/diamond.h"
 #include "core/encoding/diamond_encoding.h"
 #include "core/grid/hypercube.h"
 #include "core/util/coding.h"
@@ -594,18 +593,14 @@ class IndexingSink : public CornerSink {
   }
   absl::Status AddRecords(const DiamondRecords& block) override {
     const int d = block.dim;
-    // The simplices come record by record: each gets its diamond's class.
-    for (size_t r = 0; r < block.size(); ++r) {
-      const std::optional<Diamond> dm =
-          Diamond::FromCentre(d, block.grid, CentreOfKey(d, block.keys[r]));
-      if (!dm) return absl::InvalidArgumentError(absl::StrCat("record key ", block.keys[r]));
-      classes.insert(classes.end(), static_cast<size_t>(CountSimplices(block, r, r + 1)),
-                     static_cast<uint8_t>(dm->cls()));
-    }
-    return ExpandRecords(block, decoded_, [&](const uint64_t* pts, size_t n) {
-      for (size_t v = 0; v < n * (d + 1); ++v) indexer->Add(pts[v]);
-      return absl::OkStatus();
-    });
+    // The decoder gives each simplex its diamond's class as it expands it.
+    return ExpandRecords(
+        block, decoded_,
+        [&](const uint64_t* pts, size_t n) {
+          for (size_t v = 0; v < n * (d + 1); ++v) indexer->Add(pts[v]);
+          return absl::OkStatus();
+        },
+        &classes);
   }
   void Add(uint64_t key) override {
     indexer->Add(key);

@@ -225,6 +225,25 @@ absl::Status CutOnce(const Stage& in, int col, i128 n, i128 m, Stage& out) {
 
 }  // namespace
 
+absl::StatusOr<int> ParseAxisName(std::string_view name, int dim) {
+  int axis = -1;
+  if (name.size() == 1 && std::string_view("xyzt").find(name[0]) != std::string_view::npos) {
+    axis = static_cast<int>(std::string_view("xyzt").find(name[0]));
+  } else if (!name.empty() && name.size() <= 2 &&
+             std::all_of(name.begin(), name.end(),
+                         [](unsigned char c) { return std::isdigit(c) != 0; })) {
+    axis = std::atoi(std::string(name).c_str()) - 1;
+  } else {
+    return absl::InvalidArgumentError(
+        absl::StrCat("axis '", std::string(name), "' is not 1..", dim, " or x, y, z, t"));
+  }
+  if (axis < 0 || axis >= dim) {
+    return absl::InvalidArgumentError(absl::StrCat("axis ", axis + 1, " is outside 1..", dim,
+                                                   " for a mesh of dim ", dim));
+  }
+  return axis;
+}
+
 absl::StatusOr<AxisCut> ParseAxisCut(std::string_view text, int dim) {
   auto bad = [&](std::string_view why) {
     return absl::InvalidArgumentError(absl::StrCat("slice '", std::string(text), "': ", std::string(why)));
@@ -233,18 +252,9 @@ absl::StatusOr<AxisCut> ParseAxisCut(std::string_view text, int dim) {
   if (eq == std::string_view::npos) return bad("expected AXIS=VALUE, for example t=0.5");
   const std::string_view name = text.substr(0, eq), number = text.substr(eq + 1);
   AxisCut cut;
-  if (name.size() == 1 && std::string_view("xyzt").find(name[0]) != std::string_view::npos) {
-    cut.axis = static_cast<int>(std::string_view("xyzt").find(name[0]));
-  } else if (!name.empty() && std::all_of(name.begin(), name.end(), [](unsigned char c) { return std::isdigit(c) != 0; }) &&
-             name.size() <= 2) {
-    cut.axis = std::atoi(std::string(name).c_str()) - 1;
-  } else {
-    return bad(absl::StrCat("axis '", std::string(name), "' is not 1..", dim, " or x, y, z, t"));
-  }
-  if (cut.axis < 0 || cut.axis >= dim) {
-    return bad(absl::StrCat("axis ", cut.axis + 1, " is outside 1..", dim, " for a mesh of dim ",
-                            dim));
-  }
+  absl::StatusOr<int> axis = ParseAxisName(name, dim);
+  if (!axis.ok()) return bad(std::string(axis.status().message()));
+  cut.axis = *axis;
   // A decimal: digits, optionally a point and at most 9 more digits.
   const size_t point = number.find('.');
   const std::string_view whole = number.substr(0, point);

@@ -56,7 +56,12 @@ struct AxisCut {
   double value() const { return double(numerator) / double(denominator); }
 };
 
-// "AXIS=VALUE": AXIS is 1..d or one of x, y, z, t (axes 1 to 4); VALUE a
+// An axis's name: 1..dim or one of x, y, z, t (axes 1 to 4). Returns it
+// 0-based; INVALID_ARGUMENT "axis 'w' is not 1..4 or x, y, z, t" or "axis 5
+// is outside 1..4 for a mesh of dim 4".
+absl::StatusOr<int> ParseAxisName(std::string_view name, int dim);
+
+// "AXIS=VALUE": AXIS as ParseAxisName; VALUE a
 // decimal number in [0, 1] with at most 9 digits after the point (kept
 // exactly). INVALID_ARGUMENT naming the text otherwise.
 absl::StatusOr<AxisCut> ParseAxisCut(std::string_view text, int dim);

@@ -435,6 +435,9 @@ class CornerSink {
   virtual absl::Status AddRecords(const DiamondRecords& block) = 0;
   // One corner of a simplices message (checked).
   virtual void Add(uint64_t key) = 0;
+  // After a simplices message's corners: its n simplices' levels and
+  // classes (checked), or both null when the message carried none.
+  virtual void AddLabels(const uint8_t* /*levels*/, const uint8_t* /*classes*/, size_t /*n*/) {}
   virtual size_t corners() const = 0;
 };
 
@@ -546,6 +549,20 @@ absl::Status ReadExtraction(const MeshClient& client, const v1::ExtractRequest& 
     if (n > 0 && values_mode && *values_mode != (s.values_size() != 0)) {
       return malformed("chunks with and without values");
     }
+    const bool labelled = !s.levels().empty() || !s.diamond_classes().empty();
+    if (labelled) {
+      if (s.levels().size() != n || s.diamond_classes().size() != n) {
+        return malformed(s.levels().size(), " levels and ", s.diamond_classes().size(),
+                         " diamond classes for ", n, " simplices");
+      }
+      for (size_t t = 0; t < n; ++t) {
+        if (static_cast<uint8_t>(s.levels()[t]) >= grid ||
+            static_cast<uint8_t>(s.diamond_classes()[t]) >= d) {
+          return malformed("level ", int{static_cast<uint8_t>(s.levels()[t])}, " or class ",
+                           int{static_cast<uint8_t>(s.diamond_classes()[t])}, " out of range");
+        }
+      }
+    }
     const uint32_t side = uint32_t{1} << grid;
     const int bits = PointKeyBits(d);
     const uint64_t field = (uint64_t{1} << bits) - 1;
@@ -568,6 +585,12 @@ absl::Status ReadExtraction(const MeshClient& client, const v1::ExtractRequest& 
       if (!packed) key = PackPoint(d, p);
       sink.Add(key);
       if (s.values_size()) corner_values->push_back(s.values(static_cast<int>(v)));
+    }
+    if (labelled) {
+      sink.AddLabels(reinterpret_cast<const uint8_t*>(s.levels().data()),
+                     reinterpret_cast<const uint8_t*>(s.diamond_classes().data()), n);
+    } else if (n > 0) {
+      sink.AddLabels(nullptr, nullptr, n);
     }
     // (A mismatch with earlier chunks was refused above.)
     if (n > 0 && !values_mode) values_mode = s.values_size() != 0;
@@ -593,25 +616,32 @@ class IndexingSink : public CornerSink {
   }
   absl::Status AddRecords(const DiamondRecords& block) override {
     const int d = block.dim;
-    // The decoder gives each simplex its diamond's class as it expands it.
+    // The decoder gives each simplex its diamond's class and level as it
+    // expands it.
     return ExpandRecords(
         block, decoded_,
         [&](const uint64_t* pts, size_t n) {
           for (size_t v = 0; v < n * (d + 1); ++v) indexer->Add(pts[v]);
           return absl::OkStatus();
         },
-        &classes);
+        &labels);
   }
-  void Add(uint64_t key) override {
-    indexer->Add(key);
-    without_class = true;
+  void Add(uint64_t key) override { indexer->Add(key); }
+  void AddLabels(const uint8_t* levels, const uint8_t* classes, size_t n) override {
+    if (!levels) {
+      without_labels = true;
+      return;
+    }
+    labels.level.insert(labels.level.end(), levels, levels + n);
+    labels.diamond_class.insert(labels.diamond_class.end(), classes, classes + n);
   }
   size_t corners() const override { return indexer ? indexer->size() : 0; }
 
   std::optional<ExpandedIndexer> indexer;
-  // Per simplex, when every simplex came in records (not as vertices).
-  std::vector<uint8_t> classes;
-  bool without_class = false;
+  // Per simplex, when every simplex came labelled: in records, or as
+  // vertices expanded from records.
+  SimplexLabels labels;
+  bool without_labels = false;
 
  private:
   std::vector<uint64_t> decoded_;
@@ -714,8 +744,9 @@ absl::StatusOr<ExtractedMesh> MeshClient::ExtractToMesh(const v1::ExtractRequest
   absl::StatusOr<SimplexMesh> indexed = std::move(*sink.indexer).Finish();
   if (!indexed.ok()) return indexed.status();
   out.mesh = *std::move(indexed);
-  if (!sink.without_class && sink.classes.size() == out.mesh.num_simplices()) {
-    out.mesh.diamond_class = std::move(sink.classes);
+  if (!sink.without_labels && sink.labels.level.size() == out.mesh.num_simplices()) {
+    out.mesh.diamond_class = std::move(sink.labels.diamond_class);
+    out.mesh.level = std::move(sink.labels.level);
   }
   if (!corner_values.empty()) {
     out.vertex_values.assign(out.mesh.num_vertices(), 0.0f);

@@ -126,9 +126,10 @@ struct ExtractedRecords {
 struct ExtractedMesh {
   // Vertices deduplicated, in increasing order of their packed keys
   // (PackPoint); simplices in the order of the chunks and of the simplices
-  // in each chunk, vertices in wire order. mesh.diamond_class is filled
-  // when the server sent diamond records (VERTEX_ENCODING_DIAMONDS, the
-  // default without values), empty otherwise.
+  // in each chunk, vertices in wire order. mesh.diamond_class and
+  // mesh.level are filled when the simplices come from the diamond store
+  // (as records, the default without values, or as vertices with labels),
+  // empty for the explicit store.
   SimplexMesh mesh;
   uint64_t version = 0;
   // With ExtractRequest.with_values: one value per vertex of mesh (empty

@@ -73,17 +73,24 @@ absl::Status CheckCorners(int d, int grid, const uint64_t* pts, size_t n) {
 
 absl::Status ExpandRecords(const DiamondRecords& records, std::vector<uint64_t>& buf,
                            const std::function<absl::Status(const uint64_t*, size_t)>& use,
-                           std::vector<uint8_t>* classes) {
+                           SimplexLabels* labels) {
   const int d = records.dim;
   const size_t cap = std::max<size_t>(65536, MaxSimplicesPerRecord(d));
   buf.resize(cap * (d + 1));
   size_t next = 0;
   while (next < records.size()) {
-    const size_t at = classes ? classes->size() : 0;
-    if (classes) classes->resize(at + cap);
+    const size_t at = labels ? labels->level.size() : 0;
+    if (labels) {
+      labels->diamond_class.resize(at + cap);
+      labels->level.resize(at + cap);
+    }
     const size_t n = DecodeChunk(records, next, records.size(), buf.data(), cap,
-                                 classes ? classes->data() + at : nullptr);
-    if (classes) classes->resize(at + n);
+                                 labels ? labels->diamond_class.data() + at : nullptr,
+                                 labels ? labels->level.data() + at : nullptr);
+    if (labels) {
+      labels->diamond_class.resize(at + n);
+      labels->level.resize(at + n);
+    }
     if (absl::Status st = CheckCorners(d, records.grid, buf.data(), n * (d + 1)); !st.ok()) return st;
     if (absl::Status st = use(buf.data(), n); !st.ok()) return st;
   }

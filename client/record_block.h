@@ -24,13 +24,13 @@ namespace diamesh::client {
 absl::Status DecodeRecordBlock(const v1::DiamondRecordBlock& b, DiamondRecords* out);
 
 // Expands records with core's decoder, chunk by chunk into buf, and hands
-// each chunk (n simplices, d+1 packed points each) to use. [out] classes:
-// when not null, each simplex's diamond class is appended, in order.
+// each chunk (n simplices, d+1 packed points each) to use. [out] labels:
+// when not null, each simplex's class and level are appended, in order.
 // INVALID_ARGUMENT if a decoded vertex lies outside the grid; use's error
 // stops it.
 absl::Status ExpandRecords(const DiamondRecords& records, std::vector<uint64_t>& buf,
                            const std::function<absl::Status(const uint64_t*, size_t)>& use,
-                           std::vector<uint8_t>* classes = nullptr);
+                           SimplexLabels* labels = nullptr);
 
 // The same, decoded in place: appends the expanded simplices to out. On
 // error, out is as it was.

@@ -82,29 +82,55 @@ SimplexChunker::SimplexChunker(int d, int grid, size_t chunk, const FieldSampler
 }
 
 absl::Status SimplexChunker::Flush() {
+  if (unlabelled_in_msg_) {
+    msg_.mutable_levels()->clear();
+    msg_.mutable_diamond_classes()->clear();
+  }
   if (!emit_(msg_)) return absl::CancelledError("the client went away");
   msg_.mutable_coords()->Clear();
   msg_.mutable_packed_vertices()->Clear();
   msg_.mutable_values()->Clear();
+  msg_.mutable_levels()->clear();
+  msg_.mutable_diamond_classes()->clear();
   in_msg_ = 0;
+  unlabelled_in_msg_ = false;
   return absl::OkStatus();
 }
 
 absl::Status SimplexChunker::AddRecords(const DiamondRecords& block) {
   const size_t cap = std::max<size_t>(65536, MaxSimplicesPerRecord(d_));
   decoded_.resize(cap * (d_ + 1));
+  decoded_levels_.resize(cap);
+  decoded_classes_.resize(cap);
   size_t next = 0;
   while (next < block.size()) {
-    const size_t n = DecodeChunk(block, next, block.size(), decoded_.data(), cap);
-    if (absl::Status st = AddSimplices(decoded_.data(), n); !st.ok()) return st;
+    const size_t n = DecodeChunk(block, next, block.size(), decoded_.data(), cap,
+                                 decoded_classes_.data(), decoded_levels_.data());
+    if (absl::Status st = Add(decoded_.data(), decoded_levels_.data(), decoded_classes_.data(), n);
+        !st.ok()) {
+      return st;
+    }
   }
   return absl::OkStatus();
 }
 
 absl::Status SimplexChunker::AddSimplices(const uint64_t* packed, size_t n) {
+  return Add(packed, nullptr, nullptr, n);
+}
+
+absl::Status SimplexChunker::Add(const uint64_t* packed, const uint8_t* levels,
+                                 const uint8_t* classes, size_t n) {
   while (n > 0) {
     const size_t m = std::min(n, chunk_ - in_msg_);
     AppendSimplices(d_, packed, m, sampler_, &msg_, form_);
+    if (levels) {
+      msg_.mutable_levels()->append(reinterpret_cast<const char*>(levels), m);
+      msg_.mutable_diamond_classes()->append(reinterpret_cast<const char*>(classes), m);
+      levels += m;
+      classes += m;
+    } else {
+      unlabelled_in_msg_ = true;
+    }
     in_msg_ += m;
     total_ += m;
     packed += m * (d_ + 1);

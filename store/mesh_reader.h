@@ -87,7 +87,9 @@ class ExtractSink {
 // Cuts a stream of expanded simplices into messages of exactly `chunk`
 // simplices (the last one shorter) and hands each to emit, which returns
 // false when the receiver is gone (then Add/Finish return CANCELLED).
-// Records are expanded with core's decoder.
+// Records are expanded with core's decoder, and their simplices carry
+// levels and diamond_classes; a message that also holds simplices added as
+// such carries neither.
 class SimplexChunker : public ExtractSink {
  public:
   using Emit = std::function<bool(diamesh::v1::Simplices&)>;
@@ -102,6 +104,9 @@ class SimplexChunker : public ExtractSink {
 
  private:
   absl::Status Flush();
+  // levels and classes: one per simplex, or both null.
+  absl::Status Add(const uint64_t* packed, const uint8_t* levels, const uint8_t* classes,
+                   size_t n);
   int d_;
   int grid_;
   size_t chunk_;
@@ -111,7 +116,9 @@ class SimplexChunker : public ExtractSink {
   diamesh::v1::Simplices msg_;
   size_t in_msg_ = 0;
   uint64_t total_ = 0;
-  std::vector<uint64_t> decoded_;  // AddRecords' buffer
+  std::vector<uint64_t> decoded_;  // AddRecords' buffers
+  std::vector<uint8_t> decoded_levels_, decoded_classes_;
+  bool unlabelled_in_msg_ = false;
 };
 
 // Sends records as they are (VERTEX_ENCODING_DIAMONDS): messages of whole
@@ -128,6 +135,9 @@ class DiamondChunker : public ExtractSink {
 
  private:
   absl::Status Flush();
+  // levels and classes: one per simplex, or both null.
+  absl::Status Add(const uint64_t* packed, const uint8_t* levels, const uint8_t* classes,
+                   size_t n);
   int d_;
   size_t chunk_;
   size_t max_bytes_;

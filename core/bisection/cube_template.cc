@@ -131,7 +131,9 @@ std::unique_ptr<CubeTemplate> BuildTemplate(int d) {
         }
         simplices.push_back(half);
       });
-      t->groups.push_back(add_group(CubeTemplate::kNever, e, 0, simplices));
+      CubeTemplate::Group g = add_group(CubeTemplate::kNever, e, 0, simplices);
+      g.finer = 1;
+      t->groups.push_back(g);
     }
   }
   return t;

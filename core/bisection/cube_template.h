@@ -43,6 +43,9 @@ struct CubeTemplate {
     int cls;          // class of face's diamond
     uint32_t first;   // index of the group's first simplex
     uint32_t count;
+    // The diamond's cube level minus the cube's: 1 for the children of a
+    // refined edge's diamond (half-size cubes' 0-diamonds), 0 otherwise.
+    int finer = 0;
   };
 
   int dim = 0;

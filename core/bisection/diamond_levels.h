@@ -1,13 +1,7 @@
-// Per-simplex "level" cell data for a mesh made of diamonds' simplices, such
-// as DecodeToMesh's, which knows each simplex's diamond class but not the
-// cube that holds it: the level of the diamond's cube.
-//
-// Against Triangulate's levels (the level of the cube of C that holds the
-// simplex) on the same Sigma_h: equal, except for the class-0 simplices
-// that Algorithm 2 makes by refining an edge's diamond inside a cube, whose
-// diamond is a child cube one level finer. From the simplex alone those
-// cannot be told apart from the Kuhn simplices of a cube of that finer
-// level, so no function of the mesh gives Triangulate's levels.
+// Per-simplex "level" cell data for a mesh made of diamonds' simplices that
+// has diamond classes but no levels (a hierarchy's mesh): the level of the
+// diamond's cube, SimplexMesh::level's meaning, the one Triangulate and the
+// decoder give.
 #ifndef DIAMESH_CORE_BISECTION_DIAMOND_LEVELS_H_
 #define DIAMESH_CORE_BISECTION_DIAMOND_LEVELS_H_
 

@@ -341,7 +341,7 @@ absl::Status Triangulator::Run(const CubeMesh& mesh, const TriangulateOptions& o
           for (uint32_t t = 0; t < indices; ++t) dst[t] = ids_of[pts[t]];
       }
       if (options.cell_data) {
-        std::fill_n(&out.level[cursor], count, static_cast<uint8_t>(cube.level));
+        std::fill_n(&out.level[cursor], count, static_cast<uint8_t>(cube.level + g.finer));
         std::fill_n(&out.diamond_class[cursor], count, static_cast<uint8_t>(g.cls));
       }
       cursor += count;

@@ -162,6 +162,7 @@ struct RecordFrame {
   uint64_t centre;         // packed point
   unsigned odd;            // odd axes
   int cls;
+  int scale;                // trailing zero bits of the centre's coordinates
   bool mirrored;            // an odd number of mirrored axes
   int64_t off[kMaxDim][3];  // packed offset of rho_k = -1, 0, +1
 };
@@ -193,6 +194,7 @@ RecordFrame FrameOfKey(int d, const DecodeTable& t, uint64_t key) {
     f.off[k][2] = mirror ? -step : step;
   }
   f.cls = d - std::popcount(f.odd);
+  f.scale = s;
   f.mirrored = (mirrors & 1u) != 0;
   return f;
 }
@@ -406,12 +408,13 @@ namespace {
 // sums unroll.
 template <int D>
 size_t DecodeChunkD(const DiamondRecords& records, size_t& next, size_t end,
-                    uint64_t* out, size_t capacity, uint8_t* classes) {
+                    uint64_t* out, size_t capacity, uint8_t* classes, uint8_t* levels) {
   constexpr int kWidth = D + 1;
   const int mask_bytes = MaskBytes(D);
   const DecodeTable& t = DecodeTableFor(D);
   int64_t per_bit[D];
   for (int i = 0; i < D; ++i) per_bit[i] = SimplicesPerMaskBit(D, i);
+  const int level_above = records.grid - 1;  // cube level = grid - scale - 1
   size_t written = 0;
   size_t r = next;
   for (; r < end; ++r) {
@@ -433,6 +436,7 @@ size_t DecodeChunkD(const DiamondRecords& records, size_t& next, size_t end,
           dst[n] = key;
         }
         if (classes) std::fill_n(classes + written, g.count, static_cast<uint8_t>(f.cls));
+        if (levels) std::fill_n(levels + written, g.count, static_cast<uint8_t>(level_above - f.scale));
         written += g.count;
       }
     }
@@ -444,28 +448,32 @@ size_t DecodeChunkD(const DiamondRecords& records, size_t& next, size_t end,
 }  // namespace
 
 size_t DecodeChunk(const DiamondRecords& records, size_t& next, size_t end, uint64_t* out,
-                   size_t capacity, uint8_t* classes) {
+                   size_t capacity, uint8_t* classes, uint8_t* levels) {
   switch (records.dim) {
-    case 2: return DecodeChunkD<2>(records, next, end, out, capacity, classes);
-    case 3: return DecodeChunkD<3>(records, next, end, out, capacity, classes);
-    case 4: return DecodeChunkD<4>(records, next, end, out, capacity, classes);
-    case 5: return DecodeChunkD<5>(records, next, end, out, capacity, classes);
-    case 6: return DecodeChunkD<6>(records, next, end, out, capacity, classes);
+    case 2: return DecodeChunkD<2>(records, next, end, out, capacity, classes, levels);
+    case 3: return DecodeChunkD<3>(records, next, end, out, capacity, classes, levels);
+    case 4: return DecodeChunkD<4>(records, next, end, out, capacity, classes, levels);
+    case 5: return DecodeChunkD<5>(records, next, end, out, capacity, classes, levels);
+    case 6: return DecodeChunkD<6>(records, next, end, out, capacity, classes, levels);
   }
   return 0;
 }
 
 void DecodeRecords(const DiamondRecords& records, size_t begin, size_t end,
-                   std::vector<uint64_t>& expanded, std::vector<uint8_t>* classes) {
+                   std::vector<uint64_t>& expanded, SimplexLabels* labels) {
   const int width = records.dim + 1;
   const size_t total = static_cast<size_t>(CountSimplices(records, begin, end));
   const size_t at = expanded.size() / width;
   ReserveOnHugePages(expanded, (at + total) * width);
   expanded.resize((at + total) * width);
-  if (classes) classes->resize(at + total);
+  if (labels) {
+    labels->diamond_class.resize(at + total);
+    labels->level.resize(at + total);
+  }
   size_t next = begin;
   DecodeChunk(records, next, end, expanded.data() + at * width, total,
-              classes ? classes->data() + at : nullptr);
+              labels ? labels->diamond_class.data() + at : nullptr,
+              labels ? labels->level.data() + at : nullptr);
 }
 
 std::pair<size_t, size_t> KeyRange(const DiamondRecords& records, uint64_t lo, uint64_t hi) {
@@ -529,19 +537,22 @@ absl::StatusOr<SimplexMesh> ExpandedIndexer::Finish() && {
 }
 
 SimplexMesh IndexExpanded(int d, int grid, const std::vector<uint64_t>& expanded,
-                          const std::vector<uint8_t>* classes) {
+                          const SimplexLabels* labels) {
   ExpandedIndexer indexer(d, grid, expanded.size());
   for (uint64_t key : expanded) indexer.Add(key);
   SimplexMesh mesh = *std::move(indexer).Finish();  // within the contract's limits
-  if (classes) mesh.diamond_class = *classes;
+  if (labels) {
+    mesh.diamond_class = labels->diamond_class;
+    mesh.level = labels->level;
+  }
   return mesh;
 }
 
 SimplexMesh DecodeToMesh(const DiamondRecords& records) {
   std::vector<uint64_t> expanded;
-  std::vector<uint8_t> classes;
-  DecodeRecords(records, 0, records.size(), expanded, &classes);
-  return IndexExpanded(records.dim, records.grid, expanded, &classes);
+  SimplexLabels labels;
+  DecodeRecords(records, 0, records.size(), expanded, &labels);
+  return IndexExpanded(records.dim, records.grid, expanded, &labels);
 }
 
 }  // namespace diamesh

@@ -85,24 +85,32 @@ absl::Status CheckRecordShape(int d, int grid, uint64_t centre_key, const uint8_
 // The number of simplices records [begin, end) decode to.
 int64_t CountSimplices(const DiamondRecords& records, size_t begin, size_t end);
 
+// What a decoder knows of each simplex besides its points, as the cell
+// data of SimplexMesh: its diamond's class, and the level of the cubes that
+// hold it (Diamond::cube_level(), grid - scale - 1), which is the level
+// Triangulate gives the simplex.
+struct SimplexLabels {
+  std::vector<uint8_t> diamond_class;
+  std::vector<uint8_t> level;
+};
+
 // [in] records valid; [out] expanded: appends d+1 packed points (PackPoint)
 // per simplex of records [begin, end), in record order and in the vertex
-// order of diamond.h; [out] classes (optional): appends each simplex's
-// diamond class.
+// order of diamond.h; [out] labels (optional): appends each simplex's.
 void DecodeRecords(const DiamondRecords& records, size_t begin, size_t end,
-                   std::vector<uint64_t>& expanded,
-                   std::vector<uint8_t>* classes = nullptr);
+                   std::vector<uint64_t>& expanded, SimplexLabels* labels = nullptr);
 
 // The most simplices one record decodes to.
 int MaxSimplicesPerRecord(int d);
 
 // Streaming decode: decodes whole records from next (advanced past them)
 // while their simplices fit in capacity, writing d+1 packed points per
-// simplex to out (and the class to classes, if not null). Returns the
-// simplices written; at least one record is decoded when capacity >=
-// MaxSimplicesPerRecord(d). [in] records valid, next <= end <= size().
+// simplex to out (and, where not null, the diamond class to classes and
+// the cube level to levels: SimplexLabels). Returns the simplices written;
+// at least one record is decoded when capacity >= MaxSimplicesPerRecord(d).
+// [in] records valid, next <= end <= size().
 size_t DecodeChunk(const DiamondRecords& records, size_t& next, size_t end, uint64_t* out,
-                   size_t capacity, uint8_t* classes = nullptr);
+                   size_t capacity, uint8_t* classes = nullptr, uint8_t* levels = nullptr);
 
 // The records whose keys fall in [lo, hi): an index range.
 std::pair<size_t, size_t> KeyRange(const DiamondRecords& records, uint64_t lo,
@@ -110,10 +118,10 @@ std::pair<size_t, size_t> KeyRange(const DiamondRecords& records, uint64_t lo,
 
 // An indexed mesh from expanded simplices: vertices deduplicated, in
 // increasing order of their packed keys (PackPoint), like Triangulate's;
-// diamond_class is taken from classes when given. [in] expanded: fewer
+// the cell data are taken from labels when given. [in] expanded: fewer
 // than 2^32 points and 2^31 distinct ones.
 SimplexMesh IndexExpanded(int d, int grid, const std::vector<uint64_t>& expanded,
-                          const std::vector<uint8_t>* classes = nullptr);
+                          const SimplexLabels* labels = nullptr);
 
 // IndexExpanded one point at a time, for streams (a client reading
 // Extract's chunks), without holding every key: a point that repeats one
@@ -137,7 +145,7 @@ class ExpandedIndexer {
   RecentKeys<KeyValue> recent_;
 };
 
-// Decodes every record into an indexed mesh with diamond_class.
+// Decodes every record into an indexed mesh with level and diamond_class.
 SimplexMesh DecodeToMesh(const DiamondRecords& records);
 
 }  // namespace diamesh

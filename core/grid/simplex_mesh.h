@@ -21,8 +21,15 @@ struct SimplexMesh {
   int grid = 0;
   std::vector<uint32_t> coords;
   std::vector<uint32_t> simplices;
-  // Optional per-simplex cell data (empty when unknown): the level of the
-  // cube holding the simplex, and the class of its diamond.
+  // Optional per-simplex cell data (empty when unknown): the simplex's
+  // level, and the class of its diamond. The level is that of the cubes of
+  // side 2^(scale+1) of its diamond (Diamond::cube_level()), a function of
+  // the simplex alone, so a mesh has the same levels however it was made:
+  // triangulated, decoded or extracted. In Triangulate's Sigma_h it is the
+  // level of the cube of C that holds the simplex, except for the
+  // half-size Kuhn simplices that refining an edge inside a cube makes,
+  // one level finer. (Meshes not made of diamonds, such as
+  // PlantingaVegter's, give the cube's level.)
   std::vector<uint8_t> level;
   std::vector<uint8_t> diamond_class;
 

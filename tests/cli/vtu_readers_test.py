@@ -80,6 +80,18 @@ def check_vtk(path, dim, cell_arrays=("level", "diamond_class"), point_arrays=()
     return n
 
 
+def cell_labels(path):
+    """Sorted (centroid, level, diamond_class) of every cell, as VTK reads them."""
+    grid = read_vtk(path)
+    n = grid.GetNumberOfCells()
+    points = vtk_to_numpy(grid.GetPoints().GetData()).astype(np.float64)
+    conn = vtk_to_numpy(grid.GetCells().GetConnectivityArray()).reshape(n, -1)
+    centroids = np.round(points[conn].mean(axis=1) * 2**20).astype(np.int64)
+    level = vtk_to_numpy(grid.GetCellData().GetArray("level"))
+    cls = vtk_to_numpy(grid.GetCellData().GetArray("diamond_class"))
+    return sorted(zip(map(tuple, centroids.tolist()), level.tolist(), cls.tolist()))
+
+
 def check_meshio(path, dim, expected_cells, cell_arrays=("level", "diamond_class")):
     if meshio is None:
         print(f"meshio not installed: {path} checked with VTK only")
@@ -118,12 +130,14 @@ def main():
         sizes = {}
         for path in (base + ".vtu", base + "-out.vtu", base + "-ascii.vtu",
                      base + "-decoded.vtu"):
-            arrays = ("diamond_class",) if "decoded" in path else ("level", "diamond_class")
-            n = check_vtk(path, dim, arrays)
-            check_meshio(path, dim, n, arrays)
+            n = check_vtk(path, dim)
+            check_meshio(path, dim, n)
             sizes[path] = (n, os.path.getsize(path))
             checked += 1
             print(f"ok: {path}: {n} cells, all positive, total volume 1")
+        # Decoded from diamonds, each cell keeps the level and class the
+        # triangulation gave it.
+        assert cell_labels(base + ".vtu") == cell_labels(base + "-decoded.vtu"), base
         assert sizes[base + ".vtu"] == sizes[base + "-out.vtu"]
         assert sizes[base + ".vtu"][1] < sizes[base + "-ascii.vtu"][1]
         with open(base + "-out.vtu", "rb") as f:

@@ -1395,32 +1395,20 @@ TEST_F(ServiceTest, EveryExtractionIsPositivelyOriented) {
   }
 }
 
-// Extracted as diamond records (the default), the mesh carries each
-// simplex's diamond class, which the offline encoder accepts (it refuses a
-// simplex whose class label is wrong) and which match the offline
-// triangulation's; as packed vertices it carries none.
-TEST_F(ServiceTest, ExtractedMeshCarriesDiamondClasses) {
+// From the diamond store, as records (the default) or as vertices (packed,
+// coords, with values), the mesh carries each simplex's level and diamond
+// class. The encoder accepts the classes (it refuses a wrong class label),
+// and both match the offline triangulation's. The explicit store has none.
+TEST_F(ServiceTest, ExtractedMeshCarriesLevelsAndDiamondClasses) {
   const int d = 3, N = 6;
   ASSERT_OK_AND_ASSIGN(CubeMesh cubes, GenerateCubeMesh(d, GeneratorKind::kRandom, 4, 3));
-  ASSERT_OK(StatusOf(Create("c", d, N, v1::MESH_KIND_CUBES)));
+  ASSERT_OK(StatusOf(Create("c", d, N, v1::MESH_KIND_CUBES, v1::STORAGE_FORM_BOTH, "sphere")));
   ASSERT_OK(StatusOf(c().UploadCubes("c", cubes)));
-  ASSERT_OK(StatusOf(Create("h", d, N, v1::MESH_KIND_DIAMONDS, v1::STORAGE_FORM_DIAMOND)));
+  ASSERT_OK(StatusOf(Create("h", d, N, v1::MESH_KIND_DIAMONDS, v1::STORAGE_FORM_BOTH, "sphere")));
   ASSERT_OK(StatusOf(c().RefineAll({PointRequest("h", {0.3, 0.3, 0.3}, 5, 1)})));
-  for (const std::string name : {"c", "h"}) {
-    SCOPED_TRACE(name);
-    ASSERT_OK_AND_ASSIGN(client::ExtractedMesh got, Extract(name));
-    ASSERT_EQ(got.mesh.diamond_class.size(), got.mesh.num_simplices());
-    EXPECT_OK(EncodeSimplices(got.mesh).status());
-    ASSERT_OK_AND_ASSIGN(client::ExtractedMesh packed,
-                         Extract(name, v1::EXTRACT_SOURCE_DIAMOND, 0, nullptr, 0, false, 0,
-                                 v1::VERTEX_ENCODING_PACKED));
-    EXPECT_TRUE(packed.mesh.diamond_class.empty());
-  }
-  // The CUBES mesh's classes are the offline triangulation's.
-  ASSERT_OK_AND_ASSIGN(client::ExtractedMesh got, Extract("c"));
-  ASSERT_OK_AND_ASSIGN(SimplexMesh offline, Triangulate(Balance(cubes, Connectivity::kEdge)));
-  auto classes_of = [](const SimplexMesh& m, int grid_shift) {
-    std::map<std::vector<uint64_t>, int> out;
+  // Per simplex (its sorted corners on the finest grid): (level, class).
+  auto labels_of = [](const SimplexMesh& m, int grid_shift) {
+    std::map<std::vector<uint64_t>, std::pair<int, int>> out;
     for (size_t t = 0; t < m.num_simplices(); ++t) {
       std::vector<uint64_t> key;
       for (int v = 0; v <= m.dim; ++v) {
@@ -1429,12 +1417,43 @@ TEST_F(ServiceTest, ExtractedMeshCarriesDiamondClasses) {
         key.push_back(PackPoint(m.dim, p));
       }
       std::sort(key.begin(), key.end());
-      out[key] = m.diamond_class[t];
+      out[key] = {m.level[t], m.diamond_class[t]};
     }
     return out;
   };
+  for (const std::string name : {"c", "h"}) {
+    SCOPED_TRACE(name);
+    ASSERT_OK_AND_ASSIGN(client::ExtractedMesh got, Extract(name));
+    ASSERT_EQ(got.mesh.diamond_class.size(), got.mesh.num_simplices());
+    ASSERT_EQ(got.mesh.level.size(), got.mesh.num_simplices());
+    EXPECT_OK(EncodeSimplices(got.mesh).status());
+    const auto want = labels_of(got.mesh, 0);
+    for (v1::VertexEncoding enc : {v1::VERTEX_ENCODING_PACKED, v1::VERTEX_ENCODING_COORDS}) {
+      for (bool values : {false, true}) {
+        SCOPED_TRACE(absl::StrCat(v1::VertexEncoding_Name(enc), values ? " with values" : ""));
+        ASSERT_OK_AND_ASSIGN(client::ExtractedMesh vertices,
+                             Extract(name, v1::EXTRACT_SOURCE_DIAMOND, 0, nullptr, 0, values, 0,
+                                     enc));
+        ASSERT_EQ(vertices.mesh.level.size(), vertices.mesh.num_simplices());
+        EXPECT_TRUE(labels_of(vertices.mesh, 0) == want);
+        EXPECT_EQ(vertices.vertex_values.empty(), !values);
+      }
+    }
+    ASSERT_OK_AND_ASSIGN(client::ExtractedMesh explicit_store,
+                         Extract(name, v1::EXTRACT_SOURCE_EXPLICIT, 0, nullptr, 0, false, 0,
+                                 v1::VERTEX_ENCODING_PACKED));
+    EXPECT_TRUE(explicit_store.mesh.level.empty());
+    EXPECT_TRUE(explicit_store.mesh.diamond_class.empty());
+  }
+  // The CUBES mesh's labels are the offline triangulation's.
+  ASSERT_OK_AND_ASSIGN(client::ExtractedMesh got, Extract("c"));
+  ASSERT_OK_AND_ASSIGN(SimplexMesh offline, Triangulate(Balance(cubes, Connectivity::kEdge)));
   ASSERT_GE(got.mesh.grid, offline.grid);
-  EXPECT_TRUE(classes_of(got.mesh, 0) == classes_of(offline, got.mesh.grid - offline.grid));
+  const auto offline_labels = labels_of(offline, got.mesh.grid - offline.grid);
+  EXPECT_TRUE(labels_of(got.mesh, 0) == offline_labels);
+  std::set<int> levels;
+  for (const auto& [key, label] : offline_labels) levels.insert(label.first);
+  EXPECT_GT(levels.size(), 1u) << "one level only: a wrong scale would not show";
 }
 
 TEST_F(ServiceTest, ExtractLevelOfDetail) {
@@ -1899,7 +1918,9 @@ TEST_F(ServiceCliTest, SubcommandsAgainstTheServer) {
   r = Run("extract --name h --out h.vtu --values");
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_THAT(r.out, HasSubstr("point data"));
-  EXPECT_THAT(Slurp(dir_ + "/h.vtu"), HasSubstr("<PointData Scalars=\"value\">"));
+  EXPECT_THAT(Slurp(dir_ + "/h.vtu"), AllOf(HasSubstr("<PointData Scalars=\"value\">"),
+                                            HasSubstr("Name=\"level\""),
+                                            HasSubstr("Name=\"diamond_class\"")));
   EXPECT_FALSE(fs::exists(dir_ + "/h.vtu.values"));
   // A 4D mesh is viewable through exact slices: one frame, or a series.
   r = Run("create --name q --dim 4 --max-level 3 --kind diamonds --field sphere");

@@ -4,7 +4,10 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <array>
 #include <map>
+#include <set>
+#include <utility>
 #include <vector>
 
 #include "core/bisection/triangulate.h"
@@ -39,15 +42,13 @@ void ExpectLevelsFitVolumes(const SimplexMesh& m) {
   }
 }
 
-// The decoded Sigma_h (no levels) against the levels Triangulate gave it.
-// Triangulate gives the level of the cube of C that holds the simplex; the
-// diamond's cube is that cube for every simplex but the class-0 ones that
-// refining an edge's diamond inside the cube makes, whose diamond is a
-// child cube one level finer. Nothing else tells those apart from the
-// Kuhn simplices of a cube of that finer level in C.
+// The decoded Sigma_h, its levels dropped and found again from the
+// simplices alone, against the levels Triangulate gave it: equal for every
+// simplex, the half-size Kuhn simplices of refined edges (one level finer
+// than their cube of C) included.
 class DiamondLevelsDims : public ::testing::TestWithParam<int> {};
 
-TEST_P(DiamondLevelsDims, MatchTriangulateOnDecodedSigmaHButForRefinedEdges) {
+TEST_P(DiamondLevelsDims, MatchTriangulateOnDecodedSigmaH) {
   const int d = GetParam();
   const int level = d == 2 ? 6 : d == 3 ? 4 : 3;
   for (uint64_t seed : {1, 5}) {
@@ -55,37 +56,55 @@ TEST_P(DiamondLevelsDims, MatchTriangulateOnDecodedSigmaHButForRefinedEdges) {
       SCOPED_TRACE(testing::Message() << "seed " << seed << " every centre " << every);
       absl::StatusOr<CubeMesh> m = GenerateCubeMesh(d, GeneratorKind::kRandom, level, seed);
       ASSERT_TRUE(m.ok()) << m.status();
+      const CubeMesh balanced = Balance(*m, Connectivity::kEdge);
       TriangulateOptions options;
       options.refine_every_cube_centre = every;
-      absl::StatusOr<SimplexMesh> sigma_h =
-          Triangulate(Balance(*m, Connectivity::kEdge), options);
+      absl::StatusOr<SimplexMesh> sigma_h = Triangulate(balanced, options);
       ASSERT_TRUE(sigma_h.ok()) << sigma_h.status();
       ASSERT_EQ(sigma_h->level.size(), sigma_h->num_simplices());
+      ExpectLevelsFitVolumes(*sigma_h);
       absl::StatusOr<DiamondRecords> records = EncodeSimplices(*sigma_h);
       ASSERT_TRUE(records.ok()) << records.status();
       SimplexMesh decoded = DecodeToMesh(*records);
       ASSERT_EQ(decoded.num_simplices(), sigma_h->num_simplices());
+      const std::vector<uint8_t> decoder_levels = decoded.level;
       decoded.level.clear();
       FillDiamondLevels(decoded);
-      ASSERT_EQ(decoded.level.size(), decoded.num_simplices());
-      ExpectLevelsFitVolumes(decoded);
-      std::map<std::vector<uint64_t>, int> cube_level;
+      EXPECT_EQ(decoded.level, decoder_levels);
+      std::map<std::vector<uint64_t>, int> triangulate_level;
       for (size_t t = 0; t < sigma_h->num_simplices(); ++t) {
-        cube_level[SimplexKey(*sigma_h, t)] = sigma_h->level[t];
+        triangulate_level[SimplexKey(*sigma_h, t)] = sigma_h->level[t];
       }
-      int64_t same = 0, finer = 0;
       for (size_t t = 0; t < decoded.num_simplices(); ++t) {
-        auto it = cube_level.find(SimplexKey(decoded, t));
-        ASSERT_NE(it, cube_level.end()) << "simplex " << t << " is not in Sigma_h";
-        if (decoded.level[t] == it->second) {
-          ++same;
-        } else {
-          ASSERT_EQ(decoded.level[t], it->second + 1) << "simplex " << t;
-          ASSERT_EQ(decoded.diamond_class[t], 0) << "simplex " << t;
+        auto it = triangulate_level.find(SimplexKey(decoded, t));
+        ASSERT_NE(it, triangulate_level.end()) << "simplex " << t << " is not in Sigma_h";
+        ASSERT_EQ(decoded.level[t], it->second) << "simplex " << t;
+      }
+      // Where a simplex's level is not that of its cube of C (the leaf
+      // holding its centroid): some simplices, all of class 0, one finer.
+      std::set<std::pair<int, uint64_t>> leaves;
+      for (const Cube& c : balanced.cubes) leaves.insert({c.level, MortonEncode(d, c.level, c.pos)});
+      int64_t finer = 0;
+      for (size_t t = 0; t < sigma_h->num_simplices(); ++t) {
+        std::array<uint64_t, kMaxDim> sum{};  // (d+1) times the centroid
+        for (int v = 0; v <= d; ++v) {
+          const Point p = sigma_h->vertex(sigma_h->simplex(t)[v]);
+          for (int k = 0; k < d; ++k) sum[k] += p[k];
+        }
+        int leaf_level = -1;
+        for (int l = 0; l < sigma_h->grid && leaf_level < 0; ++l) {
+          Point pos{};
+          const uint64_t side = (uint64_t{1} << (sigma_h->grid - l)) * (d + 1);
+          for (int k = 0; k < d; ++k) pos[k] = static_cast<uint32_t>(sum[k] / side);
+          if (leaves.count({l, MortonEncode(d, l, pos)})) leaf_level = l;
+        }
+        ASSERT_GE(leaf_level, 0) << "simplex " << t;
+        if (sigma_h->level[t] != leaf_level) {
+          ASSERT_EQ(sigma_h->level[t], leaf_level + 1) << "simplex " << t;
+          ASSERT_EQ(sigma_h->diamond_class[t], 0) << "simplex " << t;
           ++finer;
         }
       }
-      EXPECT_GT(same, 0);
       EXPECT_GT(finer, 0) << "the random meshes refine some edges";
     }
   }

@@ -193,10 +193,10 @@ void ExpectRsbSimplices(const CubeMesh& cubes, const SimplexMesh& t) {
     ASSERT_GE(cube_of[s], 0) << "simplex " << s << " is in no cube";
     const Cube& c = cubes.cubes[cube_of[s]];
     ASSERT_TRUE(InCube(t, s, c)) << "simplex " << s << " leaves its cube";
-    ASSERT_EQ(t.level[s], c.level) << "simplex " << s;
-    // Its diamond's simplices sit in cubes of the cube's level, or of
-    // half-size cubes (a refined edge's children).
-    ASSERT_TRUE(dm->cube_level() == c.level || dm->cube_level() == c.level + 1)
+    // Its level is its diamond's cube level: the holding cube's, or that of
+    // a half-size cube (a refined edge's children, of class 0).
+    ASSERT_EQ(t.level[s], dm->cube_level()) << "simplex " << s;
+    ASSERT_TRUE(dm->cube_level() == c.level || (dm->cube_level() == c.level + 1 && cls == 0))
         << "simplex " << s;
   }
   EXPECT_EQ(CountDiamonds(t), static_cast<int64_t>(diamonds.size()));

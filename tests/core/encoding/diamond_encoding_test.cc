@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <random>
+#include <set>
+#include <tuple>
 
 #include "core/bisection/triangulate.h"
 #include "core/cubes/balance.h"
@@ -86,6 +88,36 @@ TEST_P(EncodingDims, KeyRangeDecodesExactlyThoseDiamonds) {
     }
     EXPECT_EQ(SimplexSet(d, part), SimplexSet(d, reference));
     EXPECT_EQ(static_cast<int64_t>(part.size() / (d + 1)), CountSimplices(records, lo, hi));
+  }
+}
+
+// Each decoded simplex carries the level and class Triangulate gave it: the
+// decoder's level (grid - scale - 1) is the level of the cube it lies in.
+TEST_P(EncodingDims, DecodedLabelsAreTriangulatesLabels) {
+  const int d = GetParam();
+  using Labelled = std::tuple<SimplexKey, int, int>;
+  auto labelled = [](const SimplexMesh& m) {
+    std::vector<Labelled> out;
+    for (size_t t = 0; t < m.num_simplices(); ++t) {
+      SimplexKey k{};
+      for (int v = 0; v <= m.dim; ++v) k[v] = PackPoint(m.dim, m.vertex(m.simplex(t)[v]));
+      SortPrefix(k, m.dim + 1);
+      out.emplace_back(k, m.level[t], m.diamond_class[t]);
+    }
+    std::sort(out.begin(), out.end());
+    return out;
+  };
+  for (GeneratorKind kind : {GeneratorKind::kRandom, GeneratorKind::kPoint}) {
+    CubeMesh cubes = Balance(*GenerateCubeMesh(d, kind, d <= 3 ? 5 : (d == 4 ? 3 : 2), 11),
+                             Connectivity::kEdge);
+    const SimplexMesh mesh = *Triangulate(cubes);
+    const SimplexMesh decoded = DecodeToMesh(*EncodeSimplices(mesh));
+    ASSERT_EQ(decoded.level.size(), decoded.num_simplices());
+    ASSERT_EQ(decoded.diamond_class.size(), decoded.num_simplices());
+    const std::vector<Labelled> a = labelled(mesh), b = labelled(decoded);
+    EXPECT_EQ(a, b);
+    // Several levels, so that a wrong scale would show.
+    EXPECT_GT(std::set<uint8_t>(mesh.level.begin(), mesh.level.end()).size(), 1u) << "d=" << d;
   }
 }
 

@@ -444,38 +444,15 @@ class CornerSink {
 // The client's limit on the corners of one extraction.
 constexpr size_t kMaxCorners = size_t{1} << 32;
 
-// Runs Extract on client, checks every message and hands its corners to
-// sink (and their values, if the server sends any, to corner_values).
-// [in] request: an unspecified vertex_encoding becomes DIAMONDS (or PACKED
-// with values or from the explicit store, or for a server that predates
-// DIAMONDS). [out] version, chunks, max_chunk_simplices.
-absl::Status ReadExtraction(const MeshClient& client, const v1::ExtractRequest& request,
-                            const ProgressFn& progress, const ExtractSizeHint& hint,
-                            CornerSink& sink, std::vector<float>* corner_values,
-                            uint64_t* out_version, uint64_t* out_chunks,
-                            uint64_t* out_max_chunk) {
-  int dim = 0, grid = 0;
-  bool have_version = false;
-  std::optional<bool> values_mode;  // whether chunks carry values
-  uint64_t done = 0;
-  auto malformed = [](auto&&... parts) {
+// Checks the messages of one Extract answer, in order, and hands their
+// corners to sink (and their values, if the server sends any, to
+// corner_values). [out] version, chunks, max_chunk_simplices.
+struct ExtractionChecker {
+  template <typename... Parts>
+  static absl::Status malformed(const Parts&... parts) {
     return absl::InternalError(absl::StrCat("malformed Extract response: ", parts...));
-  };
-  // The diamond records unless the caller chose or needs values: about 0.5
-  // bytes per simplex on the wire, expanded here by core's decoder. Packed
-  // vertices otherwise: no per-coordinate work. A server that predates
-  // DIAMONDS refuses it (asked again with PACKED); one that predates
-  // PACKED answers with coords, read as well.
-  v1::ExtractRequest req = request;
-  const bool chosen = req.vertex_encoding() != v1::VERTEX_ENCODING_UNSPECIFIED;
-  if (!chosen) {
-    req.set_vertex_encoding(req.with_values() || req.source() == v1::EXTRACT_SOURCE_EXPLICIT
-                                ? v1::VERTEX_ENCODING_PACKED
-                                : v1::VERTEX_ENCODING_DIAMONDS);
   }
-  // After a message's n simplices: the 32-bit limit, the chunk statistics
-  // and progress.
-  auto counted = [&](uint64_t n) -> absl::Status {
+  absl::Status counted(uint64_t n) {
     if (sink.corners() >= kMaxCorners) {
       return absl::ResourceExhaustedError(absl::StrCat(
           "the extraction has ", sink.corners(), " simplex corners; the client's limit is 2^32"));
@@ -484,11 +461,8 @@ absl::Status ReadExtraction(const MeshClient& client, const v1::ExtractRequest& 
     done += n;
     if (progress) progress(done, hint.simplices);
     return absl::OkStatus();
-  };
-  DiamondRecords block;
-  // Checks a message's dim and grid against the first message's, and
-  // starts the sink at the first.
-  auto start = [&](int d, int g) -> absl::Status {
+  }
+  absl::Status start(int d, int g) {
     if (!IsSupportedDim(d)) return malformed("dim ", d);
     if (g < 1 || g > MaxGridLevel(d)) return malformed("grid ", g);
     if (dim == 0) {
@@ -496,15 +470,15 @@ absl::Status ReadExtraction(const MeshClient& client, const v1::ExtractRequest& 
       grid = g;
       // Vertex ids are 32-bit: no hint beyond that is believed.
       sink.Start(d, g, std::min<uint64_t>(hint.simplices, kMaxCorners / (d + 1)));
-      if (req.with_values() && corner_values) {
+      if (with_values && corner_values) {
         corner_values->reserve(std::min<uint64_t>(hint.simplices, kMaxCorners / (d + 1)) * (d + 1));
       }
     } else if (dim != d || grid != g) {
       return malformed("dim ", d, " grid ", g, " after dim ", dim, " grid ", grid);
     }
     return absl::OkStatus();
-  };
-  auto add_records = [&](const v1::DiamondRecordBlock& b) -> absl::Status {
+  }
+  absl::Status add_records(const v1::DiamondRecordBlock& b) {
     if (b.count() == 0 && b.keys().empty() && b.masks().empty()) {
       return b.dim() == 0 ? absl::OkStatus() : start(b.dim(), b.grid());
     }
@@ -514,8 +488,8 @@ absl::Status ReadExtraction(const MeshClient& client, const v1::ExtractRequest& 
       return absl::IsInvalidArgument(st) ? malformed(st.message()) : st;
     }
     return counted(b.simplices());
-  };
-  auto on_chunk = [&](const v1::ExtractResponse& r) -> absl::Status {
+  }
+  absl::Status OnMessage(const v1::ExtractResponse& r) {
     const v1::Simplices& s = r.simplices();
     if (have_version && r.version() != *out_version) {
       return malformed("version ", r.version(), " after ", *out_version);
@@ -595,7 +569,52 @@ absl::Status ReadExtraction(const MeshClient& client, const v1::ExtractRequest& 
     // (A mismatch with earlier chunks was refused above.)
     if (n > 0 && !values_mode) values_mode = s.values_size() != 0;
     return counted(n);
-  };
+  }
+
+  bool with_values;
+  ProgressFn progress;
+  ExtractSizeHint hint;
+  CornerSink& sink;
+  std::vector<float>* corner_values;
+  uint64_t* out_version;
+  uint64_t* out_chunks;
+  uint64_t* out_max_chunk;
+  int dim = 0, grid = 0;
+  bool have_version = false;
+  std::optional<bool> values_mode;  // whether chunks carry values
+  uint64_t done = 0;
+  DiamondRecords block;
+};
+
+// The request an unspecified vertex_encoding resolves to: DIAMONDS, or
+// PACKED with values or from the explicit store.
+v1::ExtractRequest WithDefaultEncoding(const v1::ExtractRequest& request) {
+  // The diamond records unless the caller chose or needs values: about 0.5
+  // bytes per simplex on the wire, expanded here by core's decoder. Packed
+  // vertices otherwise: no per-coordinate work.
+  v1::ExtractRequest req = request;
+  if (req.vertex_encoding() == v1::VERTEX_ENCODING_UNSPECIFIED) {
+    req.set_vertex_encoding(req.with_values() || req.source() == v1::EXTRACT_SOURCE_EXPLICIT
+                                ? v1::VERTEX_ENCODING_PACKED
+                                : v1::VERTEX_ENCODING_DIAMONDS);
+  }
+  return req;
+}
+
+// Runs Extract on client through an ExtractionChecker.
+// [in] request: an unspecified vertex_encoding becomes WithDefaultEncoding's,
+// or PACKED for a server that predates DIAMONDS (it refuses them); one that
+// predates PACKED answers with coords, read as well.
+absl::Status ReadExtraction(const MeshClient& client, const v1::ExtractRequest& request,
+                            const ProgressFn& progress, const ExtractSizeHint& hint,
+                            CornerSink& sink, std::vector<float>* corner_values,
+                            uint64_t* out_version, uint64_t* out_chunks,
+                            uint64_t* out_max_chunk) {
+  const bool chosen = request.vertex_encoding() != v1::VERTEX_ENCODING_UNSPECIFIED;
+  v1::ExtractRequest req = WithDefaultEncoding(request);
+  ExtractionChecker checker{req.with_values(), progress, hint, sink, corner_values,
+                            out_version, out_chunks, out_max_chunk};
+  auto on_chunk = [&](const v1::ExtractResponse& r) { return checker.OnMessage(r); };
   absl::StatusOr<uint64_t> version = client.Extract(req, on_chunk);
   if (!chosen && req.vertex_encoding() == v1::VERTEX_ENCODING_DIAMONDS && *out_chunks == 0 &&
       absl::IsInvalidArgument(version.status()) &&
@@ -729,18 +748,13 @@ absl::StatusOr<ExtractedRecords> MeshClient::ExtractRecords(v1::ExtractRequest r
   return out;
 }
 
-absl::StatusOr<ExtractedMesh> MeshClient::ExtractToMesh(const v1::ExtractRequest& request,
-                                                        const ProgressFn& progress,
-                                                        const ExtractSizeHint& hint) const {
-  ExtractedMesh out;
-  IndexingSink sink;
-  std::vector<float> corner_values;  // per corner, when values are asked for
-  if (absl::Status st = ReadExtraction(*this, request, progress, hint, sink, &corner_values,
-                                       &out.version, &out.chunks, &out.max_chunk_simplices);
-      !st.ok()) {
-    return st;
-  }
-  if (!sink.indexer) return out;
+namespace {
+
+// ExtractToMesh's result once every message is in: the indexed mesh, its
+// cell data when every simplex came labelled, and values per vertex.
+absl::Status FinishMesh(IndexingSink& sink, const std::vector<float>& corner_values,
+                        ExtractedMesh& out) {
+  if (!sink.indexer) return absl::OkStatus();
   absl::StatusOr<SimplexMesh> indexed = std::move(*sink.indexer).Finish();
   if (!indexed.ok()) return indexed.status();
   out.mesh = *std::move(indexed);
@@ -754,7 +768,68 @@ absl::StatusOr<ExtractedMesh> MeshClient::ExtractToMesh(const v1::ExtractRequest
       out.vertex_values[out.mesh.simplices[i]] = corner_values[i];
     }
   }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+absl::StatusOr<ExtractedMesh> MeshClient::ExtractToMesh(const v1::ExtractRequest& request,
+                                                        const ProgressFn& progress,
+                                                        const ExtractSizeHint& hint) const {
+  ExtractedMesh out;
+  IndexingSink sink;
+  std::vector<float> corner_values;  // per corner, when values are asked for
+  if (absl::Status st = ReadExtraction(*this, request, progress, hint, sink, &corner_values,
+                                       &out.version, &out.chunks, &out.max_chunk_simplices);
+      !st.ok()) {
+    return st;
+  }
+  if (absl::Status st = FinishMesh(sink, corner_values, out); !st.ok()) return st;
   return out;
+}
+
+struct MeshAssembler::Impl {
+  Impl(const v1::ExtractRequest& request, const ExtractSizeHint& hint)
+      : checker{WithDefaultEncoding(request).with_values(), {}, hint, sink, &corner_values,
+                &out.version, &out.chunks, &out.max_chunk_simplices} {}
+  IndexingSink sink;
+  std::vector<float> corner_values;
+  ExtractedMesh out;
+  ExtractionChecker checker;  // after what it points to
+  absl::Status error;
+};
+
+MeshAssembler::MeshAssembler(const v1::ExtractRequest& request, const ExtractSizeHint& hint)
+    : impl_(std::make_unique<Impl>(request, hint)) {}
+
+MeshAssembler::~MeshAssembler() = default;
+
+v1::ExtractRequest MeshAssembler::RequestFor(const v1::ExtractRequest& request) {
+  return WithDefaultEncoding(request);
+}
+
+absl::Status MeshAssembler::Add(const v1::ExtractResponse& message) {
+  if (impl_->error.ok()) impl_->error = impl_->checker.OnMessage(message);
+  return impl_->error;
+}
+
+absl::Status MeshAssembler::AddSerialized(std::string_view bytes) {
+  v1::ExtractResponse message;
+  if (!message.ParseFromArray(bytes.data(), static_cast<int>(bytes.size()))) {
+    if (impl_->error.ok()) {
+      impl_->error = absl::InternalError("malformed Extract response: not an ExtractResponse");
+    }
+    return impl_->error;
+  }
+  return Add(message);
+}
+
+absl::StatusOr<ExtractedMesh> MeshAssembler::Finish() && {
+  if (!impl_->error.ok()) return impl_->error;
+  if (absl::Status st = FinishMesh(impl_->sink, impl_->corner_values, impl_->out); !st.ok()) {
+    return st;
+  }
+  return std::move(impl_->out);
 }
 
 absl::StatusOr<ExtractedSimplices> MeshClient::ExtractSimplices(const v1::ExtractRequest& request,

@@ -18,6 +18,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "absl/status/status.h"
@@ -137,6 +138,33 @@ struct ExtractedMesh {
   std::vector<float> vertex_values;
   uint64_t chunks = 0;           // response messages received
   uint64_t max_chunk_simplices = 0;  // the most simplices in one message
+};
+
+// ExtractToMesh over a transport of the caller's (the Python package runs
+// the RPC through grpcio): the messages of one Extract answer, in the
+// order the server sent them, go to Add, each checked as ExtractToMesh
+// checks it, and Finish gives what ExtractToMesh would. Send the request
+// RequestFor(request) returns.
+class MeshAssembler {
+ public:
+  explicit MeshAssembler(const v1::ExtractRequest& request, const ExtractSizeHint& hint = {});
+  ~MeshAssembler();
+  MeshAssembler(const MeshAssembler&) = delete;
+  MeshAssembler& operator=(const MeshAssembler&) = delete;
+
+  // request with an unspecified vertex_encoding resolved as ExtractToMesh
+  // resolves it (DIAMONDS, or PACKED with values or the explicit store).
+  static v1::ExtractRequest RequestFor(const v1::ExtractRequest& request);
+  // INTERNAL "malformed Extract response: ..." for a bad message; then
+  // every later call returns that error.
+  absl::Status Add(const v1::ExtractResponse& message);
+  // The same from the message's serialized bytes.
+  absl::Status AddSerialized(std::string_view bytes);
+  absl::StatusOr<ExtractedMesh> Finish() &&;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
 };
 
 class MeshClient {

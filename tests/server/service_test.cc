@@ -1456,6 +1456,49 @@ TEST_F(ServiceTest, ExtractedMeshCarriesLevelsAndDiamondClasses) {
   EXPECT_GT(levels.size(), 1u) << "one level only: a wrong scale would not show";
 }
 
+// MeshAssembler, fed the serialized messages of an Extract answer that the
+// caller ran itself, gives what ExtractToMesh gives, in every encoding; a
+// message that is no ExtractResponse is refused, and so is all after it.
+TEST_F(ServiceTest, MeshAssemblerMatchesExtractToMesh) {
+  ASSERT_OK(StatusOf(Create("h", 3, 5, v1::MESH_KIND_DIAMONDS, v1::STORAGE_FORM_BOTH, "sphere")));
+  ASSERT_OK(StatusOf(c().RefineAll({PointRequest("h", {0.3, 0.3, 0.3}, 4, 1)})));
+  for (v1::VertexEncoding enc : {v1::VERTEX_ENCODING_UNSPECIFIED, v1::VERTEX_ENCODING_PACKED,
+                                 v1::VERTEX_ENCODING_COORDS}) {
+    for (bool values : {false, true}) {
+      if (values && enc == v1::VERTEX_ENCODING_UNSPECIFIED) continue;
+      SCOPED_TRACE(absl::StrCat(v1::VertexEncoding_Name(enc), values ? " with values" : ""));
+      v1::ExtractRequest r;
+      r.set_name("h");
+      r.set_vertex_encoding(enc);
+      r.set_with_values(values);
+      r.set_chunk_simplices(50);
+      client::MeshAssembler assembler(r);
+      const v1::ExtractRequest sent = client::MeshAssembler::RequestFor(r);
+      EXPECT_NE(sent.vertex_encoding(), v1::VERTEX_ENCODING_UNSPECIFIED);
+      ASSERT_OK(StatusOf(c().Extract(sent, [&](const v1::ExtractResponse& m) {
+        return assembler.AddSerialized(m.SerializeAsString());
+      })));
+      ASSERT_OK_AND_ASSIGN(client::ExtractedMesh got, std::move(assembler).Finish());
+      ASSERT_OK_AND_ASSIGN(client::ExtractedMesh want, c().ExtractToMesh(r));
+      EXPECT_GT(got.chunks, 1u);
+      EXPECT_EQ(got.version, want.version);
+      EXPECT_EQ(got.mesh.coords, want.mesh.coords);
+      EXPECT_EQ(got.mesh.simplices, want.mesh.simplices);
+      EXPECT_EQ(got.mesh.level, want.mesh.level);
+      EXPECT_EQ(got.mesh.diamond_class, want.mesh.diamond_class);
+      EXPECT_EQ(got.vertex_values, want.vertex_values);
+      EXPECT_EQ(got.mesh.level.size(), got.mesh.num_simplices());
+    }
+  }
+  client::MeshAssembler bad(v1::ExtractRequest{});
+  const absl::Status st = bad.AddSerialized("\xff\xff\xff");
+  EXPECT_EQ(st.code(), absl::StatusCode::kInternal);
+  EXPECT_THAT(std::string(st.message()), HasSubstr("not an ExtractResponse"));
+  v1::ExtractResponse fine;
+  EXPECT_EQ(bad.Add(fine).code(), absl::StatusCode::kInternal);
+  EXPECT_EQ(std::move(bad).Finish().status().code(), absl::StatusCode::kInternal);
+}
+
 TEST_F(ServiceTest, ExtractLevelOfDetail) {
   const int d = 3, N = 5;
   ASSERT_OK_AND_ASSIGN(v1::Mesh m, Create("m", d, N, v1::MESH_KIND_DIAMONDS,

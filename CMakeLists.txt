@@ -12,6 +12,17 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 option(DIAMESH_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
 option(DIAMESH_BENCHMARKS "Build the benchmarks" ON)
+# The Python package (python/): a pybind11 extension over the same
+# libraries, which must then be position-independent.
+set(DIAMESH_SYSTEM_PYTHON /usr/bin/python3 CACHE FILEPATH
+    "the Python with Debian's numpy, grpcio, meshio and VTK packages")
+set(PYBIND11_FINDPYTHON ON)
+set(Python_EXECUTABLE ${DIAMESH_SYSTEM_PYTHON})
+find_package(pybind11 CONFIG QUIET)
+option(DIAMESH_PYTHON "Build the Python package (needs pybind11-dev)" ${pybind11_FOUND})
+if(DIAMESH_PYTHON)
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+endif()
 if(DIAMESH_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
@@ -65,6 +76,9 @@ add_subdirectory(store)
 add_subdirectory(server)
 add_subdirectory(client)
 add_subdirectory(cli)
+if(DIAMESH_PYTHON)
+  add_subdirectory(python)
+endif()
 diamesh_check_layers()
 include(cmake/install.cmake)
 

@@ -36,3 +36,15 @@ if(HELP2MAN)
 else()
   message(STATUS "help2man not found: no man pages (apt-get install help2man)")
 endif()
+
+# The Python package, when built: build/python/diamesh (the extension, the
+# Python layer, the stubs) into the prefix's dist-packages for this Python,
+# which Debian's python3 searches (/usr/local/lib/python3.X/dist-packages).
+if(DIAMESH_PYTHON)
+  set(DIAMESH_PYTHON_INSTALL_DIR
+      "lib/python${Python_VERSION_MAJOR}.${Python_VERSION_MINOR}/dist-packages"
+      CACHE STRING "where cmake --install puts the Python package, under the prefix")
+  install(DIRECTORY ${PROJECT_BINARY_DIR}/python/diamesh
+          DESTINATION ${DIAMESH_PYTHON_INSTALL_DIR}
+          PATTERN "__pycache__" EXCLUDE)
+endif()

@@ -18,6 +18,11 @@ packages=(g++ cmake ninja-build pkg-config libabsl-dev libcli11-dev libfmt-dev
 # clang checks the server's lock annotations (thread_safety_test).
 # help2man makes the man pages from --help (cmake/install.cmake).
 packages+=(clang-14 help2man)
+# The Python package (python/): pybind11 builds its extension; grpcio and
+# grpc-tools make and run its client stubs; pytest runs its tests;
+# matplotlib renders the example's PNG.
+packages+=(pybind11-dev python3-dev python3-grpcio python3-grpc-tools python3-pytest
+           python3-matplotlib)
 if [[ "${1:-}" == "--bench" ]]; then
   packages+=(libp4est-dev libcgal-dev valgrind)
 fi

@@ -117,8 +117,6 @@ gtest_discover_tests(progress_test TEST_PREFIX "progress_test." DISCOVERY_TIMEOU
 # The .vtu files read back by VTK (ParaView's reader and Integrate Variables)
 # and meshio, with Debian's python3 (python3-vtk9, python3-meshio); skipped,
 # saying so, where VTK is missing.
-set(DIAMESH_SYSTEM_PYTHON /usr/bin/python3 CACHE FILEPATH
-    "the Python that has Debian's python3-vtk9 and python3-meshio")
 add_test(NAME vtu_readers_test
          COMMAND ${DIAMESH_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/vtu_readers_test.py
                  $<TARGET_FILE:diamesh> ${CMAKE_CURRENT_BINARY_DIR}/vtu_readers)
@@ -151,3 +149,16 @@ set_tests_properties(readme_quick_start_test PROPERTIES TIMEOUT 300)
 add_test(NAME install_test
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/packaging/install_test.sh
                  ${CMAKE_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/install_prefix)
+
+# The Python package's pytest suite (python/tests), with Debian's python3
+# and the package from the build tree; the client tests start a diameshd.
+if(DIAMESH_PYTHON)
+  foreach(suite offline bad_input client)
+    add_test(NAME python_${suite}_test
+             COMMAND ${DIAMESH_SYSTEM_PYTHON} -m pytest -q -p no:cacheprovider
+                     ${PROJECT_SOURCE_DIR}/python/tests/test_${suite}.py)
+    set_tests_properties(python_${suite}_test PROPERTIES
+      ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;DIAMESHD=$<TARGET_FILE:diameshd>"
+      LABELS python)
+  endforeach()
+endif()

@@ -10,6 +10,17 @@ cmake --install "$build" --prefix "$prefix" > "$prefix.log"
 for b in diamesh diameshd; do
   "$prefix/bin/$b" --version | grep -q "^$b [0-9]" || { echo "$b --version from $prefix/bin" >&2; exit 1; }
 done
+# The Python package, when it was built: importable from the prefix alone.
+site=$(ls -d "$prefix"/lib/python3*/dist-packages 2>/dev/null | head -1 || true)
+if [[ -n "$site" ]]; then
+  (cd /tmp && PYTHONPATH="$site" /usr/bin/python3 -c '
+import diamesh, sys
+m = diamesh.triangulate(diamesh.generate(3, "sphere", 3))
+m.check()
+assert diamesh.__file__.startswith(sys.argv[1]), diamesh.__file__
+print("import diamesh from", sys.argv[1], ":", len(m), "tetrahedra")' "$site") ||
+    { echo "the installed Python package does not work from $site" >&2; exit 1; }
+fi
 if [[ ! -d "$build/man" ]]; then
   echo "skipped the man pages: help2man was not found when the build was configured"
   exit 0

@@ -1,0 +1,491 @@
+// The offline API's C++ half: cube meshes, triangulation, checks, files,
+// the encoding, hierarchies, fields (Section 6) and Table 1. Each function
+// takes arrays the Python layer has checked for dtype, shape and
+// contiguity, and leaves the GIL while the library works.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <cmath>
+#include <fstream>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "core/adapt/error_refinement.h"
+#include "core/bisection/diamond_levels.h"
+#include "core/bisection/triangulate.h"
+#include "core/cubes/balance.h"
+#include "core/cubes/cube_mesh_generators.h"
+#include "core/encoding/diamond_encoding.h"
+#include "core/encoding/diamond_file.h"
+#include "core/field/field_interpolation.h"
+#include "core/field/grid_sampling.h"
+#include "core/field/scalar_field.h"
+#include "core/hierarchy/diamond_hierarchy.h"
+#include "core/io/cubes_format.h"
+#include "core/io/simplices_format.h"
+#include "core/io/vtu_writer.h"
+#include "core/surface/isosurface.h"
+#include "core/validate/validate.h"
+#include "experiment/table1.h"
+#include "experiment/table1_pipeline.h"
+#include "experiment/table1_report.h"
+#include "python/ext/arrays.h"
+#include "python/ext/status.h"
+
+namespace diamesh::python {
+
+namespace {
+
+absl::Status Invalid(auto&&... parts) { return absl::InvalidArgumentError(absl::StrCat(parts...)); }
+
+// cubes: (n, d+1) int64, rows (level, position...). Checked: the
+// dimension, every level and position in range (FindRangeError).
+CubeMesh CubesFromArray(const CArray<int64_t>& cubes) {
+  if (cubes.ndim() != 2) OkOrRaise(Invalid("cubes: expected an (n, d+1) array"));
+  const int d = static_cast<int>(cubes.shape(1)) - 1;
+  if (!IsSupportedDim(d)) {
+    OkOrRaise(Invalid("cubes: ", cubes.shape(1), " columns is dim ", d, "; dim must be in [",
+                      kMinDim, ", ", kMaxDim, "] (columns: level, then d positions)"));
+  }
+  CubeMesh mesh;
+  mesh.dim = d;
+  const size_t n = cubes.shape(0);
+  mesh.cubes.resize(n);
+  const int64_t* row = cubes.data();
+  for (size_t i = 0; i < n; ++i, row += d + 1) {
+    if (row[0] < 0 || row[0] > MaxLevel(d)) {
+      OkOrRaise(Invalid("cubes[", i, "]: level ", row[0], " is outside [0, ", MaxLevel(d),
+                        "] for dim ", d));
+    }
+    Cube& c = mesh.cubes[i];
+    c.level = static_cast<int>(row[0]);
+    for (int k = 0; k < d; ++k) {
+      if (row[k + 1] < 0 || row[k + 1] >= (int64_t{1} << c.level)) {
+        OkOrRaise(Invalid("cubes[", i, "]: position ", row[k + 1], " on axis ", k + 1,
+                          " is outside [0, 2^", c.level, ") for level ", c.level));
+      }
+      c.pos[k] = static_cast<uint32_t>(row[k + 1]);
+    }
+  }
+  return mesh;
+}
+
+py::array_t<int64_t> CubesToArray(const CubeMesh& mesh) {
+  const int d = mesh.dim;
+  std::vector<int64_t> rows(mesh.cubes.size() * (d + 1));
+  for (size_t i = 0; i < mesh.cubes.size(); ++i) {
+    rows[i * (d + 1)] = mesh.cubes[i].level;
+    for (int k = 0; k < d; ++k) rows[i * (d + 1) + 1 + k] = mesh.cubes[i].pos[k];
+  }
+  return TakeArray<int64_t>(std::move(rows), {static_cast<py::ssize_t>(mesh.cubes.size()), d + 1});
+}
+
+Connectivity ConnectivityOrRaise(const std::string& name) {
+  const std::optional<Connectivity> c = ParseConnectivity(name);
+  if (!c) OkOrRaise(Invalid("connect: '", name, "' is not one of face, edge, vertex"));
+  return *c;
+}
+
+// A volume indexed volume[..., j, i] (axis 1, x, last, as a raw file read
+// with numpy.fromfile(...).reshape(nz, ny, nx) is) as a ScalarField.
+ScalarField FieldFromVolume(const CArray<float>& volume) {
+  const int d = static_cast<int>(volume.ndim());
+  if (!IsSupportedDim(d)) {
+    OkOrRaise(Invalid("volume: ", d, " axes; a volume has ", kMinDim, " to ", kMaxDim));
+  }
+  std::array<int64_t, kMaxDim> size{1, 1, 1, 1, 1, 1};
+  for (int k = 0; k < d; ++k) size[k] = volume.shape(d - 1 - k);
+  ScalarField f = ValueOrRaise(MakeScalarField(d, size));
+  std::copy(volume.data(), volume.data() + volume.size(), f.values.begin());
+  return f;
+}
+
+Padding PaddingOrRaise(const std::string& name) {
+  const std::optional<Padding> p = ParsePadding(name);
+  if (!p) OkOrRaise(Invalid("padding: '", name, "' is not one of clamp, zero, min"));
+  return *p;
+}
+
+MeshFamily FamilyOrRaise(const std::string& name) {
+  if (name == "sigma_h") return MeshFamily::kCubeTriangulation;
+  if (name == "sigma_d") return MeshFamily::kDiamondMesh;
+  OkOrRaise(Invalid("family: '", name, "' is not sigma_h or sigma_d"));
+  return MeshFamily::kCubeTriangulation;
+}
+
+py::dict Triangulated(const CArray<int64_t>& cubes, bool balance, bool every_cube_centre) {
+  CubeMesh mesh = CubesFromArray(cubes);
+  absl::StatusOr<SimplexMesh> out;
+  {
+    py::gil_scoped_release release;
+    absl::Status st = ValidateCubeMesh(mesh);
+    if (st.ok()) {
+      if (balance) mesh = Balance(mesh, Connectivity::kEdge);
+      TriangulateOptions options;
+      options.refine_every_cube_centre = every_cube_centre;
+      out = Triangulate(mesh, options);
+    } else {
+      out = st;
+    }
+  }
+  py::dict d = MeshToDict(ValueOrRaise(std::move(out)));
+  d["num_cubes"] = mesh.cubes.size();
+  return d;
+}
+
+py::dict Check(int dim, int grid, const CArray<uint32_t>& vertices,
+               const CArray<int32_t>& simplices, const CArray<uint8_t>& level,
+               const CArray<uint8_t>& diamond_class) {
+  const SimplexMesh m = MeshFromArrays(dim, grid, vertices, simplices, level, diamond_class);
+  auto message = [](const absl::Status& st) {
+    return st.ok() ? py::object(py::none()) : py::object(py::str(std::string(st.message())));
+  };
+  absl::Status conforming, orientation, volume;
+  int shapes = -1;
+  int64_t valence = -1, diamonds = -1;
+  {
+    py::gil_scoped_release release;
+    conforming = CheckConforming(m);
+    orientation = CheckOrientation(m);
+    volume = CheckVolume(m);
+    if (conforming.ok()) {
+      shapes = CountShapeClasses(m);
+      valence = MaxValence(m);
+      if (m.diamond_class.size() == m.num_simplices()) diamonds = CountDiamonds(m);
+    }
+  }
+  py::dict out;
+  out["conforming"] = message(conforming);
+  out["orientation"] = message(orientation);
+  out["volume"] = message(volume);
+  out["shape_classes"] = shapes;
+  out["max_valence"] = valence;
+  out["diamonds"] = diamonds;
+  return out;
+}
+
+void WriteMesh(const std::string& path, const std::string& format, int dim, int grid,
+               const CArray<uint32_t>& vertices, const CArray<int32_t>& simplices,
+               const CArray<uint8_t>& level, const CArray<uint8_t>& diamond_class,
+               std::optional<CArray<float>> values, bool ascii) {
+  const SimplexMesh m = MeshFromArrays(dim, grid, vertices, simplices, level, diamond_class);
+  std::vector<float> point_values;
+  if (values) point_values.assign(values->data(), values->data() + values->size());
+  absl::Status st;
+  {
+    py::gil_scoped_release release;
+    std::ostringstream os;
+    if (format == "vtu") {
+      VtuOptions options;
+      if (ascii) options.encoding = VtuOptions::Encoding::kAscii;
+      st = WriteVtu(m, os, values ? &point_values : nullptr, options);
+    } else if (format == "simplices") {
+      WriteSimplices(m, os);
+    } else {
+      st = Invalid("format: '", format, "' is not vtu or simplices");
+    }
+    if (st.ok()) {
+      std::ofstream file(path, std::ios::binary | std::ios::trunc);
+      const std::string bytes = std::move(os).str();
+      file.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+      file.close();
+      if (!file) st = absl::PermissionDeniedError(absl::StrCat(path, ": cannot be written"));
+    }
+  }
+  OkOrRaise(st);
+}
+
+py::bytes Encode(int dim, int grid, const CArray<uint32_t>& vertices,
+                 const CArray<int32_t>& simplices, const CArray<uint8_t>& level,
+                 const CArray<uint8_t>& diamond_class, const std::string& family) {
+  DiamondFile file;
+  file.family = FamilyOrRaise(family);
+  const SimplexMesh m = MeshFromArrays(dim, grid, vertices, simplices, level, diamond_class);
+  absl::StatusOr<DiamondRecords> records;
+  std::string bytes;
+  {
+    py::gil_scoped_release release;
+    records = EncodeSimplices(m);
+    if (records.ok()) {
+      file.records = *std::move(records);
+      bytes = SerializeDiamonds(file);
+    }
+  }
+  if (!records.ok()) RaiseStatus(records.status());
+  return py::bytes(bytes);
+}
+
+py::tuple Decode(const py::bytes& data) {
+  const std::string_view bytes = data;
+  absl::StatusOr<DiamondFile> file;
+  SimplexMesh mesh;
+  {
+    py::gil_scoped_release release;
+    file = ParseDiamonds(bytes, "the bytes");
+    if (file.ok()) mesh = DecodeToMesh(file->records);
+  }
+  const DiamondFile& f = ValueOrRaise(std::move(file));
+  return py::make_tuple(MeshToDict(std::move(mesh)),
+                        f.family == MeshFamily::kDiamondMesh ? "sigma_d" : "sigma_h");
+}
+
+py::tuple Isosurface(int dim, int grid, const CArray<uint32_t>& vertices,
+                     const CArray<int32_t>& simplices, const CArray<float>& values, double iso,
+                     bool check) {
+  const SimplexMesh m = MeshFromArrays(dim, grid, vertices, simplices, CArray<uint8_t>(),
+                                       CArray<uint8_t>());
+  std::vector<float> v(values.data(), values.data() + values.size());
+  absl::StatusOr<TriangleMesh> surface;
+  absl::Status watertight;
+  {
+    py::gil_scoped_release release;
+    surface = ExtractIsosurface(m, v, iso);
+    if (surface.ok() && check) watertight = CheckWatertight(*surface);
+  }
+  TriangleMesh s = ValueOrRaise(std::move(surface));
+  OkOrRaise(watertight);
+  const auto np = static_cast<py::ssize_t>(s.num_points());
+  const auto nc = static_cast<py::ssize_t>(s.num_cells());
+  return py::make_tuple(TakeArray<double>(std::move(s.points), {np, 3}),
+                        TakeArray<int32_t>(std::move(s.triangles), {nc, s.dim}));
+}
+
+py::dict AdaptiveMesh(const CArray<float>& volume, double error, bool relative,
+                      const std::string& method, const std::string& padding) {
+  const ScalarField f = FieldFromVolume(volume);
+  const Padding pad = PaddingOrRaise(padding);
+  std::optional<Table1Stage> stage;
+  if (method == "sigma_h") stage = Table1Stage::kSigmaH;
+  if (method == "sigma_d") stage = Table1Stage::kSigmaDExtract;
+  if (method == "sigma_p") stage = Table1Stage::kSigmaP;
+  if (!stage) OkOrRaise(Invalid("method: '", method, "' is not sigma_h, sigma_d or sigma_p"));
+  if (!(error >= 0) || !std::isfinite(error)) {
+    OkOrRaise(Invalid("error: ", error, " is not a finite number >= 0"));
+  }
+  SimplexMesh mesh;
+  std::vector<float> values;
+  int N = 0;
+  absl::Status st;
+  {
+    py::gil_scoped_release release;
+    absl::StatusOr<ScalarField> grid = ToVertexGrid(f, pad, &N);
+    st = grid.status();
+    if (st.ok() && N < 1) st = Invalid("volume: a vertex grid of level ", N, "; it needs 3 samples on some axis");
+    if (st.ok()) {
+      const double epsilon = relative ? error * grid->range().span() : error;
+      Table1Pipeline pipeline(*grid, N, epsilon);
+      const std::vector<Table1Stage> stages =
+          *stage == Table1Stage::kSigmaDExtract
+              ? std::vector<Table1Stage>{Table1Stage::kSigmaDRefine, *stage}
+              : std::vector<Table1Stage>{Table1Stage::kRefineCubes, Table1Stage::kBalance, *stage};
+      for (Table1Stage s : stages) {
+        if (st.ok()) st = pipeline.Run(s);
+      }
+      if (st.ok()) {
+        const Table1Outputs& o = pipeline.outputs();
+        mesh = *stage == Table1Stage::kSigmaH ? o.sigma_h
+               : *stage == Table1Stage::kSigmaP ? o.sigma_p : o.sigma_d;
+        values = FieldAtVertices(*grid, N, mesh);
+      }
+    }
+  }
+  OkOrRaise(st);
+  const auto nv = static_cast<py::ssize_t>(values.size());
+  py::dict out = MeshToDict(std::move(mesh));
+  out["values"] = TakeArray<float>(std::move(values), {nv});
+  out["N"] = N;
+  return out;
+}
+
+std::string Table1(const CArray<float>& volume, std::optional<double> error, bool relative,
+                   std::optional<int64_t> target_cubes, std::optional<double> iso,
+                   const std::string& padding) {
+  const ScalarField f = FieldFromVolume(volume);
+  const Padding pad = PaddingOrRaise(padding);
+  Table1Options options;
+  if (error) (relative ? options.relative_epsilon : options.epsilon) = *error;
+  options.target_cubes = target_cubes;
+  options.iso = iso;
+  absl::StatusOr<Table1Report> report;
+  {
+    py::gil_scoped_release release;
+    absl::StatusOr<ScalarField> grid = ToVertexGrid(f, pad);
+    absl::Status st = grid.ok() ? ValidateTable1Options(options, f.dim) : grid.status();
+    report = st.ok() ? RunTable1(*grid, options) : absl::StatusOr<Table1Report>(st);
+  }
+  Table1Context context;
+  context.source = "numpy";
+  context.type = "float32";
+  context.volume_shape = ShapeToString(f);
+  context.volume_samples = f.SampleCount();
+  context.padding = padding;
+  return Table1Json(ValueOrRaise(std::move(report)), context).dump();
+}
+
+// DiamondHierarchy for Python: refine and coarsen by centres, refine to a
+// field's error, the mesh and its encoding.
+class PyHierarchy {
+ public:
+  PyHierarchy(int dim, int level) : h_(ValueOrRaise(DiamondHierarchy::Create(dim, level))) {}
+
+  int dim() const { return h_.dim(); }
+  int level() const { return h_.grid(); }
+  size_t num_refined() const { return h_.num_refined(); }
+
+  // Each row of centres in turn; returns the diamonds refined in all.
+  size_t Refine(const CArray<int64_t>& centres) {
+    size_t refined = 0;
+    for (const Point& c : Centres(centres)) refined += ValueOrRaise(h_.Refine(c)).size();
+    return refined;
+  }
+  void Coarsen(const CArray<int64_t>& centres) {
+    for (const Point& c : Centres(centres)) OkOrRaise(h_.Coarsen(c));
+  }
+  size_t RefineToError(const CArray<float>& volume, double error, bool relative,
+                       const std::string& padding) {
+    const ScalarField f = FieldFromVolume(volume);
+    if (f.dim != h_.dim()) {
+      OkOrRaise(Invalid("field: dim ", f.dim, " for a hierarchy of dim ", h_.dim()));
+    }
+    const size_t before = h_.num_refined();
+    absl::Status st;
+    {
+      py::gil_scoped_release release;
+      absl::StatusOr<ScalarField> grid = ToVertexGridAtLevel(f, h_.grid() - 1, PaddingOrRaiseNoGil(padding, st));
+      if (st.ok()) st = grid.status();
+      if (st.ok()) {
+        const double epsilon = relative ? error * grid->range().span() : error;
+        absl::StatusOr<DiamondHierarchy> by_error = RefineDiamondsByError(*grid, h_.grid() - 1, epsilon);
+        st = by_error.status();
+        if (st.ok()) {
+          std::vector<Point> refined = h_.RefinedCentres();
+          const std::vector<Point> more = by_error->RefinedCentres();
+          refined.insert(refined.end(), more.begin(), more.end());
+          absl::StatusOr<DiamondHierarchy> merged =
+              DiamondHierarchy::FromRefined(h_.dim(), h_.grid(), refined);
+          st = merged.status();
+          if (st.ok()) h_ = *std::move(merged);
+        }
+      }
+    }
+    OkOrRaise(st);
+    return h_.num_refined() - before;
+  }
+  py::dict Mesh() const {
+    SimplexMesh m;
+    {
+      py::gil_scoped_release release;
+      m = DecodeToMesh(h_.Encode());
+    }
+    return MeshToDict(std::move(m));
+  }
+  py::bytes Encode() const {
+    DiamondFile file;
+    file.family = MeshFamily::kDiamondMesh;
+    file.records = h_.Encode();
+    return py::bytes(SerializeDiamonds(file));
+  }
+
+ private:
+  static Padding PaddingOrRaiseNoGil(const std::string& name, absl::Status& st) {
+    const std::optional<Padding> p = ParsePadding(name);
+    if (!p) st = Invalid("padding: '", name, "' is not one of clamp, zero, min");
+    return p.value_or(Padding::kClamp);
+  }
+  std::vector<Point> Centres(const CArray<int64_t>& centres) const {
+    const int d = h_.dim();
+    if (centres.ndim() != 2 || centres.shape(1) != d) {
+      OkOrRaise(Invalid("centres: expected an (n, ", d, ") array of grid points"));
+    }
+    const int64_t side = int64_t{1} << h_.grid();
+    std::vector<Point> out(centres.shape(0));
+    const int64_t* row = centres.data();
+    for (size_t i = 0; i < out.size(); ++i, row += d) {
+      for (int k = 0; k < d; ++k) {
+        if (row[k] < 0 || row[k] > side) {
+          OkOrRaise(Invalid("centres[", i, "]: coordinate ", row[k], " is outside [0, 2^",
+                            h_.grid(), "]"));
+        }
+        out[i][k] = static_cast<uint32_t>(row[k]);
+      }
+    }
+    return out;
+  }
+  DiamondHierarchy h_;
+};
+
+}  // namespace
+
+void RegisterOffline(py::module_& m) {
+  m.def("generate", [](int dim, const std::string& kind, int level, uint64_t seed) {
+    const std::optional<GeneratorKind> k = ParseGeneratorKind(kind);
+    if (!k) OkOrRaise(Invalid("kind: '", kind, "' is not one of uniform, sphere, point, random"));
+    absl::StatusOr<CubeMesh> mesh;
+    {
+      py::gil_scoped_release release;
+      mesh = GenerateCubeMesh(dim, *k, level, seed);
+    }
+    return CubesToArray(ValueOrRaise(std::move(mesh)));
+  });
+  m.def("balance", [](const CArray<int64_t>& cubes, const std::string& connect) {
+    CubeMesh mesh = CubesFromArray(cubes);
+    const Connectivity c = ConnectivityOrRaise(connect);
+    absl::Status st;
+    {
+      py::gil_scoped_release release;
+      st = ValidateCubeMesh(mesh);
+      if (st.ok()) mesh = Balance(mesh, c);
+    }
+    OkOrRaise(st);
+    return CubesToArray(mesh);
+  });
+  m.def("is_balanced", [](const CArray<int64_t>& cubes, const std::string& connect) {
+    const CubeMesh mesh = CubesFromArray(cubes);
+    return IsBalanced(mesh, ConnectivityOrRaise(connect));
+  });
+  m.def("read_cubes", [](const std::string& path) {
+    std::ifstream in(path);
+    if (!in) OkOrRaise(absl::NotFoundError(absl::StrCat(path, ": cannot be opened")));
+    absl::StatusOr<CubeMesh> mesh;
+    {
+      py::gil_scoped_release release;
+      mesh = ReadCubes(in, path);
+    }
+    return CubesToArray(ValueOrRaise(std::move(mesh)));
+  });
+  m.def("write_cubes", [](const std::string& path, const CArray<int64_t>& cubes) {
+    const CubeMesh mesh = CubesFromArray(cubes);
+    std::ofstream out(path, std::ios::trunc);
+    WriteCubes(mesh, out);
+    out.close();
+    if (!out) OkOrRaise(absl::PermissionDeniedError(absl::StrCat(path, ": cannot be written")));
+  });
+  m.def("triangulate", &Triangulated);
+  m.def("check", &Check);
+  m.def("write_mesh", &WriteMesh);
+  m.def("encode", &Encode);
+  m.def("decode", &Decode);
+  m.def("isosurface", &Isosurface);
+  m.def("adaptive_mesh", &AdaptiveMesh);
+  m.def("table1", &Table1);
+  m.def("max_level", [](int dim) {
+    if (!IsSupportedDim(dim)) OkOrRaise(Invalid("dim ", dim, " is outside [", kMinDim, ", ", kMaxDim, "]"));
+    return MaxLevel(dim);
+  });
+  py::class_<PyHierarchy>(m, "Hierarchy")
+      .def(py::init<int, int>())
+      .def_property_readonly("dim", &PyHierarchy::dim)
+      .def_property_readonly("level", &PyHierarchy::level)
+      .def_property_readonly("num_refined", &PyHierarchy::num_refined)
+      .def("refine", &PyHierarchy::Refine)
+      .def("coarsen", &PyHierarchy::Coarsen)
+      .def("refine_to_error", &PyHierarchy::RefineToError)
+      .def("mesh", &PyHierarchy::Mesh)
+      .def("encode", &PyHierarchy::Encode);
+}
+
+}  // namespace diamesh::python

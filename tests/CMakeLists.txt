@@ -150,15 +150,26 @@ add_test(NAME install_test
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/packaging/install_test.sh
                  ${CMAKE_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/install_prefix)
 
-# The Python package's pytest suite (python/tests), with Debian's python3
-# and the package from the build tree; the client tests start a diameshd.
+# The Python package's pytest suites (python/tests), with Debian's python3
+# and the package from the build tree; the client and example tests start
+# a diameshd.
 if(DIAMESH_PYTHON)
-  foreach(suite offline bad_input client)
+  set(python_env "PYTHONPATH=${CMAKE_BINARY_DIR}/python")
+  if(DIAMESH_SANITIZE)
+    # The extension under python3, which is not sanitized: the runtimes
+    # are preloaded, and CPython's own allocations are not leaks.
+    foreach(lib asan ubsan)
+      execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=lib${lib}.so
+                      OUTPUT_VARIABLE ${lib}_path OUTPUT_STRIP_TRAILING_WHITESPACE)
+    endforeach()
+    string(APPEND python_env ";LD_PRELOAD=${asan_path}:${ubsan_path};ASAN_OPTIONS=detect_leaks=0")
+  endif()
+  foreach(suite offline bad_input client examples)
     add_test(NAME python_${suite}_test
              COMMAND ${DIAMESH_SYSTEM_PYTHON} -m pytest -q -p no:cacheprovider
                      ${PROJECT_SOURCE_DIR}/python/tests/test_${suite}.py)
     set_tests_properties(python_${suite}_test PROPERTIES
-      ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;DIAMESHD=$<TARGET_FILE:diameshd>"
+      ENVIRONMENT "${python_env};DIAMESHD=$<TARGET_FILE:diameshd>"
       LABELS python)
   endforeach()
 endif()

@@ -9,10 +9,11 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/install-deps.sh
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DDIAMESH_BENCHMARKS=OFF
-# Only the two binaries the demo runs, not the tests: on two cores the first
+# Only what the demo runs (the two binaries, the Python package), not the tests: on two cores the first
 # build takes about 5 minutes, a rebuild seconds.
-echo "== building diamesh and diameshd (the first build takes a few minutes)"
-cmake --build build -j "$(nproc)" --target diamesh diameshd
+echo "== building diamesh, diameshd and the Python package (the first build takes a few minutes)"
+python_package=$(grep -q '^DIAMESH_PYTHON:BOOL=ON' build/CMakeCache.txt && echo diamesh_python_package || true)
+cmake --build build -j "$(nproc)" --target diamesh diameshd $python_package
 out=demo-out
 mkdir -p "$out"
 bin=build/bin/diamesh
@@ -56,6 +57,11 @@ for _ in $(seq 1 100); do
   sleep 0.1
 done
 DIAMESH=$bin SERVER=$server OUT=$out scripts/demo-session.sh
+if [[ -n "$python_package" ]]; then
+  echo "== Python: the package offline and as a client (examples/)"
+  PYTHONPATH=build/python /usr/bin/python3 examples/volume_to_isosurface.py "$out"
+  PYTHONPATH=build/python /usr/bin/python3 examples/server_session.py "$server"
+fi
 echo "== stop the server (SIGTERM)"
 kill -TERM "$pid"
 wait "$pid"

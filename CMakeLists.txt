@@ -22,6 +22,9 @@ find_package(pybind11 CONFIG QUIET)
 option(DIAMESH_PYTHON "Build the Python package (needs pybind11-dev)" ${pybind11_FOUND})
 if(DIAMESH_PYTHON)
   set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+  # -fPIC alone lets a global function be interposed, so g++ would stop
+  # inlining it within its own file; nothing here relies on interposition.
+  add_compile_options(-fno-semantic-interposition)
 endif()
 if(DIAMESH_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)

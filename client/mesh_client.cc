@@ -826,9 +826,10 @@ absl::Status MeshAssembler::AddSerialized(std::string_view bytes) {
 
 absl::StatusOr<ExtractedMesh> MeshAssembler::Finish() && {
   if (!impl_->error.ok()) return impl_->error;
-  if (absl::Status st = FinishMesh(impl_->sink, impl_->corner_values, impl_->out); !st.ok()) {
-    return st;
-  }
+  // Whatever happens, the assembler is spent: its sink has been consumed.
+  absl::Status st = FinishMesh(impl_->sink, impl_->corner_values, impl_->out);
+  impl_->error = absl::FailedPreconditionError("MeshAssembler: Finish was called already");
+  if (!st.ok()) return st;
   return std::move(impl_->out);
 }
 

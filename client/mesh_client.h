@@ -160,6 +160,7 @@ class MeshAssembler {
   absl::Status Add(const v1::ExtractResponse& message);
   // The same from the message's serialized bytes.
   absl::Status AddSerialized(std::string_view bytes);
+  // Once: afterwards Add and Finish return FAILED_PRECONDITION.
   absl::StatusOr<ExtractedMesh> Finish() &&;
 
  private:

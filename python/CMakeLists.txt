@@ -1,5 +1,6 @@
 # The Python package `diamesh` (python/diamesh): the extension diamesh._core
-# (pybind11, over core, the experiment and the client library), the pure
+# (pybind11, over core, the experiment, the client library and the command
+# line's limits), the pure
 # Python layer, and the gRPC stubs generated from proto/ with grpc_tools.
 # Everything lands in build/python/diamesh, so that PYTHONPATH=build/python
 # imports it; `cmake --install` copies that package (cmake/install.cmake).
@@ -12,13 +13,16 @@ set_target_properties(diamesh_python PROPERTIES
   OUTPUT_NAME _core
   LIBRARY_OUTPUT_DIRECTORY ${package_dir})
 target_include_directories(diamesh_python PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(diamesh_python PRIVATE diamesh_core diamesh_experiment diamesh_client diamesh_version)
+target_link_libraries(diamesh_python PRIVATE diamesh_core diamesh_experiment diamesh_client
+  diamesh_cli_common diamesh_version)
 set(ext_files)
 foreach(f ext/status.h ext/status.cc ext/arrays.h ext/offline.cc ext/extract.cc ext/module.cc)
   list(APPEND ext_files ${CMAKE_CURRENT_SOURCE_DIR}/${f})
 endforeach()
+# diamesh_cli_common for the command line's memory limits
+# (cli/resource_limits.h), the same refusals as the commands'.
 diamesh_declare_module(diamesh_python FILES ${ext_files}
-  DEPS diamesh_core diamesh_experiment diamesh_client)
+  DEPS diamesh_core diamesh_experiment diamesh_client diamesh_cli_common)
 
 # The pure-Python layer, copied next to the extension.
 set(py_sources __init__.py __init__.pyi errors.py mesh.py offline.py client.py _core.pyi py.typed)

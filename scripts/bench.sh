@@ -7,7 +7,7 @@
 #   bash scripts/bench.sh [--quick] [--instructions] [--no-build] [BENCH ...]
 #
 #   BENCH           any of: balance triangulate encoding pipeline service extract
-#                   latency memory files (default: all nine, in that order;
+#                   latency memory files python (default: all ten, in that order;
 #                   about 25 minutes on two cores, plus the first build).
 #                   latency (refine_latency_bench: meshes of 10^6, 10^7 and
 #                   10^8 tetrahedra) takes about 4 minutes of them, and
@@ -15,7 +15,9 @@
 #                   10^8 one; memory (memory_bench: 10 meshes of 10^7
 #                   tetrahedra under --cache-bytes) about 5 minutes; files
 #                   (file_output_bench: triangulate processes per output
-#                   format, 2x10^7 tetrahedra) about 1 minute
+#                   format, 2x10^7 tetrahedra) about 1 minute; python
+#                   (python/bench.py: the package against the C++ call and
+#                   the raw stream, 2x10^7 tetrahedra) about 2 minutes
 #   --quick         the benchmarks' smoke sizes (seconds; the figures mean
 #                   little, the goals are set for the full sizes)
 #   --instructions  also count Triangulator::Run's instructions per cube
@@ -35,12 +37,12 @@ for a in "$@"; do
     --quick) quick=(--quick) ;;
     --instructions) instructions=1 ;;
     --no-build) build=0 ;;
-    balance|triangulate|encoding|pipeline|service|extract|latency|memory|files) benches+=("$a") ;;
+    balance|triangulate|encoding|pipeline|service|extract|latency|memory|files|python) benches+=("$a") ;;
     -h|--help) sed -n '2,25p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "bench.sh: unknown argument '$a' (see --help)" >&2; exit 2 ;;
   esac
 done
-((${#benches[@]})) || benches=(balance triangulate encoding pipeline service extract latency memory files)
+((${#benches[@]})) || benches=(balance triangulate encoding pipeline service extract latency memory files python)
 
 if ((build)); then
   scripts/install-deps.sh --bench
@@ -64,6 +66,7 @@ headline() {
     latency) grep -E '^  sphere_l[0-9]+: level|fdatasync|^  (mesh|sphere_l[0-9]+) .*\||per tetrahedron|^    sphere_l[0-9]+ .* tets:|goal:' ;;
     memory) grep -E '^memory_bench|stored:|^[A-Z][a-z]+:|start until|steady|^(PASS|FAIL)' ;;
     files) grep -E '^diamesh triangulate|^output|^\.|^goal' ;;
+    python) grep -E '^triangulate:|^extract:|ratio' ;;
   esac
 }
 
@@ -72,6 +75,7 @@ exe_of() {  # NAME: the benchmark's executable
     latency) echo refine_latency_bench ;;
     memory) echo memory_bench ;;
     files) echo file_output_bench ;;
+    python) echo python/bench.py ;;
     *) echo "$1_bench" ;;
   esac
 }
@@ -80,10 +84,16 @@ run() {  # NAME ARGS...: runs NAME's benchmark, its output in bench-out/NAME.txt
   local name=$1
   shift
   local exe=$bin/$(exe_of "$name")
-  [[ -x $exe ]] || { echo "$exe is missing: build without --no-build" >&2; exit 2; }
-  echo "== $name: $exe $* (full output: $out/$name.txt)"
+  local cmd=("$exe")
+  if [[ $name == python ]]; then  # the package of build-bench, its binaries
+    exe=build-bench/python/diamesh/__init__.py
+    cmd=(env PYTHONPATH=build-bench/python /usr/bin/python3 python/bench.py
+         --diamesh "$bin/diamesh" --diameshd "$bin/diameshd")
+  fi
+  [[ -e $exe ]] || { echo "$exe is missing: build without --no-build" >&2; exit 2; }
+  echo "== $name: ${cmd[*]} $* (full output: $out/$name.txt)"
   local t0=$SECONDS
-  "$exe" "$@" >"$out/$name.txt"
+  "${cmd[@]}" "$@" >"$out/$name.txt"
   echo "   done in $((SECONDS - t0)) s"
 }
 
@@ -108,6 +118,8 @@ for b in "${benches[@]}"; do
     memory) run memory "${quick[@]}" ;;
     # Whole triangulate processes against their algorithm time, per format.
     files) run files "${quick[@]}" ;;
+    # The Python package: triangulate against the C++ call, extract rates.
+    python) run python "${quick[@]}" ;;
   esac
 done
 if ((instructions)); then

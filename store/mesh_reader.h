@@ -135,9 +135,6 @@ class DiamondChunker : public ExtractSink {
 
  private:
   absl::Status Flush();
-  // levels and classes: one per simplex, or both null.
-  absl::Status Add(const uint64_t* packed, const uint8_t* levels, const uint8_t* classes,
-                   size_t n);
   int d_;
   size_t chunk_;
   size_t max_bytes_;

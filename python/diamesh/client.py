@@ -23,6 +23,7 @@ _KINDS = {"cubes": pb.MESH_KIND_CUBES, "diamonds": pb.MESH_KIND_DIAMONDS}
 _STORAGE = {"diamond": pb.STORAGE_FORM_DIAMOND, "explicit": pb.STORAGE_FORM_EXPLICIT,
             "both": pb.STORAGE_FORM_BOTH}
 _PADDING = {"clamp": pb.PADDING_CLAMP, "zero": pb.PADDING_ZERO, "min": pb.PADDING_MIN}
+_SOURCES = {"diamond": pb.EXTRACT_SOURCE_DIAMOND, "explicit": pb.EXTRACT_SOURCE_EXPLICIT}
 _ENCODINGS = {None: pb.VERTEX_ENCODING_UNSPECIFIED, "diamonds": pb.VERTEX_ENCODING_DIAMONDS,
               "packed": pb.VERTEX_ENCODING_PACKED, "coords": pb.VERTEX_ENCODING_COORDS}
 
@@ -81,12 +82,28 @@ def _refine_request(name, request_id, op, counts_only):
     if isinstance(op, pb.RefineRequest):
         r = pb.RefineRequest()
         r.CopyFrom(op)
-    elif isinstance(op, dict):
+        r.name = name
+        r.request_id = request_id
+        r.counts_only = r.counts_only or bool(counts_only)
+        r.delta_encoding = pb.DELTA_ENCODING_DIAMONDS
+        return r
+    try:
+        return _refine_request_of_dict(name, request_id, op, counts_only)
+    except (TypeError, ValueError) as e:  # protobuf's range and type errors
+        if isinstance(e, InvalidArgumentError):
+            raise
+        raise InvalidArgumentError(f"refine: operation {op!r}: {e}") from None
+
+
+def _refine_request_of_dict(name, request_id, op, counts_only):
+    if isinstance(op, dict):
         r = pb.RefineRequest()
         keys = set(op)
         if "point" in keys:
+            if "level" not in keys:
+                raise InvalidArgumentError(f"refine: operation {op!r}: a point needs a level")
             r.refine_point.point.extend(float(x) for x in op["point"])
-            r.refine_point.level = int(op.get("level", 0))
+            r.refine_point.level = int(op["level"])
         elif "diamond" in keys:
             r.refine_diamond.centre.extend(int(x) for x in op["diamond"])
         elif "coarsen" in keys:
@@ -131,6 +148,12 @@ class Client:
         if not isinstance(address, str) or address.rpartition(":")[2] == "" or \
                 not address.rpartition(":")[2].isdigit():
             raise InvalidArgumentError(f"address: '{address}': expected HOST:PORT")
+        if timeout is not None and (isinstance(timeout, bool) or
+                                    not isinstance(timeout, (int, float)) or not timeout > 0):
+            raise InvalidArgumentError(f"timeout: expected seconds > 0, got {timeout!r}")
+        for arg, value in (("token", token), ("tls_ca", tls_ca)):
+            if value is not None and not isinstance(value, (str, os.PathLike)):
+                raise InvalidArgumentError(f"{arg}: expected a string, got {value!r}")
         self.address = address
         options = [("grpc.max_receive_message_length", -1),
                    ("grpc.max_send_message_length", -1)]
@@ -169,6 +192,17 @@ class Client:
                                    "is it running?")
         return error_for(code, details)
 
+    @staticmethod
+    def _message(cls, **fields):
+        """cls(**fields), protobuf's type and range errors as InvalidArgumentError."""
+        for key in ("name",):
+            if key in fields and not isinstance(fields[key], str):
+                raise InvalidArgumentError(f"{key}: expected a string, got {fields[key]!r}")
+        try:
+            return cls(**fields)
+        except (TypeError, ValueError) as e:
+            raise InvalidArgumentError(f"{cls.__name__}: {e}") from None
+
     def _call(self, method, request):
         try:
             return method(request, timeout=self._unary_timeout(), metadata=self._metadata)
@@ -186,8 +220,8 @@ class Client:
             raise InvalidArgumentError(f"kind: '{kind}' is not cubes or diamonds")
         if storage not in _STORAGE:
             raise InvalidArgumentError(f"storage: '{storage}' is not diamond, explicit or both")
-        r = pb.CreateMeshRequest(name=name, dim=int(dim), max_level=int(max_level),
-                                 kind=_KINDS[kind], storage=_STORAGE[storage])
+        r = self._message(pb.CreateMeshRequest, name=name, dim=dim, max_level=max_level,
+                          kind=_KINDS[kind], storage=_STORAGE[storage])
         if field == "uploaded":
             r.field.uploaded.SetInParent()
         elif field is not None:
@@ -196,7 +230,7 @@ class Client:
 
     def get(self, name):
         """The mesh's descriptor: dim, kind, version, counts, ... (dict)."""
-        return _mesh_info(self._call(self._stub.GetMesh, pb.GetMeshRequest(name=name)))
+        return _mesh_info(self._call(self._stub.GetMesh, self._message(pb.GetMeshRequest, name=name)))
 
     def list(self):
         """Every mesh's descriptor (list of dicts)."""
@@ -205,12 +239,13 @@ class Client:
 
     def delete(self, name):
         """Deletes the mesh and everything stored for it."""
-        self._call(self._stub.DeleteMesh, pb.DeleteMeshRequest(name=name))
+        self._call(self._stub.DeleteMesh, self._message(pb.DeleteMeshRequest, name=name))
 
     def stats(self, name, compact=False):
         """Counts and bytes on disk per storage form (dict); compact first
         flushes and compacts the mesh's data (seconds on big meshes)."""
-        r = self._call(self._stub.Stats, pb.StatsRequest(name=name, compact=bool(compact)))
+        r = self._call(self._stub.Stats, self._message(pb.StatsRequest, name=name,
+                                                       compact=bool(compact)))
         out = {"mesh": _mesh_info(r.mesh)}
         for f in r.DESCRIPTOR.fields:
             if f.name != "mesh" and f.label == f.LABEL_REPEATED:
@@ -235,6 +270,11 @@ class Client:
         new descriptor (dict)."""
         from .offline import _integer_array
         arr = _integer_array(cubes, "cubes")
+        dim = self.get(name)["dim"]
+        if arr.shape[1] != dim + 1:
+            raise InvalidArgumentError(
+                f"cubes: {arr.shape[1]} columns for the dim-{dim} mesh '{name}', which takes "
+                f"{dim + 1} (level, then {dim} positions)")
         if arr.size and (arr.min() < 0 or arr.max() > 0xFFFFFFFF):
             raise InvalidArgumentError("cubes: levels and positions are in [0, 2^32)")
         flat = arr.astype(np.uint32).reshape(-1)
@@ -278,12 +318,16 @@ class Client:
         diamesh.v1 RefineRequest. A failed operation changes nothing and its
         result carries the error; the stream goes on."""
         requests = [_refine_request(name, i + 1, op, counts_only) for i, op in enumerate(ops)]
+        family = "sigma_d" if self.get(name)["kind"] == "diamonds" else "sigma_h"
         try:
             answers = self._stub.Refine(iter(requests), timeout=self._timeout,
                                         metadata=self._metadata)
             pending = None
             for r in answers:
-                if pending is None or pending["request_id"] != r.request_id:
+                if pending is not None and pending["request_id"] != r.request_id:
+                    raise error_for("INTERNAL", f"malformed Refine answer: request "
+                                    f"{pending['request_id']}'s ended without its last message")
+                if pending is None:
                     error = None
                     if r.status.code != 0:
                         error = error_for(grpc.StatusCode(
@@ -301,25 +345,35 @@ class Client:
                         pending[side].add(pb.ExtractResponse(
                             version=r.version, diamonds=block).SerializeToString())
                 if r.last:
-                    yield _finish_refine(pending, counts_only)
+                    yield _finish_refine(pending, family)
                     pending = None
+            if pending is not None:
+                raise error_for("INTERNAL", f"malformed Refine answer: the stream ended inside "
+                                f"request {pending['request_id']}'s answer")
         except grpc.RpcError as e:
             raise self._error(e) from None
 
     # Extraction.
 
-    def extract(self, name, version=0, box=None, lod_error=0.0, values=False, encoding=None):
+    def extract(self, name, version=0, box=None, lod_error=0.0, values=False, encoding=None,
+                source="diamond"):
         """The mesh (or the part of it whose diamonds' centres lie in box, or
         a coarser level of detail lod_error) at version (0: current), as a
         Mesh with level and diamond_class (from the diamond store); with
         values, the field at its vertices (Mesh.values). The wire carries the
         diamond records (about 0.5 bytes per tetrahedron) unless values ask
         for vertices; C++ decodes them inside the extension. encoding:
-        None (that choice), "diamonds", "packed" or "coords"."""
+        None (that choice), "diamonds", "packed" or "coords". source:
+        "diamond" (the diamond store) or "explicit" (a mesh stored as
+        simplices too, storage "explicit" or "both"; vertices only, no
+        level or diamond_class)."""
         if encoding not in _ENCODINGS:
             raise InvalidArgumentError(f"encoding: '{encoding}' is not diamonds, packed or coords")
-        r = pb.ExtractRequest(name=name, version=int(version), lod_error=float(lod_error),
-                              with_values=bool(values), vertex_encoding=_ENCODINGS[encoding])
+        if source not in _SOURCES:
+            raise InvalidArgumentError(f"source: '{source}' is not diamond or explicit")
+        r = self._message(pb.ExtractRequest, name=name, version=version,
+                          lod_error=float(lod_error), with_values=bool(values),
+                          vertex_encoding=_ENCODINGS[encoding], source=_SOURCES[source])
         if box is not None:
             r.box.CopyFrom(_box(box))
         info = self.get(name)  # NOT_FOUND before the stream; the size hint
@@ -336,7 +390,8 @@ class Client:
         if parts["dim"] == 0:  # nothing in the box
             d = info["dim"]
             parts = {"dim": d, "grid": info["grid"], "vertices": np.zeros((0, d), np.uint32),
-                     "simplices": np.zeros((0, d + 1), np.int32), "version": parts["version"]}
+                     "simplices": np.zeros((0, d + 1), np.int32), "version": parts["version"],
+                     "values": np.zeros(0, np.float32) if values else None}
         family = "sigma_d" if info["kind"] == "diamonds" else "sigma_h"
         return Mesh(parts, family, version=parts["version"])
 
@@ -353,10 +408,11 @@ def _grpc_code(value):
     return grpc.StatusCode.UNKNOWN.value
 
 
-def _finish_refine(pending, counts_only):
+def _finish_refine(pending, family):
     meshes = {}
     for side in ("added", "removed"):
         a = pending[side]
-        meshes[side] = Mesh(a.finish()) if a is not None else None
+        meshes[side] = (Mesh(a.finish(), family, version=pending["version"])
+                        if a is not None else None)
     return RefineResult(pending["request_id"], pending["error"], pending["version"],
                         pending["counts"], meshes["added"], meshes["removed"])

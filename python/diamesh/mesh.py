@@ -4,10 +4,40 @@ import os
 import numpy as np
 
 from . import _core
-from .errors import InvalidArgumentError
+from .errors import InvalidArgumentError, PermissionDeniedError
 
 # The formats diamesh writes itself; other extensions go to meshio.
 _OWN_FORMATS = {".vtu": "vtu", ".simplices": "simplices"}
+
+
+def _checked_int(value, name):
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise InvalidArgumentError(f"{name}: expected an integer, got {value!r}")
+    if not -(1 << 31) <= int(value) < (1 << 31):
+        raise InvalidArgumentError(f"{name}: {value} is out of range")
+    return int(value)
+
+
+def _read_only(a):
+    view = a.view()
+    view.flags.writeable = False
+    return view
+
+
+def _checked_array(a, name, dtype, ndim):
+    """a as a read-only C-contiguous array of dtype (None stays None): an
+    integer array whose values fit dtype, with ndim axes."""
+    if a is None:
+        return None
+    arr = np.asarray(a)
+    if arr.dtype == object or arr.dtype.kind not in "iu":
+        raise InvalidArgumentError(f"{name}: expected an integer array, got dtype {arr.dtype}")
+    if arr.ndim != ndim:
+        raise InvalidArgumentError(f"{name}: expected {ndim} axes, got shape {arr.shape}")
+    info = np.iinfo(dtype)
+    if arr.size and (arr.min() < info.min or arr.max() > info.max):
+        raise InvalidArgumentError(f"{name}: values outside [{info.min}, {info.max}] ({dtype.__name__})")
+    return _read_only(np.ascontiguousarray(arr, dtype=dtype))
 
 
 class Mesh:
@@ -29,18 +59,32 @@ class Mesh:
     """
 
     def __init__(self, parts, family="sigma_h", values=None, version=None):
-        self.dim = int(parts["dim"])
-        self.grid = int(parts["grid"])
-        self.vertices = parts["vertices"]
-        self.simplices = parts["simplices"]
-        self.level = parts.get("level")
-        self.diamond_class = parts.get("diamond_class")
-        self.values = values if values is not None else parts.get("values")
+        """A mesh from a dict of its arrays (dim, grid, vertices, simplices,
+        and optionally level, diamond_class, values), as the library's calls
+        make it. Given arrays are checked for dtype, range and shape and kept
+        as read-only views (converted copies where the dtype differs); the
+        indices are checked against the vertices when the mesh is used."""
+        if family not in ("sigma_h", "sigma_d"):
+            raise InvalidArgumentError(f"family: '{family}' is not sigma_h or sigma_d")
+        self.dim = _checked_int(parts["dim"], "dim")
+        self.grid = _checked_int(parts["grid"], "grid")
+        self.vertices = _checked_array(parts["vertices"], "vertices", np.uint32, 2)
+        self.simplices = _checked_array(parts["simplices"], "simplices", np.int32, 2)
+        self.level = _checked_array(parts.get("level"), "level", np.uint8, 1)
+        self.diamond_class = _checked_array(parts.get("diamond_class"), "diamond_class",
+                                            np.uint8, 1)
+        if values is None:
+            values = parts.get("values")
+        if values is not None:
+            values = np.asarray(values)
+            if values.dtype.kind not in "iuf" or values.shape != (len(self.vertices),):
+                raise InvalidArgumentError(
+                    f"values: expected ({len(self.vertices)},) numbers, one per vertex, "
+                    f"got {values.dtype} {values.shape}")
+            values = _read_only(np.ascontiguousarray(values, dtype=np.float32))
+        self.values = values
         self.family = family
         self.version = version
-        for a in (self.vertices, self.simplices, self.level, self.diamond_class, self.values):
-            if isinstance(a, np.ndarray):
-                a.flags.writeable = False
 
     def __repr__(self):
         return (f"<diamesh.Mesh dim={self.dim} grid={self.grid} "
@@ -106,8 +150,12 @@ class Mesh:
         path = os.fspath(path)
         ext = os.path.splitext(path)[1].lower()
         if ext == ".diamonds":
-            with open(path, "wb") as f:
-                f.write(self.encode())
+            data = self.encode()
+            try:
+                with open(path, "wb") as f:
+                    f.write(data)
+            except OSError as e:
+                raise PermissionDeniedError(f"{path}: cannot be written ({e.strerror})") from None
             return
         if ext in _OWN_FORMATS:
             values = None

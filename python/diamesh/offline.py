@@ -27,6 +27,20 @@ def _integer_array(a, name, columns=None):
     return np.ascontiguousarray(arr, dtype=np.int64)
 
 
+def _int(value, name, lo=-(1 << 31), hi=(1 << 31) - 1):
+    """value as an int in [lo, hi], or InvalidArgumentError naming name."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise InvalidArgumentError(f"{name}: expected an integer, got {value!r}")
+    if not lo <= int(value) <= hi:
+        raise InvalidArgumentError(f"{name}: {value} is outside [{lo}, {hi}]")
+    return int(value)
+
+
+def _max_cells(value):
+    """0 (the default: what fits in half the machine's memory) or the limit."""
+    return 0 if value is None else _int(value, "max_cells", 1, (1 << 64) - 1)
+
+
 def _float_volume(volume, name="volume"):
     """volume as a C-contiguous float32 array of 2 to 6 axes, all finite."""
     arr = np.asarray(volume)
@@ -48,7 +62,7 @@ def _float_volume(volume, name="volume"):
     return out
 
 
-def generate(dim, kind="sphere", level=5, seed=1):
+def generate(dim, kind="sphere", level=5, seed=1, max_cells=None):
     """An adaptive cube mesh (not balanced), as an (n, dim+1) int64 array of
     rows (level, position_1, ..., position_dim); cube (l, p) is the box
     prod_k [p_k, p_k + 1] / 2^l.
@@ -56,20 +70,27 @@ def generate(dim, kind="sphere", level=5, seed=1):
     kind: "uniform" (every cube at level), "sphere" (refined along the
     sphere |x - 0.5| = 0.375), "point" (towards one point, the worst case for
     balancing) or "random" (seeded). dim: 2 to 6; level: 0 to max_level(dim).
+    max_cells: the most cubes to make; by default what fits in half the
+    machine's memory. A mesh over it is refused (ResourceExhaustedError)
+    before it is made, as on the command line.
     """
-    return _core.generate(int(dim), str(kind), int(level), int(seed))
+    return _core.generate(_int(dim, "dim"), str(kind), _int(level, "level"),
+                          _int(seed, "seed", 0, (1 << 64) - 1), _max_cells(max_cells))
 
 
-def balance(cubes, connect="edge"):
+def balance(cubes, connect="edge", max_cells=None):
     """The coarsest refinement of cubes in which neighbours across a face,
     edge or vertex (connect: "face", "edge" or "vertex") differ by at most
     one level. cubes: an (n, d+1) integer array (see generate) that tiles
-    [0,1]^d; InvalidArgumentError names the cube otherwise."""
-    return _core.balance(_integer_array(cubes, "cubes"), str(connect))
+    [0,1]^d; InvalidArgumentError names the cube otherwise. max_cells: the
+    most cubes the result may have (default: what fits in half the
+    memory); the balancer stops before building more."""
+    return _core.balance(_integer_array(cubes, "cubes"), str(connect), _max_cells(max_cells))
 
 
 def is_balanced(cubes, connect="edge"):
-    """Whether the cube mesh is balanced across faces, edges or vertices."""
+    """Whether the cube mesh (which must tile [0,1]^d) is balanced across
+    faces, edges or vertices."""
     return _core.is_balanced(_integer_array(cubes, "cubes"), str(connect))
 
 
@@ -85,10 +106,10 @@ def write_cubes(path, cubes):
 
 def max_level(dim):
     """The finest cube level of dimension dim (64-bit Morton keys): 30, 19, 14, 10, 8."""
-    return _core.max_level(int(dim))
+    return _core.max_level(_int(dim, "dim"))
 
 
-def triangulate(cubes, balance=True, every_cube_centre=False):
+def triangulate(cubes, balance=True, every_cube_centre=False, max_cells=None):
     """The bisection triangulation Sigma_h of a cube mesh (the paper's
     Algorithms 1-3): conforming, positively oriented, with level and
     diamond_class per simplex.
@@ -97,20 +118,22 @@ def triangulate(cubes, balance=True, every_cube_centre=False):
     it first (the triangulation needs an edge-balanced mesh;
     InvalidArgumentError otherwise). every_cube_centre: also refine each
     cube's own centre (the variant whose counts match the paper's Table 1).
+    max_cells: the most simplices (default: what fits in half the memory);
+    a larger result is refused before it is built.
     """
     parts = _core.triangulate(_integer_array(cubes, "cubes"), bool(balance),
-                              bool(every_cube_centre))
+                              bool(every_cube_centre), _max_cells(max_cells))
     return Mesh(parts, "sigma_h")
 
 
-def decode(data):
+def decode(data, max_cells=None):
     """The Mesh of a .diamonds file's bytes (Mesh.encode(), diamesh encode),
     with level and diamond_class. Checked: InvalidArgumentError names what is
     wrong (magic, checksum, truncation, records)."""
     if isinstance(data, (str, os.PathLike)):
         raise InvalidArgumentError(
             "decode: expected the file's bytes; use decode(open(path, 'rb').read())")
-    parts, family = _core.decode(bytes(data))
+    parts, family = _core.decode(bytes(data), _max_cells(max_cells))
     return Mesh(parts, family)
 
 
@@ -173,7 +196,7 @@ class Hierarchy:
     """
 
     def __init__(self, dim, level):
-        self._h = _core.Hierarchy(int(dim), int(level))
+        self._h = _core.Hierarchy(_int(dim, "dim"), _int(level, "level"))
 
     @property
     def dim(self):

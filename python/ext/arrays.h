@@ -13,7 +13,11 @@
 #include <utility>
 #include <vector>
 
+#include "absl/status/status.h"
+#include "absl/strings/str_cat.h"
+#include "core/grid/hypercube.h"
 #include "core/grid/simplex_mesh.h"
+#include "python/ext/status.h"
 
 namespace diamesh::python {
 
@@ -53,12 +57,52 @@ inline py::dict MeshToDict(SimplexMesh&& mesh) {
   return out;
 }
 
-// The mesh of the Python layer's arrays (copied). [in] vertices (V, d)
-// uint32, simplices (S, d+1) int32, level and diamond_class (S,) uint8 or
-// empty. Index ranges are the validators' and writers' to check.
+// The mesh of the Python layer's arrays (copied), every entry checked, so
+// that no validator, writer or encoder sees an index past the vertices:
+// dim in [2, 6], grid in [1, MaxGridLevel(dim)], vertices (V, dim) with
+// coordinates <= 2^grid, simplices (S, dim+1) with indices in [0, V),
+// level and diamond_class empty or (S,), level < grid, class < dim.
+// InvalidArgumentError naming the array and the entry otherwise.
 inline SimplexMesh MeshFromArrays(int dim, int grid, const CArray<uint32_t>& vertices,
                                   const CArray<int32_t>& simplices, const CArray<uint8_t>& level,
                                   const CArray<uint8_t>& diamond_class) {
+  auto bad = [](auto&&... parts) {
+    OkOrRaise(absl::InvalidArgumentError(absl::StrCat("mesh: ", parts...)));
+  };
+  if (!IsSupportedDim(dim)) bad("dim ", dim, " is outside [", kMinDim, ", ", kMaxDim, "]");
+  if (grid < 1 || grid > MaxGridLevel(dim)) {
+    bad("grid ", grid, " is outside [1, ", MaxGridLevel(dim), "] for dim ", dim);
+  }
+  if (vertices.ndim() != 2 || vertices.shape(1) != dim) bad("vertices: expected shape (V, ", dim, ")");
+  if (simplices.ndim() != 2 || simplices.shape(1) != dim + 1) {
+    bad("simplices: expected shape (S, ", dim + 1, ")");
+  }
+  const int64_t nv = vertices.shape(0), ns = simplices.shape(0);
+  const uint64_t side = uint64_t{1} << grid;
+  const uint32_t* c = vertices.data();
+  for (int64_t i = 0; i < nv * dim; ++i) {
+    if (c[i] > side) bad("vertices[", i / dim, "]: coordinate ", c[i], " is beyond 2^grid = ", side);
+  }
+  const int32_t* t = simplices.data();
+  for (int64_t i = 0; i < ns * (dim + 1); ++i) {
+    if (t[i] < 0 || t[i] >= nv) {
+      bad("simplices[", i / (dim + 1), "]: vertex index ", t[i], " is outside [0, ", nv, ")");
+    }
+  }
+  for (const auto* labels : {&level, &diamond_class}) {
+    const bool is_level = labels == &level;
+    if (labels->size() != 0 && labels->size() != ns) {
+      bad(is_level ? "level" : "diamond_class", ": ", labels->size(), " entries for ", ns,
+          " simplices");
+    }
+    const int limit = is_level ? grid : dim;
+    for (int64_t i = 0; i < labels->size(); ++i) {
+      if (labels->data()[i] >= limit) {
+        bad(is_level ? "level[" : "diamond_class[", i, "] = ", int{labels->data()[i]},
+            " is not below ", limit);
+      }
+    }
+  }
   SimplexMesh m;
   m.dim = dim;
   m.grid = grid;

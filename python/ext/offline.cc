@@ -8,12 +8,15 @@
 
 #include <cmath>
 #include <fstream>
+#include <mutex>
 #include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "cli/resource_limits.h"
+#include "core/cubes/size_estimate.h"
 #include "core/adapt/error_refinement.h"
 #include "core/bisection/diamond_levels.h"
 #include "core/bisection/triangulate.h"
@@ -41,6 +44,38 @@ namespace diamesh::python {
 namespace {
 
 absl::Status Invalid(auto&&... parts) { return absl::InvalidArgumentError(absl::StrCat(parts...)); }
+
+// The command line's limits (cli/resource_limits.h): max_cells 0 means
+// what fits in half the machine's memory at the measured bytes per cell.
+// The limit, its reason in the package's words (the argument max_cells).
+cli::CellLimit CellLimitOf(uint64_t max_cells, uint64_t bytes_per_cell) {
+  cli::CellLimit limit = cli::ResolveCellLimit(max_cells, bytes_per_cell);
+  if (max_cells > 0) {
+    limit.why = "max_cells";
+  } else if (const size_t at = limit.why.find("set --max-cells"); at != std::string::npos) {
+    limit.why = limit.why.substr(0, at) + "pass max_cells to change it";
+  }
+  return limit;
+}
+
+absl::Status CheckFits(std::string_view what, const CountEstimate& estimate,
+                       std::string_view unit, uint64_t max_cells, uint64_t bytes_per_cell) {
+  return cli::CheckCellLimit(what, estimate, unit, CellLimitOf(max_cells, bytes_per_cell));
+}
+
+// The balanced cubes, refused before they are built when over the limit.
+absl::StatusOr<CubeMesh> BalancedWithin(const CubeMesh& mesh, Connectivity c, uint64_t max_cells) {
+  const cli::CellLimit limit = CellLimitOf(max_cells, cli::kBalanceBytesPerCube);
+  CubeMesh out;
+  const CountEstimate made = Balancer().Run(mesh, c, out, limit.cells);
+  if (absl::Status st = cli::CheckCellLimit(
+          absl::StrCat("balancing ", mesh.cubes.size(), " cubes (dim ", mesh.dim, ")"), made,
+          "cubes", limit);
+      !st.ok()) {
+    return st;
+  }
+  return out;
+}
 
 // cubes: (n, d+1) int64, rows (level, position...). Checked: the
 // dimension, every level and position in range (FindRangeError).
@@ -117,14 +152,31 @@ MeshFamily FamilyOrRaise(const std::string& name) {
   return MeshFamily::kCubeTriangulation;
 }
 
-py::dict Triangulated(const CArray<int64_t>& cubes, bool balance, bool every_cube_centre) {
+py::dict Triangulated(const CArray<int64_t>& cubes, bool balance, bool every_cube_centre,
+                      uint64_t max_cells) {
   CubeMesh mesh = CubesFromArray(cubes);
   absl::StatusOr<SimplexMesh> out;
   {
     py::gil_scoped_release release;
     absl::Status st = ValidateCubeMesh(mesh);
+    if (st.ok() && balance) {
+      absl::StatusOr<CubeMesh> balanced = BalancedWithin(mesh, Connectivity::kEdge, 0);
+      st = balanced.status();
+      if (st.ok()) mesh = *std::move(balanced);
+    }
     if (st.ok()) {
-      if (balance) mesh = Balance(mesh, Connectivity::kEdge);
+      const int d = mesh.dim;
+      CountEstimate n{SimplexCountBound(d, mesh.cubes.size()), CountEstimate::kAtMost};
+      const cli::CellLimit limit = CellLimitOf(max_cells, cli::SimplexBytes(d));
+      if (n.count > limit.cells && !FindUnbalancedPair(mesh, Connectivity::kEdge)) {
+        n = {static_cast<uint64_t>(ClosedFormSimplexCount(mesh, every_cube_centre)),
+             CountEstimate::kExact};
+      }
+      st = cli::CheckCellLimit(absl::StrCat("triangulating ", mesh.cubes.size(), " cubes (dim ",
+                                            d, ")"),
+                               n, "simplices", limit);
+    }
+    if (st.ok()) {
       TriangulateOptions options;
       options.refine_every_cube_centre = every_cube_centre;
       out = Triangulate(mesh, options);
@@ -219,14 +271,29 @@ py::bytes Encode(int dim, int grid, const CArray<uint32_t>& vertices,
   return py::bytes(bytes);
 }
 
-py::tuple Decode(const py::bytes& data) {
+py::tuple Decode(const py::bytes& data, uint64_t max_cells) {
   const std::string_view bytes = data;
   absl::StatusOr<DiamondFile> file;
   SimplexMesh mesh;
   {
     py::gil_scoped_release release;
     file = ParseDiamonds(bytes, "the bytes");
-    if (file.ok()) mesh = DecodeToMesh(file->records);
+    if (file.ok()) {
+      const DiamondRecords& r = file->records;
+      const CountEstimate n{static_cast<uint64_t>(CountSimplices(r, 0, r.size())),
+                            CountEstimate::kExact};
+      absl::Status st = CheckFits(absl::StrCat("decoding ", r.size(), " diamonds (dim ", r.dim, ")"),
+                                  n, "simplices", max_cells, cli::SimplexBytes(r.dim));
+      if (st.ok() && n.count * (r.dim + 1) >= (uint64_t{1} << 32)) {
+        st = absl::ResourceExhaustedError(absl::StrCat(
+            "decoding: ", n.count, " simplices have 2^32 corners or more, an indexed mesh's limit"));
+      }
+      if (st.ok()) {
+        mesh = DecodeToMesh(r);
+      } else {
+        file = st;
+      }
+    }
   }
   const DiamondFile& f = ValueOrRaise(std::move(file));
   return py::make_tuple(MeshToDict(std::move(mesh)),
@@ -328,22 +395,52 @@ std::string Table1(const CArray<float>& volume, std::optional<double> error, boo
 
 // DiamondHierarchy for Python: refine and coarsen by centres, refine to a
 // field's error, the mesh and its encoding.
+// Every method runs with the GIL released and the hierarchy's mutex held
+// (taken only after the release, so no thread waits for it holding the
+// GIL): threads may share a Hierarchy.
 class PyHierarchy {
  public:
   PyHierarchy(int dim, int level) : h_(ValueOrRaise(DiamondHierarchy::Create(dim, level))) {}
 
   int dim() const { return h_.dim(); }
   int level() const { return h_.grid(); }
-  size_t num_refined() const { return h_.num_refined(); }
+  size_t num_refined() {
+    py::gil_scoped_release release;
+    std::lock_guard<std::mutex> lock(mu_);
+    return h_.num_refined();
+  }
 
-  // Each row of centres in turn; returns the diamonds refined in all.
+  // Each row of centres in turn (stopping at the first error); returns the
+  // diamonds refined in all.
   size_t Refine(const CArray<int64_t>& centres) {
+    const std::vector<Point> points = Centres(centres);
     size_t refined = 0;
-    for (const Point& c : Centres(centres)) refined += ValueOrRaise(h_.Refine(c)).size();
+    absl::Status st;
+    {
+      py::gil_scoped_release release;
+      std::lock_guard<std::mutex> lock(mu_);
+      for (const Point& c : points) {
+        absl::StatusOr<std::vector<Point>> r = h_.Refine(c);
+        st = r.status();
+        if (!st.ok()) break;
+        refined += r->size();
+      }
+    }
+    OkOrRaise(st);
     return refined;
   }
   void Coarsen(const CArray<int64_t>& centres) {
-    for (const Point& c : Centres(centres)) OkOrRaise(h_.Coarsen(c));
+    const std::vector<Point> points = Centres(centres);
+    absl::Status st;
+    {
+      py::gil_scoped_release release;
+      std::lock_guard<std::mutex> lock(mu_);
+      for (const Point& c : points) {
+        st = h_.Coarsen(c);
+        if (!st.ok()) break;
+      }
+    }
+    OkOrRaise(st);
   }
   size_t RefineToError(const CArray<float>& volume, double error, bool relative,
                        const std::string& padding) {
@@ -351,10 +448,15 @@ class PyHierarchy {
     if (f.dim != h_.dim()) {
       OkOrRaise(Invalid("field: dim ", f.dim, " for a hierarchy of dim ", h_.dim()));
     }
-    const size_t before = h_.num_refined();
+    if (!(error >= 0) || !std::isfinite(error)) {
+      OkOrRaise(Invalid("error: ", error, " is not a finite number >= 0"));
+    }
+    size_t before = 0;
     absl::Status st;
     {
       py::gil_scoped_release release;
+      std::lock_guard<std::mutex> lock(mu_);
+      before = h_.num_refined();
       absl::StatusOr<ScalarField> grid = ToVertexGridAtLevel(f, h_.grid() - 1, PaddingOrRaiseNoGil(padding, st));
       if (st.ok()) st = grid.status();
       if (st.ok()) {
@@ -373,21 +475,28 @@ class PyHierarchy {
       }
     }
     OkOrRaise(st);
-    return h_.num_refined() - before;
+    return num_refined() - before;
   }
-  py::dict Mesh() const {
+  py::dict Mesh() {
     SimplexMesh m;
     {
       py::gil_scoped_release release;
+      std::lock_guard<std::mutex> lock(mu_);
       m = DecodeToMesh(h_.Encode());
     }
     return MeshToDict(std::move(m));
   }
-  py::bytes Encode() const {
-    DiamondFile file;
-    file.family = MeshFamily::kDiamondMesh;
-    file.records = h_.Encode();
-    return py::bytes(SerializeDiamonds(file));
+  py::bytes Encode() {
+    std::string bytes;
+    {
+      py::gil_scoped_release release;
+      std::lock_guard<std::mutex> lock(mu_);
+      DiamondFile file;
+      file.family = MeshFamily::kDiamondMesh;
+      file.records = h_.Encode();
+      bytes = SerializeDiamonds(file);
+    }
+    return py::bytes(bytes);
   }
 
  private:
@@ -415,37 +524,49 @@ class PyHierarchy {
     }
     return out;
   }
-  DiamondHierarchy h_;
+  std::mutex mu_;
+  DiamondHierarchy h_;  // dim and grid never change; the rest under mu_
 };
 
 }  // namespace
 
 void RegisterOffline(py::module_& m) {
-  m.def("generate", [](int dim, const std::string& kind, int level, uint64_t seed) {
+  m.def("generate", [](int dim, const std::string& kind, int level, uint64_t seed,
+                       uint64_t max_cells) {
     const std::optional<GeneratorKind> k = ParseGeneratorKind(kind);
     if (!k) OkOrRaise(Invalid("kind: '", kind, "' is not one of uniform, sphere, point, random"));
+    if (!IsSupportedDim(dim)) OkOrRaise(Invalid("dim ", dim, " is outside [", kMinDim, ", ", kMaxDim, "]"));
+    if (level < 0 || level > MaxLevel(dim)) {
+      OkOrRaise(Invalid("level ", level, " is outside [0, ", MaxLevel(dim), "] for dim ", dim));
+    }
     absl::StatusOr<CubeMesh> mesh;
     {
       py::gil_scoped_release release;
-      mesh = GenerateCubeMesh(dim, *k, level, seed);
+      absl::Status st = CheckFits(
+          absl::StrCat("generate(", dim, ", \"", kind, "\", ", level, ")"),
+          EstimateGeneratedCubes(dim, *k, level, seed), "cubes", max_cells,
+          cli::kGenerateBytesPerCube);
+      mesh = st.ok() ? GenerateCubeMesh(dim, *k, level, seed) : absl::StatusOr<CubeMesh>(st);
     }
     return CubesToArray(ValueOrRaise(std::move(mesh)));
   });
-  m.def("balance", [](const CArray<int64_t>& cubes, const std::string& connect) {
+  m.def("balance", [](const CArray<int64_t>& cubes, const std::string& connect,
+                      uint64_t max_cells) {
     CubeMesh mesh = CubesFromArray(cubes);
     const Connectivity c = ConnectivityOrRaise(connect);
-    absl::Status st;
+    absl::StatusOr<CubeMesh> out;
     {
       py::gil_scoped_release release;
-      st = ValidateCubeMesh(mesh);
-      if (st.ok()) mesh = Balance(mesh, c);
+      absl::Status st = ValidateCubeMesh(mesh);
+      out = st.ok() ? BalancedWithin(mesh, c, max_cells) : absl::StatusOr<CubeMesh>(st);
     }
-    OkOrRaise(st);
-    return CubesToArray(mesh);
+    return CubesToArray(ValueOrRaise(std::move(out)));
   });
   m.def("is_balanced", [](const CArray<int64_t>& cubes, const std::string& connect) {
     const CubeMesh mesh = CubesFromArray(cubes);
-    return IsBalanced(mesh, ConnectivityOrRaise(connect));
+    const Connectivity c = ConnectivityOrRaise(connect);
+    OkOrRaise(ValidateCubeMesh(mesh));
+    return IsBalanced(mesh, c);
   });
   m.def("read_cubes", [](const std::string& path) {
     std::ifstream in(path);

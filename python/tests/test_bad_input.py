@@ -150,3 +150,123 @@ def test_hierarchy_arguments():
         h.coarsen([[8, 8, 8]])
     with raises(diamesh.InvalidArgumentError, "dim"):
         h.refine_to_error(np.ones((9, 9)), 0.1)
+
+
+def hand_built(**changes):
+    """A valid 2D mesh's parts, with some replaced."""
+    m = diamesh.triangulate(diamesh.generate(2, "uniform", 1))
+    parts = {"dim": 2, "grid": m.grid, "vertices": m.vertices, "simplices": m.simplices.copy(),
+             "level": m.level, "diamond_class": m.diamond_class}
+    parts.update(changes)
+    return diamesh.Mesh(parts)
+
+
+def test_hand_built_meshes_are_checked_before_use(tmp_path):
+    base = hand_built()
+    bad_index = base.simplices.copy()
+    bad_index[0, 2] = 100
+    negative = base.simplices.copy()
+    negative[1, 0] = -5
+    for parts, words in [
+            ({"simplices": bad_index}, ("simplices[0]", "vertex index 100")),
+            ({"simplices": negative}, ("simplices[1]", "-5")),
+            ({"dim": 7}, ("dim 7",)),
+            ({"dim": -1}, ("dim -1",)),
+            ({"grid": 40}, ("grid 40",)),
+            ({"grid": 0}, ("grid 0",)),
+            ({"level": np.full(len(base), 9, np.uint8)}, ("level[0]",)),
+            ({"diamond_class": np.full(len(base), 2, np.uint8)}, ("diamond_class[0]",)),
+            ({"level": np.zeros(3, np.uint8)}, ("level", "3 entries")),
+            ({"vertices": base.vertices * 9}, ("vertices[", "beyond 2^grid"))]:
+        mesh = hand_built(**parts)
+        calls = [lambda: mesh.check(False), mesh.encode,
+                 lambda: mesh.write(tmp_path / "m.simplices"),
+                 lambda: mesh.write(tmp_path / "m.vtu")]
+        if "level" not in parts and "diamond_class" not in parts:  # the surface needs no labels
+            calls.append(lambda: diamesh.isosurface(mesh, np.zeros(len(mesh.vertices)), 0.5))
+        for call in calls:
+            with raises(diamesh.InvalidArgumentError, *words):
+                call()
+
+
+def test_mesh_arrays_are_checked_for_dtype_and_range():
+    with raises(diamesh.InvalidArgumentError, "simplices", "integer"):
+        hand_built(simplices=np.zeros((2, 3)))
+    with raises(diamesh.InvalidArgumentError, "simplices", "outside"):
+        hand_built(simplices=np.full((2, 3), 2 ** 32, np.int64))
+    with raises(diamesh.InvalidArgumentError, "level", "outside"):
+        hand_built(level=np.full(8, 300))
+    with raises(diamesh.InvalidArgumentError, "values", "one per vertex"):
+        diamesh.Mesh({"dim": 2, "grid": 2, "vertices": np.zeros((3, 2), np.uint32),
+                      "simplices": np.zeros((0, 3), np.int32)}, values=np.zeros(2))
+    with raises(diamesh.InvalidArgumentError, "family"):
+        diamesh.Mesh({"dim": 2, "grid": 2, "vertices": np.zeros((3, 2), np.uint32),
+                      "simplices": np.zeros((0, 3), np.int32)}, family="octree")
+    # The caller's arrays stay writeable: the mesh keeps read-only views.
+    mine = hand_built().simplices.copy()
+    hand_built(simplices=mine)
+    assert mine.flags.writeable
+
+
+def test_assembler_is_used_once():
+    from diamesh.v1 import mesh_service_pb2 as pb
+    request = pb.ExtractRequest(vertex_encoding=pb.VERTEX_ENCODING_DIAMONDS).SerializeToString()
+    a = diamesh._core.ExtractAssembler(request)
+    a.finish()
+    with raises(diamesh.FailedPreconditionError, "already"):
+        a.finish()
+    with raises(diamesh.FailedPreconditionError, "already"):
+        a.add(pb.ExtractResponse().SerializeToString())
+    with raises(diamesh.Error, "not an ExtractResponse"):
+        diamesh._core.ExtractAssembler(request).add(b"\xff\xff\xff")
+
+
+def test_size_limits_are_the_command_lines():
+    # 2^48 cubes: refused from the estimate, before any memory is taken.
+    with raises(diamesh.ResourceExhaustedError, "cubes", "over the limit"):
+        diamesh.generate(6, "uniform", 8)
+    with raises(diamesh.ResourceExhaustedError, "max_cells"):
+        diamesh.generate(3, "uniform", 3, max_cells=100)
+    cubes = diamesh.generate(3, "point", 6)
+    with raises(diamesh.ResourceExhaustedError, "simplices"):
+        diamesh.triangulate(cubes, max_cells=1000)
+    with raises(diamesh.ResourceExhaustedError, "cubes"):
+        diamesh.balance(cubes, max_cells=10)
+    mesh = diamesh.triangulate(cubes)
+    with raises(diamesh.ResourceExhaustedError, "simplices"):
+        diamesh.decode(mesh.encode(), max_cells=10)
+    with raises(diamesh.InvalidArgumentError, "max_cells"):
+        diamesh.generate(3, "uniform", 3, max_cells=-1)
+
+
+def test_integer_arguments():
+    for call, word in [(lambda: diamesh.generate(2, "uniform", 2 ** 40), "level"),
+                       (lambda: diamesh.generate(2, "uniform", 2, seed=-1), "seed"),
+                       (lambda: diamesh.generate(2.5, "uniform", 2), "dim"),
+                       (lambda: diamesh.Hierarchy(3, 2 ** 40), "level"),
+                       (lambda: diamesh.Hierarchy("3", 4), "dim")]:
+        with raises(diamesh.InvalidArgumentError, word):
+            call()
+
+
+def test_is_balanced_needs_a_tiling():
+    with raises(diamesh.InvalidArgumentError):
+        diamesh.is_balanced(np.array([[1, 0, 0]]))  # a gap
+    with raises(diamesh.InvalidArgumentError):
+        diamesh.is_balanced(np.array([[0, 0, 0], [1, 0, 0]]))  # an overlap
+    assert diamesh.is_balanced(diamesh.generate(2, "uniform", 2))
+
+
+def test_refine_to_error_threshold():
+    h = diamesh.Hierarchy(2, 4)
+    volume = np.ones((9, 9), np.float32)
+    for bad in (-1.0, float("nan"), float("inf")):
+        with raises(diamesh.InvalidArgumentError, "error"):
+            h.refine_to_error(volume, bad)
+    assert h.num_refined == 0
+
+
+def test_diamonds_file_that_cannot_be_written(tmp_path):
+    mesh = diamesh.triangulate(diamesh.generate(2, "uniform", 1))
+    with raises(diamesh.PermissionDeniedError, "cannot be written"):
+        mesh.write(tmp_path / "no" / "dir" / "m.diamonds")

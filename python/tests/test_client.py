@@ -61,7 +61,11 @@ def test_refine_stream_and_box_and_lod(client):
     ]))
     assert [r.request_id for r in results] == [1, 2, 3, 4]
     assert results[0].ok and results[0].added is not None and len(results[0].added) > 0
-    results[0].added.check(raise_on_failure=False)
+    # The delta of a refinement from the root: conforming and positive.
+    report = results[0].added.check(raise_on_failure=False)
+    assert report["conforming"] is None and report["orientation"] is None
+    assert results[0].added.family == "sigma_d"
+    assert results[0].added.version == results[0].version
     assert not results[2].ok and isinstance(results[2].error, diamesh.Error)
     assert results[3].ok and results[3].version > results[0].version
     whole = client.extract("h", values=True)
@@ -99,6 +103,35 @@ def test_upload_volume_and_error_refinement(client):
     client.delete("v")
 
 
+def test_refine_answers_over_several_messages(client):
+    from diamesh.v1 import mesh_service_pb2 as pb
+    client.create("big", dim=3, max_level=5, kind="diamonds", field="sphere")
+    r = pb.RefineRequest(max_response_bytes=4096)
+    r.refine_to_error.epsilon = 0.01
+    r.refine_to_error.relative = True
+    [result] = client.refine("big", [r])
+    assert result.ok, result.error
+    assert result.counts["simplices"] > 1000
+    # Many 4 KiB messages made one result: its delta is the whole mesh but
+    # the root's simplices.
+    whole = client.extract("big")
+    assert len(result.added) == len(whole)
+    assert len(result.removed) == 6
+    client.delete("big")
+
+
+def test_extract_from_the_explicit_store(client):
+    client.create("ex", dim=2, max_level=4, kind="cubes", storage="both")
+    client.upload_cubes("ex", diamesh.generate(2, "random", 3, seed=4))
+    a = client.extract("ex", source="explicit")
+    b = client.extract("ex")
+    a.check()
+    assert len(a) == len(b) and a.level is None
+    with pytest.raises(diamesh.InvalidArgumentError, match="source"):
+        client.extract("ex", source="disk")
+    client.delete("ex")
+
+
 def test_errors(server, client):
     with pytest.raises(diamesh.NotFoundError):
         client.extract("nothing")
@@ -112,8 +145,20 @@ def test_errors(server, client):
             nobody.list()
     with pytest.raises(diamesh.InvalidArgumentError, match="operation"):
         list(client.refine("x", [{"jump": 1}]))
+    with pytest.raises(diamesh.InvalidArgumentError, match="needs a level"):
+        list(client.refine("x", [{"point": (0.5, 0.5)}]))
+    with pytest.raises(diamesh.InvalidArgumentError, match="operation"):
+        list(client.refine("x", [{"diamond": (-1, 2, 3)}]))
+    with pytest.raises(diamesh.InvalidArgumentError, match="name"):
+        client.get(5)
+    with pytest.raises(diamesh.InvalidArgumentError):
+        client.extract("x", version=-1)
+    with pytest.raises(diamesh.InvalidArgumentError, match="timeout"):
+        diamesh.Client("127.0.0.1:1", timeout="x")
     before = client.create("u", dim=2, max_level=3)
     with pytest.raises(diamesh.InvalidArgumentError):
         client.upload_cubes("u", np.array([[1, 0, 0]]))  # does not tile the domain
+    with pytest.raises(diamesh.InvalidArgumentError, match="4 columns"):
+        client.upload_cubes("u", diamesh.generate(3, "uniform", 1))
     assert client.get("u") == before  # a failed request changes nothing
     client.delete("u")

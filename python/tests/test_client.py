@@ -162,3 +162,19 @@ def test_errors(server, client):
         client.upload_cubes("u", diamesh.generate(3, "uniform", 1))
     assert client.get("u") == before  # a failed request changes nothing
     client.delete("u")
+
+
+def test_token(tmp_path):
+    from conftest import running_server
+    (tmp_path / "token").write_text("s3cret\n")
+    with running_server(str(tmp_path), "--auth-token-file", str(tmp_path / "token"),
+                        token="s3cret") as address:
+        with diamesh.Client(address, token="s3cret") as c:
+            c.create("t", dim=2, max_level=3)
+            assert [m["name"] for m in c.list()] == ["t"]
+        with diamesh.Client(address) as anonymous:
+            with pytest.raises(diamesh.UnauthenticatedError):
+                anonymous.list()
+        with diamesh.Client(address, token="wrong") as wrong:
+            with pytest.raises((diamesh.UnauthenticatedError, diamesh.PermissionDeniedError)):
+                wrong.get("t")

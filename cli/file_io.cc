@@ -442,6 +442,20 @@ absl::Status WriteSeries(const SimplexMesh& mesh, const MeshOutputFiles& files,
 
 }  // namespace
 
+bool OnlyDiamondsOutputs(const MeshOutputFiles& files) {
+  return std::all_of(files.files.begin(), files.files.end(),
+                     [](const MeshOutputFiles::File& f) { return f.format == MeshFormat::kDiamonds; });
+}
+
+absl::Status WriteDiamondsOutputFiles(const DiamondRecords& records, MeshOutputFiles& files) {
+  const DiamondFile file{files.family, records};
+  for (MeshOutputFiles::File& f : files.files) WriteDiamonds(file, f.file->stream());
+  for (MeshOutputFiles::File& f : files.files) {
+    if (absl::Status st = f.file->Commit(); !st.ok()) return st;
+  }
+  return absl::OkStatus();
+}
+
 absl::Status WriteMeshOutputFiles(const SimplexMesh& mesh, MeshOutputFiles& files,
                                   const std::vector<float>* point_values) {
   const std::vector<float> no_values;

@@ -145,6 +145,12 @@ absl::StatusOr<MeshOutputFiles> CreateMeshOutputFiles(const std::string& out,
                                                       bool ascii = false,
                                                       const SliceFlags& slices = {});
 
+// Whether every file is a .diamonds one: then the records are all that is
+// written, and WriteDiamondsOutputFiles writes them without a mesh.
+bool OnlyDiamondsOutputs(const MeshOutputFiles& files);
+// [in] records valid; files: OnlyDiamondsOutputs. Writes and commits.
+absl::Status WriteDiamondsOutputFiles(const DiamondRecords& records, MeshOutputFiles& files);
+
 // Writes mesh to every file (with point_values, one per vertex, as the
 // .vtu point data "value" when not null; cut by the slices) and commits
 // them; a .pvd's frames are OUT_0000.vtu, ... beside it. Errors: the

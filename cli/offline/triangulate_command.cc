@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <chrono>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -17,6 +18,8 @@
 #include "core/bisection/triangulate.h"
 #include "core/cubes/balance.h"
 #include "core/cubes/size_estimate.h"
+#include "core/encoding/cube_parts.h"
+#include "core/encoding/diamond_encoding.h"
 #include "core/validate/validate.h"
 #include "fmt/core.h"
 
@@ -99,15 +102,34 @@ int RunTriangulate(const TriangulateFlags& o) {
   // The input is valid (ReadCubes) and edge-balanced (checked or made so).
   TriangulateOptions topt;
   topt.validate = false;
-  progress.Stage("triangulating");
-  absl::StatusOr<SimplexMesh> mesh = Triangulate(cubes, topt);
-  if (!mesh.ok()) return ReportError(mesh.status());
+  // Only .diamonds to write: the records come from the cubes (EncodeCubes),
+  // no simplex is made, and the vertices are not numbered (not counted).
+  const bool records_only = OnlyDiamondsOutputs(*outputs);
+  std::optional<SimplexMesh> mesh;
+  DiamondRecords records;
+  progress.Stage(records_only ? "encoding" : "triangulating");
+  if (records_only) {
+    absl::StatusOr<DiamondRecords> encoded = EncodeCubes(cubes, topt);
+    if (!encoded.ok()) return ReportError(encoded.status());
+    records = *std::move(encoded);
+  } else {
+    absl::StatusOr<SimplexMesh> made = Triangulate(cubes, topt);
+    if (!made.ok()) return ReportError(made.status());
+    mesh = *std::move(made);
+  }
   const Clock::time_point done = Clock::now();
   progress.Stage("counting diamonds");
-  const int64_t diamonds = CountDiamonds(*mesh);
+  const int64_t diamonds = mesh ? CountDiamonds(*mesh) : static_cast<int64_t>(records.size());
+  const int64_t simplices = mesh ? static_cast<int64_t>(mesh->num_simplices())
+                                 : CountSimplices(records, 0, records.size());
+  const std::string vertices = mesh ? std::to_string(mesh->num_vertices()) : "";
   const Clock::time_point counted = Clock::now();
   progress.Stage(absl::StrCat("writing ", o.out));
-  if (absl::Status st = WriteMeshOutputFiles(*mesh, *outputs); !st.ok()) return ReportError(st);
+  if (absl::Status st = mesh ? WriteMeshOutputFiles(*mesh, *outputs)
+                             : WriteDiamondsOutputFiles(records, *outputs);
+      !st.ok()) {
+    return ReportError(st);
+  }
   const Clock::time_point written = Clock::now();
   progress.Done();
   auto since = [](Clock::time_point a, Clock::time_point b) {
@@ -123,7 +145,7 @@ int RunTriangulate(const TriangulateFlags& o) {
         "\"simplices\": {}, \"diamonds\": {}, \"theorem51_lower\": {}, "
         "\"theorem51_upper\": {}, \"seconds\": {:.6f}, \"read_seconds\": {:.6f}, "
         "\"count_seconds\": {:.6f}, \"write_seconds\": {:.6f}}}\n",
-        d, cubes_in, cubes.cubes.size(), mesh->num_vertices(), mesh->num_simplices(),
+        d, cubes_in, cubes.cubes.size(), vertices.empty() ? "null" : vertices, simplices,
         diamonds, lower, upper, seconds, since(begin, start), since(done, counted),
         since(counted, written));
     return kExitOk;
@@ -132,12 +154,14 @@ int RunTriangulate(const TriangulateFlags& o) {
   fmt::print(StatusOut(), "cubes in:   {}\n", cubes_in);
   fmt::print(StatusOut(), "cubes:      {}{}\n", cubes.cubes.size(),
              o.no_balance ? " (input already edge-balanced)" : " (after edge balancing)");
-  fmt::print(StatusOut(), "vertices:   {}\n", mesh->num_vertices());
+  fmt::print(StatusOut(), "vertices:   {}\n",
+             vertices.empty() ? "not counted (a .diamonds output numbers no vertices)" : vertices);
   fmt::print(StatusOut(), "simplices:  {}  (Theorem 5.1: |C| d! = {} <= {} <= |C| 2^d d! = {})\n",
-             mesh->num_simplices(), lower, mesh->num_simplices(), upper);
+             simplices, lower, simplices, upper);
   fmt::print(StatusOut(), "diamonds:   {}\n", diamonds);
-  fmt::print(StatusOut(), "time:       {:.3f} s (balance {:.3f} s, triangulate {:.3f} s)\n", seconds,
+  fmt::print(StatusOut(), "time:       {:.3f} s (balance {:.3f} s, {} {:.3f} s)\n", seconds,
              std::chrono::duration<double>(balanced - start).count(),
+             records_only ? "encode from the cubes" : "triangulate",
              std::chrono::duration<double>(done - balanced).count());
   fmt::print(StatusOut(), "wrote {}{}\n", o.out, o.vtu.empty() ? "" : absl::StrCat(" and ", o.vtu));
   return kExitOk;

@@ -99,12 +99,9 @@ int RunExtract(const ExtractFlags& o) {
     }
     const int64_t simplices = CountSimplices(got->records, 0, got->records.size());
     const size_t n = got->records.size();
-    const MeshFamily family = mesh->kind() == v1::MESH_KIND_DIAMONDS
-                                  ? MeshFamily::kDiamondMesh
-                                  : MeshFamily::kCubeTriangulation;
-    WriteDiamonds(DiamondFile{family, std::move(got->records)},
-                  outputs->files.front().file->stream());
-    if (absl::Status st = outputs->files.front().file->Commit(); !st.ok()) {
+    outputs->family = mesh->kind() == v1::MESH_KIND_DIAMONDS ? MeshFamily::kDiamondMesh
+                                                             : MeshFamily::kCubeTriangulation;
+    if (absl::Status st = WriteDiamondsOutputFiles(got->records, *outputs); !st.ok()) {
       return ReportLocalError(st);
     }
     fmt::print(StatusOut(), "extracted {} diamond records ({} simplices) of {} at version {} into {}\n",

@@ -183,8 +183,10 @@ absl::StatusOr<SimplexMesh> Triangulate(const CubeMesh& mesh,
   return out;
 }
 
-absl::Status Triangulator::Run(const CubeMesh& mesh, const TriangulateOptions& options,
-                               SimplexMesh& out) {
+namespace {
+
+// Run's checks of its input; the vertex grid level it uses.
+absl::StatusOr<int> CheckedGrid(const CubeMesh& mesh, const TriangulateOptions& options) {
   if (options.validate) {
     if (absl::Status st = ValidateCubeMesh(mesh); !st.ok()) return st;
     if (auto bad = FindUnbalancedPair(mesh, Connectivity::kEdge)) {
@@ -192,13 +194,44 @@ absl::Status Triangulator::Run(const CubeMesh& mesh, const TriangulateOptions& o
           absl::StrCat("the mesh is not edge-balanced: ", *bad));
     }
   }
-  const int d = mesh.dim;
   const int max_level = MaxLevelOf(mesh);
   const int grid = options.grid == 0 ? max_level + 1 : options.grid;
-  if (grid <= max_level || grid > MaxGridLevel(d)) {
+  if (grid <= max_level || grid > MaxGridLevel(mesh.dim)) {
     return absl::InvalidArgumentError(absl::StrCat(
-        "grid level ", grid, " is outside [", max_level + 1, ", ", MaxGridLevel(d), "]"));
+        "grid level ", grid, " is outside [", max_level + 1, ", ", MaxGridLevel(mesh.dim), "]"));
   }
+  return grid;
+}
+
+}  // namespace
+
+absl::Status Triangulator::ForEachRefinedFaces(
+    const CubeMesh& mesh, const TriangulateOptions& options,
+    const std::function<void(size_t, const uint64_t*)>& fn, int* grid) {
+  absl::StatusOr<int> g = CheckedGrid(mesh, options);
+  if (!g.ok()) return g.status();
+  *grid = *g;
+  const int d = mesh.dim;
+  const CubeTemplate& tpl = CubeTemplateFor(d);
+  const EdgeNeighbourhood nb = EdgeNeighbourhoodFor(tpl);
+  SplitNodes split(mesh, MaxLevelOf(mesh));
+  for (size_t i = 0; i < mesh.cubes.size(); ++i) {
+    const Cube& cube = mesh.cubes[i];
+    LocalSet refined;
+    RefinedFaces(tpl, nb, split, cube, MortonEncode(d, cube.level, cube.pos),
+                 options.refine_every_cube_centre, refined.w.data());
+    fn(i, refined.w.data());
+  }
+  return absl::OkStatus();
+}
+
+absl::Status Triangulator::Run(const CubeMesh& mesh, const TriangulateOptions& options,
+                               SimplexMesh& out) {
+  absl::StatusOr<int> checked_grid = CheckedGrid(mesh, options);
+  if (!checked_grid.ok()) return checked_grid.status();
+  const int grid = *checked_grid;
+  const int d = mesh.dim;
+  const int max_level = MaxLevelOf(mesh);
   const CubeTemplate& tpl = CubeTemplateFor(d);
   const EdgeNeighbourhood nb = EdgeNeighbourhoodFor(tpl);
   SplitNodes split(mesh, max_level);

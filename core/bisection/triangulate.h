@@ -17,6 +17,8 @@
 #ifndef DIAMESH_CORE_BISECTION_TRIANGULATE_H_
 #define DIAMESH_CORE_BISECTION_TRIANGULATE_H_
 
+#include <functional>
+
 #include "absl/status/statusor.h"
 #include "core/grid/cube_mesh.h"
 #include "core/grid/simplex_mesh.h"
@@ -58,6 +60,16 @@ class Triangulator {
  public:
   // As Triangulate; [out] out: replaced, its capacity reused.
   absl::Status Run(const CubeMesh& mesh, const TriangulateOptions& options, SimplexMesh& out);
+
+  // Run's first pass alone, for what needs Algorithm 2's choices but not
+  // its simplices (EncodeCubes): checks as Run does, then hands each cube's
+  // refined template faces to fn(cube index, refined), in order; refined
+  // has CubeTemplateFor(d).words words, in the template's canonical
+  // orientation (CubeFrameOf maps it to the cube). [out] grid: the vertex
+  // grid level Run would use.
+  absl::Status ForEachRefinedFaces(const CubeMesh& mesh, const TriangulateOptions& options,
+                                   const std::function<void(size_t, const uint64_t*)>& fn,
+                                   int* grid);
 
  private:
   HugeBuffer<uint64_t> refined_words_;

@@ -4,6 +4,8 @@
 #include "core/bisection/cube_template.h"
 #include "core/bisection/diamond.h"
 #include "core/encoding/diamond_encoding.h"
+#include "core/encoding/mask.h"
+#include "core/util/radix_sort.h"
 
 namespace diamesh {
 
@@ -46,6 +48,72 @@ void AppendCubeParts(int d, int grid, const Cube& cube,
   for (const CubeTemplate::Group& g : tpl.groups) {
     if ((g.face == CubeTemplate::kNever || !refined.test(g.face)) && refined.test(g.parent)) add(g);
   }
+}
+
+absl::StatusOr<DiamondRecords> EncodeCubes(const CubeMesh& mesh,
+                                           const TriangulateOptions& options) {
+  const int d = mesh.dim;
+  const CubeTemplate& tpl = CubeTemplateFor(d);
+  // Per (group, position parity): the group's mask bit, -1 until found.
+  std::vector<int16_t> bits(tpl.groups.size() << d, -1);
+  std::vector<KeyValue> parts;
+  parts.reserve(mesh.cubes.size() * 8);
+  int grid = 0;
+  auto add_cube = [&](size_t i, const uint64_t* refined_words) {
+    const Cube& cube = mesh.cubes[i];
+    const CubeFrame frame = CubeFrameOf(d, grid, cube);
+    auto test = [&](int idx) { return (refined_words[idx >> 6] >> (idx & 63)) & 1u; };
+    auto point = [&](int idx) { return UnpackPoint(d, frame.Key(tpl.rho[idx], d)); };
+    if (!test(tpl.centre)) {  // the Kuhn simplices: all d parts of the cube's 0-diamond
+      const uint64_t key = CentreKey(d, point(tpl.centre));
+      for (int k = 0; k < d; ++k) parts.push_back({key, static_cast<uint32_t>(k)});
+      return;
+    }
+    unsigned parity = 0;
+    for (int k = 0; k < d; ++k) parity |= (cube.pos[k] & 1u) << k;
+    for (size_t gi = 0; gi < tpl.groups.size(); ++gi) {
+      const CubeTemplate::Group& g = tpl.groups[gi];
+      if (!((g.face == CubeTemplate::kNever || !test(g.face)) && test(g.parent))) continue;
+      Point c;
+      const uint16_t* pts = &tpl.points[size_t{g.first} * (d + 1)];
+      if (g.face == CubeTemplate::kNever) {  // a half-size cube's 0-diamond
+        const Point a = point(pts[0]), b = point(pts[d - g.cls]);
+        for (int k = 0; k < d; ++k) c[k] = static_cast<uint32_t>((uint64_t{a[k]} + b[k]) / 2);
+      } else {
+        c = point(g.face);
+      }
+      int16_t& bit = bits[(gi << d) | parity];
+      if (bit < 0) {
+        SimplexPoints sp{};
+        for (int v = 0; v <= d; ++v) sp[v] = point(pts[v]);
+        bit = static_cast<int16_t>(MaskBitOf(d, g.cls, c, sp));
+      }
+      parts.push_back({CentreKey(d, c), static_cast<uint32_t>(bit)});
+    }
+  };
+  Triangulator triangulator;
+  if (absl::Status st = triangulator.ForEachRefinedFaces(mesh, options, add_cube, &grid);
+      !st.ok()) {
+    return st;
+  }
+  DiamondRecords out;
+  out.dim = d;
+  out.grid = grid;
+  const int mask_bytes = MaskBytes(d);
+  std::vector<KeyValue> scratch(parts.size());
+  // Centres have coordinates <= 2^grid: grid + 1 bits per axis.
+  RadixSortInRuns(parts.data(), scratch.data(), parts.size(), d * (grid + 1),
+                  [&](const KeyValue* run, size_t m) {
+                    for (size_t r = 0; r < m; ++r) {
+                      if (out.keys.empty() || out.keys.back() != run[r].key) {
+                        out.keys.push_back(run[r].key);
+                        out.masks.resize(out.masks.size() + mask_bytes, 0);
+                      }
+                      SetMaskBit(&out.masks[out.masks.size() - mask_bytes],
+                                 static_cast<int>(run[r].value));
+                    }
+                  });
+  return out;
 }
 
 PartsDelta CubePartsDelta(const CubeTree& tree, const CubeTree::Change& change,

@@ -9,7 +9,10 @@
 #include <functional>
 #include <vector>
 
+#include "absl/status/statusor.h"
+#include "core/bisection/triangulate.h"
 #include "core/cubes/cube_tree.h"
+#include "core/encoding/diamond_encoding.h"
 #include "core/grid/hypercube.h"
 
 namespace diamesh {
@@ -28,6 +31,17 @@ struct DiamondPart {
 void AppendCubeParts(int d, int grid, const Cube& cube,
                      const std::function<bool(uint64_t)>& is_vertex,
                      bool refine_every_cube_centre, std::vector<DiamondPart>& parts);
+
+// The records of Triangulate(mesh, options)'s mesh, equal to
+// EncodeSimplices of it, without making the simplices: each cube's groups
+// of Algorithm 2 (with the refined faces Triangulate finds, as
+// Triangulator::ForEachRefinedFaces hands them) are parts as in
+// AppendCubeParts, and the parts merge by key. A group's mask bit depends
+// only on the group and on the parity of the cube's position (the
+// orientation of its frame), so it is found once per pair. Errors:
+// Triangulate's checks.
+absl::StatusOr<DiamondRecords> EncodeCubes(const CubeMesh& mesh,
+                                           const TriangulateOptions& options = {});
 
 // The parts a change of a CubeTree removed and added: the parts of every
 // cube whose triangulation the change may alter (the removed and added

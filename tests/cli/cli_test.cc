@@ -337,6 +337,26 @@ TEST_F(CliTest, OutputsKeepTheirModeOrSayWhyNot) {
 
 // The format of a mesh output is its extension's, for every command; an
 // unknown one is refused before any work, naming the known ones.
+// triangulate --out F.diamonds encodes from the cubes (EncodeCubes, no
+// simplex made): the file is byte for byte encode's (EncodeSimplices of the
+// triangulation), in 2D to 4D, and the vertices are said not to be counted.
+TEST_F(CliTest, TriangulateToDiamondsEncodesFromTheCubes) {
+  for (int d = 2; d <= 4; ++d) {
+    SCOPED_TRACE(d);
+    ASSERT_EQ(Run("generate --dim " + std::to_string(d) + " --kind random --level " +
+                  std::to_string(d == 4 ? 3 : 4) + " --seed 2 --out r.cubes").status, 0);
+    Result r = Run("triangulate --in r.cubes --out t.diamonds");
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_THAT(r.out, HasSubstr("vertices:   not counted"));
+    EXPECT_THAT(r.out, HasSubstr("encode from the cubes"));
+    ASSERT_EQ(Run("encode --in r.cubes --out e.diamonds").status, 0);
+    EXPECT_EQ(Slurp(P("t.diamonds")), Slurp(P("e.diamonds")));
+    r = Run("triangulate --in r.cubes --out t.diamonds --json");
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_THAT(r.out, HasSubstr("\"vertices\": null"));
+  }
+}
+
 TEST_F(CliTest, MeshOutputsByExtension) {
   ASSERT_EQ(Run("generate --dim 3 --kind point --level 3 --out in.cubes").status, 0);
   for (const char* cmd : {"triangulate --in in.cubes", "decode --in in.diamonds"}) {

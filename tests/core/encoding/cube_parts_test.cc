@@ -56,6 +56,51 @@ TEST(CubeParts, UnionIsTheEncoding) {
   }
 }
 
+// EncodeCubes gives EncodeSimplices' records of the triangulation, byte for
+// byte: in 2D to 6D, on random, sphere and point meshes (every position
+// parity, refined edges, the finest levels of point meshes), in both
+// variants, on the smallest grid and on a larger one; and it refuses what
+// Triangulate refuses.
+TEST(EncodeCubes, EqualsTheEncodingOfTheTriangulation) {
+  int cases = 0;
+  for (int d = 2; d <= 6; ++d) {
+    const int level = d == 2 ? 7 : d == 3 ? 5 : d == 4 ? 3 : 2;
+    for (GeneratorKind kind : {GeneratorKind::kRandom, GeneratorKind::kSphere, GeneratorKind::kPoint}) {
+      for (bool variant : {false, true}) {
+        for (int extra_grid : {0, 2}) {
+          SCOPED_TRACE(testing::Message() << "d=" << d << " kind=" << static_cast<int>(kind)
+                                          << " every centre=" << variant << " grid+" << extra_grid);
+          const CubeMesh cubes = Balance(*GenerateCubeMesh(d, kind, level, 5), Connectivity::kEdge);
+          TriangulateOptions opt;
+          opt.refine_every_cube_centre = variant;
+          if (extra_grid) opt.grid = MaxLevelOf(cubes) + 1 + extra_grid;
+          if (opt.grid > MaxGridLevel(d)) continue;
+          absl::StatusOr<DiamondRecords> want = EncodeSimplices(*Triangulate(cubes, opt));
+          ASSERT_TRUE(want.ok()) << want.status();
+          absl::StatusOr<DiamondRecords> got = EncodeCubes(cubes, opt);
+          ASSERT_TRUE(got.ok()) << got.status();
+          EXPECT_EQ(got->dim, want->dim);
+          EXPECT_EQ(got->grid, want->grid);
+          ASSERT_EQ(got->keys, want->keys);
+          ASSERT_EQ(got->masks, want->masks);
+          ++cases;
+        }
+      }
+    }
+  }
+  EXPECT_GT(cases, 50);
+  // The point mesh down to the finest level of 3D.
+  const CubeMesh fine = Balance(*GenerateCubeMesh(3, GeneratorKind::kPoint, MaxLevel(3), 2),
+                                Connectivity::kEdge);
+  EXPECT_EQ(EncodeCubes(fine)->keys, EncodeSimplices(*Triangulate(fine))->keys);
+  // Triangulate's refusals: an unbalanced mesh, a gap.
+  const CubeMesh unbalanced = *GenerateCubeMesh(2, GeneratorKind::kPoint, 6, 1);
+  EXPECT_EQ(EncodeCubes(unbalanced).status().code(), absl::StatusCode::kInvalidArgument);
+  CubeMesh gap = *GenerateCubeMesh(2, GeneratorKind::kUniform, 2, 1);
+  gap.cubes.pop_back();
+  EXPECT_EQ(EncodeCubes(gap).status().code(), absl::StatusCode::kInvalidArgument);
+}
+
 }  // namespace
 }  // namespace diamesh
 

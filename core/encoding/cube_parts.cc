@@ -1,6 +1,7 @@
 #include "core/encoding/cube_parts.h"
 
 #include "absl/container/flat_hash_set.h"
+#include "absl/strings/str_cat.h"
 #include "core/bisection/cube_template.h"
 #include "core/bisection/diamond.h"
 #include "core/encoding/diamond_encoding.h"
@@ -95,6 +96,10 @@ absl::StatusOr<DiamondRecords> EncodeCubes(const CubeMesh& mesh,
   if (absl::Status st = triangulator.ForEachRefinedFaces(mesh, options, add_cube, &grid);
       !st.ok()) {
     return st;
+  }
+  if (parts.size() >= (size_t{1} << 32)) {  // the sort's limit
+    return absl::ResourceExhaustedError(
+        absl::StrCat("EncodeCubes: ", parts.size(), " diamond parts, 2^32 or more"));
   }
   DiamondRecords out;
   out.dim = d;

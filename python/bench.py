@@ -6,8 +6,9 @@ baseline measured in the same run:
 
 1. diamesh.triangulate from Python against the C++ call: `diamesh
    triangulate --json` on the same cubes reports the library's seconds
-   (balance and triangulation; reading and writing excluded). Goal: the
-   Python call within 1.10 times that.
+   (balance and triangulation; reading and writing excluded), and the
+   Python call is timed in a fresh interpreter each time, as each C++
+   process is fresh. Goal: the Python call within 1.10 times that.
 2. Client.extract into numpy from a diameshd on loopback, in tetrahedra per
    second, with the diamond wire encoding and with packed vertices; the
    baseline is receiving the same stream's bytes in Python without
@@ -65,26 +66,27 @@ def main():
     path = os.path.join(scratch, "s.cubes")
     diamesh.write_cubes(path, cubes)
 
-    # 1. triangulate: Python against the C++ call's own seconds.
-    cpp = []
+    # 1. triangulate: Python against the C++ call's own seconds, the two
+    # interleaved. The Python call runs in a fresh interpreter each time, as
+    # each C++ process is fresh: the same cold memory.
+    timed = ("import sys, time, diamesh\n"
+             "cubes = diamesh.read_cubes(sys.argv[1])\n"
+             "t = time.perf_counter(); m = diamesh.triangulate(cubes)\n"
+             "print(time.perf_counter() - t, len(m))\n")
+    cpp, py = [], []
     for _ in range(reps):
         out = subprocess.run([a.diamesh, "triangulate", "--in", path, "--out",
-                              os.path.join(scratch, "s.diamonds"), "--json"],
+                              os.path.join(scratch, "s.simplices"), "--json"],
                              check=True, capture_output=True, text=True).stdout
         cpp.append(json.loads(out)["seconds"])
-    cpp_s = statistics.median(cpp)
-    mesh = None
-
-    def py_triangulate():
-        nonlocal mesh
-        mesh = None  # free the last one first, as the C++ process starts empty
-        mesh = diamesh.triangulate(cubes)
-    py_s = median_seconds(py_triangulate, reps)
-    n = len(mesh)
+        out = subprocess.run([sys.executable, "-c", timed, path], check=True,
+                             capture_output=True, text=True).stdout.split()
+        py.append(float(out[0]))
+        n = int(out[1])
+    cpp_s, py_s = statistics.median(cpp), statistics.median(py)
     print(f"triangulate: {n} tetrahedra from {len(cubes)} cubes (sphere level {level})")
     print(f"  C++ (diamesh triangulate --json seconds) {cpp_s:.3f} s, "
           f"Python diamesh.triangulate {py_s:.3f} s: ratio {py_s / cpp_s:.3f} (goal <= 1.10)")
-    del mesh
 
     # 2. extract over loopback.
     port = free_port()

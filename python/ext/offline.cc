@@ -158,17 +158,23 @@ py::dict Triangulated(const CArray<int64_t>& cubes, bool balance, bool every_cub
   absl::StatusOr<SimplexMesh> out;
   {
     py::gil_scoped_release release;
+    // Checked once here: valid, then edge-balanced (made so, or checked),
+    // so Triangulate need not check again.
     absl::Status st = ValidateCubeMesh(mesh);
     if (st.ok() && balance) {
       absl::StatusOr<CubeMesh> balanced = BalancedWithin(mesh, Connectivity::kEdge, 0);
       st = balanced.status();
       if (st.ok()) mesh = *std::move(balanced);
+    } else if (st.ok()) {
+      if (std::optional<std::string> bad = FindUnbalancedPair(mesh, Connectivity::kEdge)) {
+        st = Invalid("cubes: not edge-balanced (triangulate with balance=True): ", *bad);
+      }
     }
     if (st.ok()) {
       const int d = mesh.dim;
       CountEstimate n{SimplexCountBound(d, mesh.cubes.size()), CountEstimate::kAtMost};
       const cli::CellLimit limit = CellLimitOf(max_cells, cli::SimplexBytes(d));
-      if (n.count > limit.cells && !FindUnbalancedPair(mesh, Connectivity::kEdge)) {
+      if (n.count > limit.cells) {
         n = {static_cast<uint64_t>(ClosedFormSimplexCount(mesh, every_cube_centre)),
              CountEstimate::kExact};
       }
@@ -179,6 +185,7 @@ py::dict Triangulated(const CArray<int64_t>& cubes, bool balance, bool every_cub
     if (st.ok()) {
       TriangulateOptions options;
       options.refine_every_cube_centre = every_cube_centre;
+      options.validate = false;
       out = Triangulate(mesh, options);
     } else {
       out = st;

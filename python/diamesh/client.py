@@ -246,13 +246,19 @@ class Client:
         flushes and compacts the mesh's data (seconds on big meshes)."""
         r = self._call(self._stub.Stats, self._message(pb.StatsRequest, name=name,
                                                        compact=bool(compact)))
+        def value(message, field):
+            v = getattr(message, field.name)
+            if field.enum_type is not None:  # STORAGE_FORM_DIAMOND -> "diamond"
+                name = field.enum_type.values_by_number[v].name
+                return name.replace("STORAGE_FORM_", "").lower()
+            return v
         out = {"mesh": _mesh_info(r.mesh)}
         for f in r.DESCRIPTOR.fields:
             if f.name != "mesh" and f.label == f.LABEL_REPEATED:
-                out[f.name] = [{g.name: getattr(x, g.name) for g in x.DESCRIPTOR.fields}
+                out[f.name] = [{g.name: value(x, g) for g in x.DESCRIPTOR.fields}
                                for x in getattr(r, f.name)]
             elif f.name != "mesh" and f.message_type is None:
-                out[f.name] = getattr(r, f.name)
+                out[f.name] = value(r, f)
         return out
 
     # Uploads.

@@ -22,6 +22,8 @@ def test_create_get_list_delete(client):
         client.create("m1", dim=3, max_level=4)
     stats = client.stats("m1")
     assert stats["mesh"]["name"] == "m1"
+    assert [s["form"] for s in stats["storage"]] == ["diamond"]
+    assert all(s["total_bytes"] >= 0 for s in stats["storage"])
     client.delete("m1")
     with pytest.raises(diamesh.NotFoundError) as e:
         client.get("m1")

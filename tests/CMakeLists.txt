@@ -139,31 +139,36 @@ add_test(NAME thread_safety_test
                  ${PROJECT_SOURCE_DIR}/server/mesh_service.cc)
 set_tests_properties(thread_safety_test PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 
+# The Python extension under python3, which is not sanitized, in a
+# sanitizer build: the runtimes are preloaded, and CPython's own
+# allocations are not leaks. Empty otherwise.
+set(sanitized_python_env "")
+if(DIAMESH_SANITIZE AND DIAMESH_PYTHON)
+  foreach(lib asan ubsan)
+    execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=lib${lib}.so
+                    OUTPUT_VARIABLE ${lib}_path OUTPUT_STRIP_TRAILING_WHITESPACE)
+  endforeach()
+  set(sanitized_python_env "LD_PRELOAD=${asan_path}:${ubsan_path};ASAN_OPTIONS=detect_leaks=0")
+endif()
+
 # Packaging: README.md's quick-start blocks run twice in a row as scripts,
 # and `cmake --install` into a scratch prefix.
 add_test(NAME readme_quick_start_test
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/packaging/readme_quick_start_test.sh
                  ${PROJECT_SOURCE_DIR}/README.md ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
                  ${CMAKE_CURRENT_BINARY_DIR}/readme_quick_start)
-set_tests_properties(readme_quick_start_test PROPERTIES TIMEOUT 300)
+set_tests_properties(readme_quick_start_test PROPERTIES TIMEOUT 300
+                     ENVIRONMENT "${sanitized_python_env}")
 add_test(NAME install_test
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/packaging/install_test.sh
                  ${CMAKE_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/install_prefix)
+set_tests_properties(install_test PROPERTIES ENVIRONMENT "${sanitized_python_env}")
 
 # The Python package's pytest suites (python/tests), with Debian's python3
 # and the package from the build tree; the client and example tests start
 # a diameshd.
 if(DIAMESH_PYTHON)
-  set(python_env "PYTHONPATH=${CMAKE_BINARY_DIR}/python")
-  if(DIAMESH_SANITIZE)
-    # The extension under python3, which is not sanitized: the runtimes
-    # are preloaded, and CPython's own allocations are not leaks.
-    foreach(lib asan ubsan)
-      execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=lib${lib}.so
-                      OUTPUT_VARIABLE ${lib}_path OUTPUT_STRIP_TRAILING_WHITESPACE)
-    endforeach()
-    string(APPEND python_env ";LD_PRELOAD=${asan_path}:${ubsan_path};ASAN_OPTIONS=detect_leaks=0")
-  endif()
+  set(python_env "PYTHONPATH=${CMAKE_BINARY_DIR}/python;${sanitized_python_env}")
   foreach(suite offline bad_input client examples)
     add_test(NAME python_${suite}_test
              COMMAND ${DIAMESH_SYSTEM_PYTHON} -m pytest -q -p no:cacheprovider

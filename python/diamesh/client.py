@@ -158,8 +158,14 @@ class Client:
         options = [("grpc.max_receive_message_length", -1),
                    ("grpc.max_send_message_length", -1)]
         if tls_ca is not None:
-            with open(os.fspath(tls_ca), "rb") as f:
-                credentials = grpc.ssl_channel_credentials(f.read())
+            try:
+                with open(os.fspath(tls_ca), "rb") as f:
+                    pem = f.read()
+            except OSError as e:
+                raise error_for("NOT_FOUND", f"tls_ca: {tls_ca}: {e.strerror}") from None
+            if b"BEGIN CERTIFICATE" not in pem:
+                raise InvalidArgumentError(f"tls_ca: {tls_ca} holds no PEM certificate")
+            credentials = grpc.ssl_channel_credentials(pem)
             self._channel = grpc.secure_channel(address, credentials, options)
         else:
             self._channel = grpc.insecure_channel(address, options)

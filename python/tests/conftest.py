@@ -16,9 +16,10 @@ def free_port():
 
 
 @contextlib.contextmanager
-def running_server(directory, *args, token=None):
+def running_server(directory, *args, token=None, tls_ca=None):
     """A diameshd on a free port with its data in directory; yields its
-    address once it answers (with token, when its args require one)."""
+    address once it answers (with token and tls_ca, when its args require
+    them)."""
     binary = os.environ.get("DIAMESHD")
     if not binary:
         pytest.skip("DIAMESHD is not set (ctest sets it to build/bin/diameshd)")
@@ -33,7 +34,7 @@ def running_server(directory, *args, token=None):
             deadline = time.monotonic() + 30
             while True:
                 try:
-                    with diamesh.Client(address, token=token, timeout=2) as c:
+                    with diamesh.Client(address, token=token, tls_ca=tls_ca, timeout=2) as c:
                         c.list()
                     break
                 except diamesh.UnavailableError:

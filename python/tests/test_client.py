@@ -180,3 +180,27 @@ def test_token(tmp_path):
         with diamesh.Client(address, token="wrong") as wrong:
             with pytest.raises((diamesh.UnauthenticatedError, diamesh.PermissionDeniedError)):
                 wrong.get("t")
+
+
+def test_tls(tmp_path):
+    import shutil
+    import subprocess
+    from conftest import running_server
+    if shutil.which("openssl") is None:
+        pytest.skip("openssl is not installed: cannot make a test certificate")
+    cert, key = tmp_path / "cert.pem", tmp_path / "key.pem"
+    subprocess.run(["openssl", "req", "-x509", "-newkey", "rsa:2048", "-nodes", "-days", "1",
+                    "-subj", "/CN=localhost", "-addext", "subjectAltName=IP:127.0.0.1,DNS:localhost",
+                    "-keyout", str(key), "-out", str(cert)], check=True, capture_output=True)
+    with running_server(str(tmp_path), "--tls-cert", str(cert), "--tls-key", str(key),
+                        tls_ca=cert) as address:
+        with diamesh.Client(address, tls_ca=cert) as c:
+            c.create("t", dim=3, max_level=3, kind="diamonds")
+            assert len(c.extract("t")) == 6
+        with diamesh.Client(address, timeout=10) as plaintext:
+            with pytest.raises(diamesh.UnavailableError):
+                plaintext.list()
+    with pytest.raises(diamesh.NotFoundError, match="tls_ca"):
+        diamesh.Client("127.0.0.1:1", tls_ca=tmp_path / "none.pem")
+    with pytest.raises(diamesh.InvalidArgumentError, match="no PEM certificate"):
+        diamesh.Client("127.0.0.1:1", tls_ca=key)

@@ -308,7 +308,9 @@ absl::StatusOr<MeshState::CubesBuild> MeshState::BuildCubes(int d, int N, const 
         "the triangulation has ", tri->num_simplices(), " simplices, more than the server's limit of ",
         limits.max_cells, " cells"));
   }
-  absl::StatusOr<DiamondRecords> rec = EncodeSimplices(*tri);
+  // From the cubes (equal to encoding tri's simplices, and a fraction of
+  // the time); tri is still needed for the vertices' use counts.
+  absl::StatusOr<DiamondRecords> rec = EncodeCubes(balanced, opt);
   if (!rec.ok()) return rec.status();
   for (size_t r = 0; r < rec->size(); ++r) {
     out.records.emplace_hint(out.records.end(), rec->keys[r], MaskFromBytes(d, rec->mask(r)));

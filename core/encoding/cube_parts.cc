@@ -10,6 +10,50 @@
 
 namespace diamesh {
 
+namespace {
+
+// One cube's parts (Algorithm 2's groups, as AppendCubeParts states them)
+// from its refined template faces, handed to emit(key, bit). bits, when not
+// null, caches each group's mask bit by position parity (tpl.groups.size()
+// << d entries, -1 until found): the bit depends only on the group and on
+// the frame's orientation.
+template <typename Emit>
+void EmitCubeParts(int d, const CubeTemplate& tpl, const CubeFrame& frame, const Cube& cube,
+                   const uint64_t* refined, int16_t* bits, Emit&& emit) {
+  auto test = [&](int idx) { return (refined[idx >> 6] >> (idx & 63)) & 1u; };
+  auto point = [&](int idx) { return UnpackPoint(d, frame.Key(tpl.rho[idx], d)); };
+  if (!test(tpl.centre)) {  // the Kuhn simplices: all d parts of the cube's 0-diamond
+    const uint64_t key = CentreKey(d, point(tpl.centre));
+    for (int k = 0; k < d; ++k) emit(key, k);
+    return;
+  }
+  unsigned parity = 0;
+  for (int k = 0; k < d; ++k) parity |= (cube.pos[k] & 1u) << k;
+  for (size_t gi = 0; gi < tpl.groups.size(); ++gi) {
+    const CubeTemplate::Group& g = tpl.groups[gi];
+    if (!((g.face == CubeTemplate::kNever || !test(g.face)) && test(g.parent))) continue;
+    // The group's simplices share one part; its first simplex names it.
+    const uint16_t* pts = &tpl.points[size_t{g.first} * (d + 1)];
+    Point c;
+    if (g.face == CubeTemplate::kNever) {  // a half-size cube's 0-diamond
+      const Point a = point(pts[0]), b = point(pts[d - g.cls]);
+      for (int k = 0; k < d; ++k) c[k] = static_cast<uint32_t>((uint64_t{a[k]} + b[k]) / 2);
+    } else {
+      c = point(g.face);
+    }
+    int16_t found = -1;
+    int16_t& bit = bits ? bits[(gi << d) | parity] : found;
+    if (bit < 0) {
+      SimplexPoints sp{};
+      for (int v = 0; v <= d; ++v) sp[v] = point(pts[v]);
+      bit = static_cast<int16_t>(MaskBitOf(d, g.cls, c, sp));
+    }
+    emit(CentreKey(d, c), bit);
+  }
+}
+
+}  // namespace
+
 void AppendCubeParts(int d, int grid, const Cube& cube,
                      const std::function<bool(uint64_t)>& is_vertex,
                      bool refine_every_cube_centre, std::vector<DiamondPart>& parts) {
@@ -24,73 +68,23 @@ void AppendCubeParts(int d, int grid, const Cube& cube,
       any = true;
     }
   }
-  if (!any && refine_every_cube_centre) {
-    refined.set(tpl.centre);
-    any = true;
-  }
-  auto add = [&](const CubeTemplate::Group& g) {
-    // The group's simplices share one part; its first simplex names it.
-    const uint16_t* pts = &tpl.points[size_t{g.first} * (d + 1)];
-    SimplexPoints s{};
-    for (int v = 0; v <= d; ++v) s[v] = UnpackPoint(d, frame.Key(tpl.rho[pts[v]], d));
-    Point c{};
-    for (int k = 0; k < d; ++k) c[k] = static_cast<uint32_t>((uint64_t{s[0][k]} + s[d - g.cls][k]) / 2);
-    // The Kuhn group holds all d parts of the cube's 0-diamond.
-    if (&g == &tpl.kuhn) {
-      for (int k = 0; k < d; ++k) parts.push_back({CentreKey(d, c), k});
-      return;
-    }
-    parts.push_back({CentreKey(d, c), MaskBitOf(d, g.cls, c, s)});
-  };
-  if (!any) {
-    add(tpl.kuhn);
-    return;
-  }
-  for (const CubeTemplate::Group& g : tpl.groups) {
-    if ((g.face == CubeTemplate::kNever || !refined.test(g.face)) && refined.test(g.parent)) add(g);
-  }
+  if (!any && refine_every_cube_centre) refined.set(tpl.centre);
+  EmitCubeParts(d, tpl, frame, cube, refined.w.data(), nullptr,
+                [&](uint64_t key, int bit) { parts.push_back({key, bit}); });
 }
 
 absl::StatusOr<DiamondRecords> EncodeCubes(const CubeMesh& mesh,
                                            const TriangulateOptions& options) {
   const int d = mesh.dim;
   const CubeTemplate& tpl = CubeTemplateFor(d);
-  // Per (group, position parity): the group's mask bit, -1 until found.
   std::vector<int16_t> bits(tpl.groups.size() << d, -1);
   std::vector<KeyValue> parts;
   parts.reserve(mesh.cubes.size() * 8);
   int grid = 0;
-  auto add_cube = [&](size_t i, const uint64_t* refined_words) {
+  auto add_cube = [&](size_t i, const uint64_t* refined) {
     const Cube& cube = mesh.cubes[i];
-    const CubeFrame frame = CubeFrameOf(d, grid, cube);
-    auto test = [&](int idx) { return (refined_words[idx >> 6] >> (idx & 63)) & 1u; };
-    auto point = [&](int idx) { return UnpackPoint(d, frame.Key(tpl.rho[idx], d)); };
-    if (!test(tpl.centre)) {  // the Kuhn simplices: all d parts of the cube's 0-diamond
-      const uint64_t key = CentreKey(d, point(tpl.centre));
-      for (int k = 0; k < d; ++k) parts.push_back({key, static_cast<uint32_t>(k)});
-      return;
-    }
-    unsigned parity = 0;
-    for (int k = 0; k < d; ++k) parity |= (cube.pos[k] & 1u) << k;
-    for (size_t gi = 0; gi < tpl.groups.size(); ++gi) {
-      const CubeTemplate::Group& g = tpl.groups[gi];
-      if (!((g.face == CubeTemplate::kNever || !test(g.face)) && test(g.parent))) continue;
-      Point c;
-      const uint16_t* pts = &tpl.points[size_t{g.first} * (d + 1)];
-      if (g.face == CubeTemplate::kNever) {  // a half-size cube's 0-diamond
-        const Point a = point(pts[0]), b = point(pts[d - g.cls]);
-        for (int k = 0; k < d; ++k) c[k] = static_cast<uint32_t>((uint64_t{a[k]} + b[k]) / 2);
-      } else {
-        c = point(g.face);
-      }
-      int16_t& bit = bits[(gi << d) | parity];
-      if (bit < 0) {
-        SimplexPoints sp{};
-        for (int v = 0; v <= d; ++v) sp[v] = point(pts[v]);
-        bit = static_cast<int16_t>(MaskBitOf(d, g.cls, c, sp));
-      }
-      parts.push_back({CentreKey(d, c), static_cast<uint32_t>(bit)});
-    }
+    EmitCubeParts(d, tpl, CubeFrameOf(d, grid, cube), cube, refined, bits.data(),
+                  [&](uint64_t key, int bit) { parts.push_back({key, static_cast<uint32_t>(bit)}); });
   };
   Triangulator triangulator;
   if (absl::Status st = triangulator.ForEachRefinedFaces(mesh, options, add_cube, &grid);
